@@ -1,0 +1,335 @@
+//! The L∞ norm sup_ω |G(jω)| of a proper rational SISO system with no pole on the imaginary axis
+//! (the H∞ norm when the system is stable), by the Bruinsma–Steinbuch (1990) iteration on the
+//! imaginary-axis eigenvalues of a Hamiltonian matrix.
+//!
+//! For γ > |D|, γ = |G(jω)| exactly when jω is an eigenvalue of
+//! H(γ) = [[A − B R⁻¹ D C, −γ B R⁻¹ Bᵀ], [γ Cᵀ R⁻¹ C, −Aᵀ + Cᵀ D R⁻¹ Bᵀ]], R = D² − γ².
+//! The lower bound γ_lb is always a value |G(jω)| actually evaluated, so the result never
+//! overestimates the norm; it stops when H((1 + 2ε) γ_lb) has no imaginary-axis eigenvalue.
+
+use nalgebra::DMatrix;
+use serde::Serialize;
+
+use crate::{eigen, FrequencyResponse, LtiError, StateSpace, TransferFunction};
+
+/// Options of the norm computation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NormOptions {
+    /// Relative tolerance ε: the result is within a factor (1 + 2ε) of the norm.
+    pub relative_tolerance: f64,
+    /// Iteration limit of the Hamiltonian loop (it converges quadratically, in a handful).
+    pub max_iterations: usize,
+}
+
+impl Default for NormOptions {
+    fn default() -> Self {
+        Self {
+            relative_tolerance: 1e-10,
+            max_iterations: 60,
+        }
+    }
+}
+
+/// Where the supremum is attained.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", content = "omega_rad_s", rename_all = "snake_case")]
+pub enum PeakFrequency {
+    /// At ω = 0.
+    Zero,
+    /// At a finite ω > 0, in rad/s.
+    Finite(f64),
+    /// Approached as ω → ∞ (the value is |D|).
+    Infinite,
+}
+
+impl PeakFrequency {
+    /// The peak frequency in rad/s, `None` for ∞.
+    pub fn omega_rad_s(&self) -> Option<f64> {
+        match *self {
+            Self::Zero => Some(0.0),
+            Self::Finite(w) => Some(w),
+            Self::Infinite => None,
+        }
+    }
+}
+
+impl std::fmt::Display for PeakFrequency {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Zero => write!(f, "0 rad/s"),
+            Self::Finite(w) => write!(f, "{w:.6} rad/s"),
+            Self::Infinite => write!(f, "∞"),
+        }
+    }
+}
+
+/// The L∞ norm of a rational system.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct LinfNorm {
+    /// sup_ω |G(jω)|.
+    pub value: f64,
+    /// Where it is attained.
+    pub peak: PeakFrequency,
+    /// Whether every pole lies in the open left half-plane (then this is the H∞ norm).
+    pub stable: bool,
+    /// Hamiltonian eigenvalue problems solved.
+    pub iterations: usize,
+}
+
+/// L∞ norm of a proper rational transfer function (delay zero: Padé-approximate it first).
+pub fn linf_norm(tf: &TransferFunction, options: NormOptions) -> Result<LinfNorm, LtiError> {
+    if tf.delay() != 0.0 {
+        return Err(LtiError::DelayNotRational { delay: tf.delay() });
+    }
+    if !tf.is_proper() {
+        return Err(LtiError::Improper {
+            numerator_degree: tf.num().degree(),
+            denominator_degree: tf.den().degree(),
+        });
+    }
+    let poles = tf.poles();
+    if poles.iter().any(|p| !p.re.is_finite() || !p.im.is_finite()) {
+        return Err(LtiError::EigenvalueFailure { size: poles.len() });
+    }
+    if let Some(pole) = tf.imaginary_axis_poles().first() {
+        return Err(LtiError::PoleOnImaginaryAxis { pole: *pole });
+    }
+    let stable = poles.iter().all(|p| p.re < 0.0);
+    let d = tf.high_frequency_gain().expect("proper");
+    let magnitude = |w: f64| tf.rational_response(w).norm();
+
+    if tf.is_zero() || tf.den().degree() == 0 {
+        return Ok(LinfNorm {
+            value: d.abs(),
+            peak: PeakFrequency::Zero,
+            stable,
+            iterations: 0,
+        });
+    }
+
+    // Initial lower bound: ω = 0, ω = ∞ and the frequency of the most lightly damped pole.
+    let mut best = Candidate {
+        value: magnitude(0.0),
+        peak: PeakFrequency::Zero,
+    };
+    best.offer(d.abs(), PeakFrequency::Infinite);
+    let resonant = poles
+        .iter()
+        .filter(|p| p.im != 0.0)
+        .max_by(|a, b| (a.im / a.re).abs().total_cmp(&(b.im / b.re).abs()))
+        .map(|p| p.norm())
+        .unwrap_or_else(|| poles.iter().map(|p| p.norm()).fold(f64::INFINITY, f64::min));
+    if resonant.is_finite() && resonant > 0.0 {
+        best.offer(magnitude(resonant), PeakFrequency::Finite(resonant));
+    }
+
+    let ss = StateSpace::from_transfer_function(tf)?;
+    let epsilon = options.relative_tolerance.max(1e-15);
+    let mut iterations = 0;
+    while iterations < options.max_iterations && best.value > 0.0 {
+        iterations += 1;
+        let gamma = (1.0 + 2.0 * epsilon) * best.value;
+        let crossings = imaginary_eigenvalues(&hamiltonian(&ss, gamma));
+        if crossings.is_empty() {
+            break;
+        }
+        let before = best.value;
+        for pair in crossings.windows(2) {
+            let mid = 0.5 * (pair[0] + pair[1]);
+            best.offer(magnitude(mid), PeakFrequency::Finite(mid));
+        }
+        if crossings.len() == 1 {
+            // A lone crossing: the excess lies between it and 0 or ∞; probe both sides.
+            best.offer(
+                magnitude(0.5 * crossings[0]),
+                PeakFrequency::Finite(0.5 * crossings[0]),
+            );
+            best.offer(
+                magnitude(2.0 * crossings[0]),
+                PeakFrequency::Finite(2.0 * crossings[0]),
+            );
+        }
+        if best.value <= before * (1.0 + epsilon) {
+            break;
+        }
+    }
+
+    if let PeakFrequency::Finite(w) = best.peak {
+        let (w_refined, value) = refine_peak(&magnitude, w);
+        best.offer(value, PeakFrequency::Finite(w_refined));
+    }
+    Ok(LinfNorm {
+        value: best.value,
+        peak: best.peak,
+        stable,
+        iterations,
+    })
+}
+
+/// Maximises |G(jω)| near `omega` by golden-section search on log ω; returns (ω, value).
+pub(crate) fn refine_peak(magnitude: &dyn Fn(f64) -> f64, omega: f64) -> (f64, f64) {
+    golden_section_max(magnitude, omega * (1.0 - 1e-3), omega * (1.0 + 1e-3), 1e-13)
+}
+
+/// Golden-section maximisation of `f` on [a, b] (on ln ω) to a relative width `tolerance`.
+pub(crate) fn golden_section_max(
+    f: &dyn Fn(f64) -> f64,
+    a: f64,
+    b: f64,
+    tolerance: f64,
+) -> (f64, f64) {
+    let ratio = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut lo, mut hi) = (a.max(f64::MIN_POSITIVE).ln(), b.ln());
+    let mut x1 = hi - ratio * (hi - lo);
+    let mut x2 = lo + ratio * (hi - lo);
+    let (mut f1, mut f2) = (f(x1.exp()), f(x2.exp()));
+    let mut best = if f1 > f2 { (x1, f1) } else { (x2, f2) };
+    for _ in 0..200 {
+        if (hi - lo).abs() <= tolerance {
+            break;
+        }
+        if f1 > f2 {
+            hi = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = hi - ratio * (hi - lo);
+            f1 = f(x1.exp());
+        } else {
+            lo = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = lo + ratio * (hi - lo);
+            f2 = f(x2.exp());
+        }
+        for (x, fx) in [(x1, f1), (x2, f2)] {
+            if fx > best.1 {
+                best = (x, fx);
+            }
+        }
+    }
+    (best.0.exp(), best.1)
+}
+
+struct Candidate {
+    value: f64,
+    peak: PeakFrequency,
+}
+
+impl Candidate {
+    fn offer(&mut self, value: f64, peak: PeakFrequency) {
+        if value > self.value {
+            self.value = value;
+            self.peak = peak;
+        }
+    }
+}
+
+/// H(γ) for the realisation; γ > |D| is required (R = D² − γ² < 0).
+fn hamiltonian(ss: &StateSpace, gamma: f64) -> DMatrix<f64> {
+    let n = ss.order();
+    let r = ss.d * ss.d - gamma * gamma;
+    let (a, b, c, d) = (&ss.a, &ss.b, &ss.c, ss.d);
+    let ct = c.transpose();
+    let bt = b.transpose();
+    let top_left = a - (b * &ct) * (d / r);
+    let top_right = (b * &bt) * (-gamma / r);
+    let bottom_left = (c * &ct) * (gamma / r);
+    let bottom_right = -a.transpose() + (c * &bt) * (d / r);
+    let mut h = DMatrix::zeros(2 * n, 2 * n);
+    h.view_mut((0, 0), (n, n)).copy_from(&top_left);
+    h.view_mut((0, n), (n, n)).copy_from(&top_right);
+    h.view_mut((n, 0), (n, n)).copy_from(&bottom_left);
+    h.view_mut((n, n), (n, n)).copy_from(&bottom_right);
+    h
+}
+
+/// Sorted positive frequencies ω of the eigenvalues of H lying on the imaginary axis.
+/// The tolerance is generous: a spurious crossing costs one evaluation, a missed one a wrong norm.
+fn imaginary_eigenvalues(h: &DMatrix<f64>) -> Vec<f64> {
+    let scale = h.amax().max(1e-300);
+    let mut omegas: Vec<f64> = eigen::eigenvalues(h)
+        .into_iter()
+        .filter(|z| z.im >= 0.0 && z.re.abs() <= 1e-8 * z.norm().max(1e-6 * scale))
+        .map(|z| z.im)
+        .collect();
+    omegas.sort_by(f64::total_cmp);
+    omegas
+}
+
+/// Dense-grid maximum of |G(jω)| on `grid` (a reference for tests and checks).
+pub fn grid_maximum(system: &dyn FrequencyResponse, grid: &[f64]) -> (f64, f64) {
+    grid.iter()
+        .map(|&w| (w, system.magnitude(w)))
+        .fold(
+            (0.0, f64::NEG_INFINITY),
+            |acc, x| if x.1 > acc.1 { x } else { acc },
+        )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn norm(num: &[f64], den: &[f64]) -> LinfNorm {
+        linf_norm(
+            &TransferFunction::new(num, den, 0.0).unwrap(),
+            NormOptions::default(),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn resonant_second_order() {
+        // 16/(s² + 0.4 s + 16): ζ = 0.05, peak 1/(2ζ√(1−ζ²)) at ω = 4√(1 − 2ζ²).
+        let zeta: f64 = 0.05;
+        let result = norm(&[16.0], &[1.0, 0.4, 16.0]);
+        assert_relative_eq!(
+            result.value,
+            1.0 / (2.0 * zeta * (1.0 - zeta * zeta).sqrt()),
+            max_relative = 1e-12
+        );
+        let w = result.peak.omega_rad_s().unwrap();
+        assert_relative_eq!(
+            w,
+            4.0 * (1.0 - 2.0 * zeta * zeta).sqrt(),
+            max_relative = 1e-6
+        );
+        assert!(result.stable);
+    }
+
+    #[test]
+    fn peaks_at_zero_and_infinity() {
+        let low_pass = norm(&[3.0], &[0.5, 1.0]);
+        assert_relative_eq!(low_pass.value, 3.0, max_relative = 1e-14);
+        assert_eq!(low_pass.peak, PeakFrequency::Zero);
+        let high = norm(&[2.0, 1.0], &[1.0, 1.0]);
+        assert_relative_eq!(high.value, 2.0, max_relative = 1e-14);
+        assert_eq!(high.peak, PeakFrequency::Infinite);
+    }
+
+    #[test]
+    fn unstable_but_axis_free_and_axis_poles() {
+        let unstable = norm(&[1.0], &[1.0, -1.0]);
+        assert_relative_eq!(unstable.value, 1.0, max_relative = 1e-14);
+        assert!(!unstable.stable);
+        let oscillator = TransferFunction::new(&[1.0], &[1.0, 0.0, 4.0], 0.0).unwrap();
+        assert!(matches!(
+            linf_norm(&oscillator, NormOptions::default()),
+            Err(LtiError::PoleOnImaginaryAxis { .. })
+        ));
+    }
+
+    #[test]
+    fn hamiltonian_has_imaginary_eigenvalue_at_a_level_crossing() {
+        let tf = TransferFunction::new(&[1.0, 2.0], &[1.0, 0.3, 9.0, 1.0], 0.0).unwrap();
+        let ss = StateSpace::from_transfer_function(&tf).unwrap();
+        let w0 = 1.7;
+        let gamma = tf.rational_response(w0).norm();
+        let crossings = imaginary_eigenvalues(&hamiltonian(&ss, gamma));
+        assert!(
+            crossings.iter().any(|w| (w - w0).abs() < 1e-8),
+            "{crossings:?}"
+        );
+    }
+}

@@ -107,20 +107,16 @@ pub fn linf_norm(tf: &TransferFunction, options: NormOptions) -> Result<LinfNorm
         });
     }
 
-    // Initial lower bound: ω = 0, ω = ∞ and the frequency of the most lightly damped pole.
+    // Initial lower bound: ω = 0, ω = ∞, and a coarse logarithmic scan (with the pole
+    // frequencies) spanning a decade beyond every pole and zero. Starting near the peak keeps γ
+    // away from |D|, where R = D² − γ² vanishes and the Hamiltonian is ill-conditioned.
     let mut best = Candidate {
         value: magnitude(0.0),
         peak: PeakFrequency::Zero,
     };
     best.offer(d.abs(), PeakFrequency::Infinite);
-    let resonant = poles
-        .iter()
-        .filter(|p| p.im != 0.0)
-        .max_by(|a, b| (a.im / a.re).abs().total_cmp(&(b.im / b.re).abs()))
-        .map(|p| p.norm())
-        .unwrap_or_else(|| poles.iter().map(|p| p.norm()).fold(f64::INFINITY, f64::min));
-    if resonant.is_finite() && resonant > 0.0 {
-        best.offer(magnitude(resonant), PeakFrequency::Finite(resonant));
+    for w in scan_frequencies(tf, &poles) {
+        best.offer(magnitude(w), PeakFrequency::Finite(w));
     }
 
     let ss = StateSpace::from_transfer_function(tf)?;
@@ -164,6 +160,28 @@ pub fn linf_norm(tf: &TransferFunction, options: NormOptions) -> Result<LinfNorm
         stable,
         iterations,
     })
+}
+
+/// Points per decade of the initial scan.
+const SCAN_POINTS_PER_DECADE: f64 = 24.0;
+
+/// The frequencies of the initial scan: every pole's |p| and |Im p|, and a logarithmic grid from a
+/// decade below the slowest to a decade above the fastest pole or zero.
+fn scan_frequencies(tf: &TransferFunction, poles: &[num_complex::Complex64]) -> Vec<f64> {
+    let mut characteristic: Vec<f64> = poles
+        .iter()
+        .chain(tf.zeros().iter())
+        .flat_map(|z| [z.norm(), z.im.abs()])
+        .filter(|w| w.is_finite() && *w > 0.0)
+        .collect();
+    if characteristic.is_empty() {
+        return Vec::new();
+    }
+    let low = characteristic.iter().copied().fold(f64::INFINITY, f64::min) / 10.0;
+    let high = characteristic.iter().copied().fold(0.0, f64::max) * 10.0;
+    let count = ((high / low).log10() * SCAN_POINTS_PER_DECADE).ceil() as usize + 1;
+    characteristic.extend(crate::log_space(low, high, count.min(2000)));
+    characteristic
 }
 
 /// Maximises |G(jω)| near `omega` by golden-section search on log ω; returns (ω, value).

@@ -387,6 +387,9 @@ def main():
         "cases": [],
         "pade": [],
         "error_cases": [],
+        # Cases where linfnorm(tol=1e-12) disagrees with the dense grid: kept with the refined grid
+        # maximum as the reference value, to check that shareguard does not fall into the same trap.
+        "grid_cases": [],
     }
     dropped = []
     rows = []
@@ -403,6 +406,9 @@ def main():
             dropped.append((c["name"], "linfnorm(tol=%g) disagrees with the frequency grid "
                             "(norm %.15g at %s, refined grid max %.15g): %s"
                             % (TOL, norm, peak, rmax, note)))
+            results["grid_cases"].append({"name": c["name"], "description": c["description"],
+                                          "num": flist(c["num"]), "den": flist(c["den"]),
+                                          "norm_grid": rmax, "linfnorm_tol_1e-12": norm})
             continue
         results["cases"].append({"name": c["name"], "description": c["description"],
                                  "num": flist(c["num"]), "den": flist(c["den"]),

@@ -1,0 +1,73 @@
+//! Theorem 1's bound and Remark 1's verdict.
+
+use serde::Serialize;
+
+/// Remark 1: positive transfer is guaranteed when the bound is below the baseline error.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    /// e* < ‖e_{t,b}‖₂: the transferred module is guaranteed to reduce the target's error.
+    GuaranteedPositive,
+    /// e* ≥ ‖e_{t,b}‖₂: the bound does not decide (transfer may still turn out positive).
+    NotGuaranteed,
+}
+
+impl std::fmt::Display for Verdict {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::GuaranteedPositive => "positive transfer guaranteed",
+            Self::NotGuaranteed => "positive transfer not guaranteed",
+        })
+    }
+}
+
+/// A bound against a baseline error, both as ℓ₂ norms of sampled signals (m·√s for positions).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Certificate {
+    /// e* = ‖E‖∞ ‖y_d‖₂ (or its per-axis combination).
+    pub bound: f64,
+    /// ‖e_{t,b}‖₂, the target's error without any module.
+    pub baseline_error: f64,
+    /// ‖e_{t,b}‖₂ − e*: positive when transfer is guaranteed positive.
+    pub margin: f64,
+    pub verdict: Verdict,
+}
+
+impl Certificate {
+    pub fn new(bound: f64, baseline_error: f64) -> Self {
+        let verdict = if bound < baseline_error {
+            Verdict::GuaranteedPositive
+        } else {
+            Verdict::NotGuaranteed
+        };
+        Self {
+            bound,
+            baseline_error,
+            margin: baseline_error - bound,
+            verdict,
+        }
+    }
+}
+
+/// e* = (Σ_axes (E*_axis ‖y_d,axis‖₂)²)^½, the bound on the combined 3-D error.
+pub fn combined_bound(per_axis: &[(f64, f64)]) -> f64 {
+    per_axis
+        .iter()
+        .map(|(norm, yd)| (norm * yd).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn verdict_follows_remark_one() {
+        let c = Certificate::new(0.3, 0.5);
+        assert_eq!(c.verdict, Verdict::GuaranteedPositive);
+        assert!((c.margin - 0.2).abs() < 1e-15);
+        assert_eq!(Certificate::new(0.5, 0.5).verdict, Verdict::NotGuaranteed);
+        assert_eq!(combined_bound(&[(1.0, 3.0), (2.0, 2.0)]), 5.0);
+    }
+}

@@ -1,0 +1,14 @@
+//! shareguard: to share or not to share an inverse-dynamics module between robots.
+//!
+//! Theorem 1 (Sorocky, Zhou and Schoellig): with the source's inverse G_s⁻¹ pre-cascaded to the
+//! target G_t, the tracking error obeys ‖e‖₂ ≤ ‖G_s⁻¹G_t − 1‖∞ ‖y_d‖₂; Remark 1: transfer is
+//! guaranteed positive when that bound is below the target's baseline error ‖(G_t − 1) y_d‖₂.
+
+pub mod analysis;
+pub mod bound;
+pub mod example1;
+pub mod trajectory;
+
+pub use analysis::{analyze_pair, PairAnalysis, PairOptions, SystemSummary, TrajectoryCheck};
+pub use bound::{Certificate, Verdict};
+pub use trajectory::{SinusoidTerm, SumOfSinusoids, TrajectoryError};

@@ -1,0 +1,302 @@
+//! Desired trajectories: finite sums of sinusoids on [0, T], written as people write them,
+//! `0.25*sin(1.087*t) + 0.1*cos(0.5*t + 0.3)` (amplitudes in metres, ω in rad/s, phases in rad).
+
+use serde::Serialize;
+
+/// a·sin(ω t + φ); a cosine is stored with φ + π/2, a constant with ω = 0, φ = π/2.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SinusoidTerm {
+    pub amplitude: f64,
+    pub omega_rad_s: f64,
+    pub phase_rad: f64,
+}
+
+impl SinusoidTerm {
+    pub fn value(&self, t: f64) -> f64 {
+        self.amplitude * (self.omega_rad_s * t + self.phase_rad).sin()
+    }
+}
+
+/// y_d(t) = Σ aᵢ sin(ωᵢ t + φᵢ) for t ∈ [0, T], zero afterwards (so ‖y_d‖₂ is finite, (A3)).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SumOfSinusoids {
+    pub terms: Vec<SinusoidTerm>,
+    /// T in seconds.
+    pub duration_s: f64,
+    /// The expression it was parsed from, for reports.
+    pub expression: String,
+}
+
+/// A trajectory that could not be read; `position` is the 1-based character column.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TrajectoryError {
+    #[error("column {position}: {message} (expected terms like `0.25*sin(1.087*t)` or `0.1*cos(2*t + 0.3)` joined by + or -)")]
+    Syntax { position: usize, message: String },
+    #[error("duration {0} s is invalid: give a finite, positive duration")]
+    Duration(f64),
+    #[error(
+        "sample period {0} s is invalid: give a finite, positive period shorter than the duration"
+    )]
+    SamplePeriod(f64),
+}
+
+impl SumOfSinusoids {
+    /// Parses `expression` (terms `[a*]sin(w*t [± φ])`, `[a*]cos(...)` or constants, joined by
+    /// `+`/`-`) for a trajectory of `duration_s` seconds.
+    pub fn parse(expression: &str, duration_s: f64) -> Result<Self, TrajectoryError> {
+        if !(duration_s.is_finite() && duration_s > 0.0) {
+            return Err(TrajectoryError::Duration(duration_s));
+        }
+        let terms = Parser::new(expression).expression()?;
+        Ok(Self {
+            terms,
+            duration_s,
+            expression: expression.trim().to_string(),
+        })
+    }
+
+    /// y_d(t), zero outside [0, T].
+    pub fn value(&self, t: f64) -> f64 {
+        if !(0.0..self.duration_s).contains(&t) {
+            return 0.0;
+        }
+        self.terms.iter().map(|term| term.value(t)).sum()
+    }
+
+    /// Samples y_d(kΔt) for k = 0 … ⌈T/Δt⌉ − 1.
+    pub fn sample(&self, sample_period: f64) -> Result<Vec<f64>, TrajectoryError> {
+        if !(sample_period.is_finite() && sample_period > 0.0 && sample_period < self.duration_s) {
+            return Err(TrajectoryError::SamplePeriod(sample_period));
+        }
+        let count = (self.duration_s / sample_period - 1e-9).ceil() as usize;
+        Ok((0..count)
+            .map(|k| self.value(k as f64 * sample_period))
+            .collect())
+    }
+
+    /// The largest ω among the terms (rad/s).
+    pub fn max_frequency(&self) -> f64 {
+        self.terms
+            .iter()
+            .map(|t| t.omega_rad_s.abs())
+            .fold(0.0, f64::max)
+    }
+}
+
+struct Parser {
+    chars: Vec<char>,
+    index: usize,
+}
+
+impl Parser {
+    fn new(source: &str) -> Self {
+        Self {
+            chars: source.chars().collect(),
+            index: 0,
+        }
+    }
+
+    fn error<T>(&self, message: impl Into<String>) -> Result<T, TrajectoryError> {
+        Err(TrajectoryError::Syntax {
+            position: self.index + 1,
+            message: message.into(),
+        })
+    }
+
+    fn skip_spaces(&mut self) {
+        while self.index < self.chars.len() && self.chars[self.index].is_whitespace() {
+            self.index += 1;
+        }
+    }
+
+    fn peek(&mut self) -> Option<char> {
+        self.skip_spaces();
+        self.chars.get(self.index).copied()
+    }
+
+    fn eat(&mut self, c: char) -> bool {
+        if self.peek() == Some(c) {
+            self.index += 1;
+            true
+        } else {
+            false
+        }
+    }
+
+    fn expect(&mut self, c: char) -> Result<(), TrajectoryError> {
+        if self.eat(c) {
+            Ok(())
+        } else {
+            match self.peek() {
+                Some(found) => self.error(format!("expected `{c}`, found `{found}`")),
+                None => self.error(format!("expected `{c}`, found the end")),
+            }
+        }
+    }
+
+    fn number(&mut self) -> Option<f64> {
+        self.skip_spaces();
+        let start = self.index;
+        let mut end = start;
+        let digits = |c: char| c.is_ascii_digit() || c == '.';
+        while end < self.chars.len() && digits(self.chars[end]) {
+            end += 1;
+        }
+        if end == start {
+            return None;
+        }
+        // Exponent: e.g. 1e-3, 2.5E+2.
+        if end < self.chars.len() && matches!(self.chars[end], 'e' | 'E') {
+            let mut k = end + 1;
+            if k < self.chars.len() && matches!(self.chars[k], '+' | '-') {
+                k += 1;
+            }
+            if k < self.chars.len() && self.chars[k].is_ascii_digit() {
+                while k < self.chars.len() && self.chars[k].is_ascii_digit() {
+                    k += 1;
+                }
+                end = k;
+            }
+        }
+        let text: String = self.chars[start..end].iter().collect();
+        let value = text.parse::<f64>().ok()?;
+        self.index = end;
+        Some(value)
+    }
+
+    fn word(&mut self) -> String {
+        self.skip_spaces();
+        let start = self.index;
+        while self.index < self.chars.len() && self.chars[self.index].is_ascii_alphabetic() {
+            self.index += 1;
+        }
+        self.chars[start..self.index].iter().collect()
+    }
+
+    fn expression(&mut self) -> Result<Vec<SinusoidTerm>, TrajectoryError> {
+        let mut terms = Vec::new();
+        let mut sign = if self.eat('-') {
+            -1.0
+        } else {
+            self.eat('+');
+            1.0
+        };
+        loop {
+            terms.push(self.term(sign)?);
+            match self.peek() {
+                None => break,
+                Some('+') => {
+                    self.index += 1;
+                    sign = 1.0;
+                }
+                Some('-') => {
+                    self.index += 1;
+                    sign = -1.0;
+                }
+                Some(c) => return self.error(format!("unexpected `{c}`")),
+            }
+        }
+        Ok(terms)
+    }
+
+    /// `[a [*]] (sin|cos) ( [w [*]] t [± φ] )` or a constant `a`.
+    fn term(&mut self, sign: f64) -> Result<SinusoidTerm, TrajectoryError> {
+        let amplitude = self.number();
+        let has_amplitude = amplitude.is_some();
+        if has_amplitude {
+            self.eat('*');
+        }
+        let start = self.index;
+        let function = self.word();
+        let amplitude = sign * amplitude.unwrap_or(1.0);
+        let phase_offset = match function.as_str() {
+            "sin" => 0.0,
+            "cos" => std::f64::consts::FRAC_PI_2,
+            "" if has_amplitude => {
+                return Ok(SinusoidTerm {
+                    amplitude,
+                    omega_rad_s: 0.0,
+                    phase_rad: std::f64::consts::FRAC_PI_2,
+                })
+            }
+            "" => return self.error("expected a term"),
+            other => {
+                self.index = start;
+                return self.error(format!("unknown function `{other}`: use sin or cos"));
+            }
+        };
+        self.expect('(')?;
+        let omega = self.number();
+        if omega.is_some() {
+            self.eat('*');
+        }
+        if self.word() != "t" {
+            return self.error("expected the time variable `t`, as in sin(2*t)");
+        }
+        let mut phase = 0.0;
+        if let Some(c @ ('+' | '-')) = self.peek() {
+            self.index += 1;
+            let Some(value) = self.number() else {
+                return self.error("expected a phase in radians after the sign");
+            };
+            phase = if c == '-' { -value } else { value };
+        }
+        self.expect(')')?;
+        let term = SinusoidTerm {
+            amplitude,
+            omega_rad_s: omega.unwrap_or(1.0),
+            phase_rad: phase + phase_offset,
+        };
+        if !(term.amplitude.is_finite()
+            && term.omega_rad_s.is_finite()
+            && term.phase_rad.is_finite())
+        {
+            return self.error("numbers must be finite");
+        }
+        Ok(term)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn parses_the_paper_form() {
+        let y =
+            SumOfSinusoids::parse("0.25*sin(1.087*t) + 0.1 cos(0.5*t - 0.3) - 0.05", 10.0).unwrap();
+        assert_eq!(y.terms.len(), 3);
+        let t: f64 = 2.0;
+        let expected = 0.25 * (1.087 * t).sin() + 0.1 * (0.5 * t - 0.3).cos() - 0.05;
+        assert_relative_eq!(y.value(t), expected, max_relative = 1e-14);
+        assert_eq!(y.value(10.0), 0.0);
+        assert_eq!(y.max_frequency(), 1.087);
+        let unit = SumOfSinusoids::parse("sin(t)", 1.0).unwrap();
+        assert_eq!(unit.terms[0].amplitude, 1.0);
+        assert_eq!(unit.terms[0].omega_rad_s, 1.0);
+    }
+
+    #[test]
+    fn samples_cover_the_duration() {
+        let y = SumOfSinusoids::parse("sin(2*t)", 1.0).unwrap();
+        let samples = y.sample(0.01).unwrap();
+        assert_eq!(samples.len(), 100);
+        assert_relative_eq!(samples[50], (1.0f64).sin(), max_relative = 1e-14);
+        assert!(y.sample(0.0).is_err());
+    }
+
+    #[test]
+    fn errors_name_the_column() {
+        let err = SumOfSinusoids::parse("0.25*sine(t)", 1.0).unwrap_err();
+        assert!(
+            matches!(err, TrajectoryError::Syntax { position: 6, .. }),
+            "{err}"
+        );
+        let err = SumOfSinusoids::parse("sin(2*x)", 1.0).unwrap_err();
+        assert!(err.to_string().contains("`t`"));
+        assert!(SumOfSinusoids::parse("sin(2*t", 1.0).is_err());
+        assert!(SumOfSinusoids::parse("sin(2*t) +", 1.0).is_err());
+        assert!(SumOfSinusoids::parse("sin(t)", f64::NAN).is_err());
+    }
+}

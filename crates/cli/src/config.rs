@@ -1,0 +1,155 @@
+//! The TOML input files: `[systems.NAME]` transfer functions and desired trajectories.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::Deserialize;
+use shareguard::SumOfSinusoids;
+use shareguard_lti::TransferFunction;
+
+use crate::error::{input, CliError, CliResult};
+
+/// A baseline system as written in the file (coefficients highest power first, delay in s).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SystemSpec {
+    pub num: Vec<f64>,
+    pub den: Vec<f64>,
+    #[serde(default)]
+    pub delay: f64,
+}
+
+/// A desired trajectory: a sum of sinusoids on [0, duration].
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrajectorySpec {
+    pub expression: String,
+    /// Seconds.
+    pub duration: f64,
+}
+
+/// Optional defaults of `analyze` (command-line flags override them).
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnalyzeSpec {
+    pub target: Option<String>,
+    pub sources: Option<Vec<String>>,
+    pub band: Option<[f64; 2]>,
+    pub pade_order: Option<usize>,
+    pub sample_period: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileSpec {
+    systems: BTreeMap<String, SystemSpec>,
+    #[serde(default)]
+    trajectories: Vec<TrajectorySpec>,
+    #[serde(default)]
+    analyze: AnalyzeSpec,
+}
+
+/// A validated input file.
+pub struct SystemsFile {
+    pub path: String,
+    pub systems: BTreeMap<String, TransferFunction>,
+    pub trajectories: Vec<SumOfSinusoids>,
+    pub analyze: AnalyzeSpec,
+}
+
+impl SystemsFile {
+    pub fn load(path: &Path) -> CliResult<Self> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            CliError::Input(format!(
+                "{name}: cannot read the file ({e}); check the path"
+            ))
+        })?;
+        Self::parse(&name, &text)
+    }
+
+    pub fn parse(name: &str, text: &str) -> CliResult<Self> {
+        let spec: FileSpec = toml::from_str(text).map_err(|e| toml_error(name, text, &e))?;
+        if spec.systems.is_empty() {
+            return input(format!(
+                "{name}: no systems: add a [systems.NAME] table with num and den"
+            ));
+        }
+        let mut systems = BTreeMap::new();
+        for (system_name, s) in &spec.systems {
+            let at = format!("{name}: [systems.{system_name}]");
+            if !s.delay.is_finite() || s.delay < 0.0 {
+                return input(format!(
+                    "{at} delay: {} s is not a physical delay; give a finite delay ≥ 0 seconds",
+                    s.delay
+                ));
+            }
+            let tf = TransferFunction::new(&s.num, &s.den, s.delay)
+                .map_err(|e| CliError::Input(format!("{at}: {e}")))?;
+            systems.insert(system_name.clone(), tf);
+        }
+        let mut trajectories = Vec::new();
+        for (i, t) in spec.trajectories.iter().enumerate() {
+            let parsed = SumOfSinusoids::parse(&t.expression, t.duration).map_err(|e| {
+                CliError::Input(format!("{name}: [[trajectories]] entry {}: {e}", i + 1))
+            })?;
+            trajectories.push(parsed);
+        }
+        Ok(Self {
+            path: name.to_string(),
+            systems,
+            trajectories,
+            analyze: spec.analyze,
+        })
+    }
+
+    /// The system called `name`, or an error listing those the file has.
+    pub fn system(&self, name: &str) -> CliResult<&TransferFunction> {
+        self.systems.get(name).ok_or_else(|| {
+            CliError::Input(format!(
+                "{}: no system `{name}`; the file defines: {}",
+                self.path,
+                self.systems.keys().cloned().collect::<Vec<_>>().join(", ")
+            ))
+        })
+    }
+}
+
+/// `FILE:LINE:COLUMN: message`, one line, from a TOML error.
+pub fn toml_error(name: &str, text: &str, error: &toml::de::Error) -> CliError {
+    let message = error.message().replace('\n', " ");
+    match error.span() {
+        Some(span) => {
+            let before = &text[..span.start.min(text.len())];
+            let line = before.matches('\n').count() + 1;
+            let column = before.len() - before.rfind('\n').map(|i| i + 1).unwrap_or(0) + 1;
+            CliError::Input(format!("{name}:{line}:{column}: {message}"))
+        }
+        None => CliError::Input(format!("{name}: {message}")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn error_of(text: &str) -> String {
+        match SystemsFile::parse("f.toml", text) {
+            Err(e) => e.message().to_string(),
+            Ok(_) => panic!("accepted"),
+        }
+    }
+
+    #[test]
+    fn errors_name_file_line_and_field() {
+        assert!(error_of("[systems.a]\nnum = [1.0,,]\nden = [1.0]").starts_with("f.toml:2:"));
+        let e = error_of("[systems.a]\nnum = [1.0, 2.0, 3.0]\nden = [1.0, 1.0]");
+        assert!(e.contains("[systems.a]") && e.contains("improper"), "{e}");
+        let e = error_of("[systems.a]\nnum = [nan]\nden = [1.0, 1.0]");
+        assert!(e.contains("not finite"), "{e}");
+        let e = error_of("[systems.a]\nnum = [1.0]\nden = [1.0, 1.0]\ndelay = -0.1");
+        assert!(e.contains("delay"), "{e}");
+        let e = error_of("[systems.a]\nnum = [1.0]\nden = [1.0, 1.0]\ndelai = 0.1");
+        assert!(e.starts_with("f.toml:4:") && e.contains("delai"), "{e}");
+    }
+}

@@ -1,0 +1,38 @@
+//! `shareguard`: to share or not to share an inverse-dynamics module between robots.
+
+mod commands;
+mod config;
+mod error;
+mod format;
+mod report;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "shareguard",
+    version,
+    about = "To share or not to share? Performance guarantees for transferring inverse-dynamics modules between robots",
+    long_about = None
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Exact analysis of known models: Theorem 1, ‖E‖∞ both ways, band supremum, ν-gap, bounds.
+    Analyze(commands::analyze::AnalyzeArgs),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Analyze(args) => commands::analyze::run(&args),
+    };
+    if let Err(error) = result {
+        eprintln!("error: {}", error.message());
+        std::process::exit(error.exit_code());
+    }
+}

@@ -1,0 +1,3 @@
+//! Presentation: SVG plots.
+
+pub mod plots;

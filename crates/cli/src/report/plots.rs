@@ -1,0 +1,134 @@
+//! SVG line charts over frequency (plotters' SVG backend needs no font files).
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use plotters::prelude::*;
+
+/// One named curve of (x, y) points.
+pub struct Series {
+    pub label: String,
+    pub points: Vec<(f64, f64)>,
+}
+
+/// Axis scales of a chart.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub enum Scale {
+    Linear,
+    Log,
+}
+
+/// A chart description.
+pub struct Chart<'a> {
+    pub title: &'a str,
+    pub x_label: &'a str,
+    pub y_label: &'a str,
+    pub x_scale: Scale,
+    pub y_scale: Scale,
+    pub series: Vec<Series>,
+}
+
+const COLOURS: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(23, 190, 207),
+];
+
+fn range(values: impl Iterator<Item = f64>, scale: Scale) -> (f64, f64) {
+    let (mut low, mut high) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.filter(|v| v.is_finite() && (scale == Scale::Linear || *v > 0.0)) {
+        low = low.min(v);
+        high = high.max(v);
+    }
+    if !low.is_finite() {
+        return (if scale == Scale::Log { 0.1 } else { 0.0 }, 1.0);
+    }
+    match scale {
+        Scale::Log => {
+            let (low, high) = if high / low < 1.01 {
+                (low / 2.0, high * 2.0)
+            } else {
+                (low, high)
+            };
+            (low / 1.1, high * 1.1)
+        }
+        Scale::Linear => {
+            let pad = if high > low {
+                0.05 * (high - low)
+            } else {
+                0.5 * high.abs().max(1.0)
+            };
+            (low - pad, high + pad)
+        }
+    }
+}
+
+/// Writes `chart` to `path` as an 800×500 SVG.
+pub fn write_svg(path: &Path, chart: &Chart) -> Result<()> {
+    let xs = chart
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.0));
+    let ys = chart
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1));
+    let (x0, x1) = range(xs, chart.x_scale);
+    let (y0, y1) = range(ys, chart.y_scale);
+    let root = SVGBackend::new(path, (800, 500)).into_drawing_area();
+    root.fill(&WHITE)?;
+    macro_rules! draw {
+        ($builder:expr) => {{
+            let mut context = $builder;
+            context
+                .configure_mesh()
+                .x_desc(chart.x_label)
+                .y_desc(chart.y_label)
+                .draw()?;
+            for (i, s) in chart.series.iter().enumerate() {
+                let colour = COLOURS[i % COLOURS.len()];
+                let points = s.points.iter().copied().filter(|(x, y)| {
+                    x.is_finite()
+                        && y.is_finite()
+                        && (chart.x_scale == Scale::Linear || *x > 0.0)
+                        && (chart.y_scale == Scale::Linear || *y > 0.0)
+                });
+                context
+                    .draw_series(LineSeries::new(points, colour.stroke_width(2)))?
+                    .label(s.label.clone())
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                    });
+            }
+            context
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()?;
+        }};
+    }
+    let mut builder = ChartBuilder::on(&root);
+    builder
+        .caption(chart.title, ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(65);
+    match (chart.x_scale, chart.y_scale) {
+        (Scale::Log, Scale::Log) => {
+            draw!(builder.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?)
+        }
+        (Scale::Log, Scale::Linear) => {
+            draw!(builder.build_cartesian_2d((x0..x1).log_scale(), y0..y1)?)
+        }
+        (Scale::Linear, Scale::Log) => {
+            draw!(builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale())?)
+        }
+        (Scale::Linear, Scale::Linear) => draw!(builder.build_cartesian_2d(x0..x1, y0..y1)?),
+    }
+    root.present()
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(())
+}

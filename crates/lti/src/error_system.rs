@@ -95,7 +95,7 @@ fn pairs(roots: impl IntoIterator<Item = Complex64>) -> Vec<[f64; 2]> {
 fn outside_left_half_plane(roots: Vec<Complex64>) -> Vec<Complex64> {
     roots
         .into_iter()
-        .filter(|z| !(z.re < 0.0) || crate::transfer_function::on_imaginary_axis(*z))
+        .filter(|z| z.re >= 0.0 || z.re.is_nan() || crate::transfer_function::on_imaginary_axis(*z))
         .collect()
 }
 

@@ -244,7 +244,7 @@ impl Polynomial {
             }
             let candidate = z - self.evaluate(z) / slope;
             let candidate_residual = self.evaluate(candidate).norm();
-            if !(candidate_residual < residual) {
+            if candidate_residual.is_nan() || candidate_residual >= residual {
                 break;
             }
             z = candidate;

@@ -6,6 +6,13 @@
 //! H(γ) = [[A − B R⁻¹ D C, −γ B R⁻¹ Bᵀ], [γ Cᵀ R⁻¹ C, −Aᵀ + Cᵀ D R⁻¹ Bᵀ]], R = D² − γ².
 //! The lower bound γ_lb is always a value |G(jω)| actually evaluated, so the result never
 //! overestimates the norm; it stops when H((1 + 2ε) γ_lb) has no imaginary-axis eigenvalue.
+//!
+//! The eigenvalue test is not trusted alone: a pair of crossings close together (γ just below a
+//! peak) is an ill-conditioned, nearly double eigenvalue, and an unstructured eigensolver may return
+//! it off the axis, ending the iteration below the norm (seen by 1e-7 to 6 % on random systems of
+//! order 5–10, and just above |D|). So the start is the scan's largest local maxima, each climbed to
+//! its top, and the final point is climbed to the top of its peak: an early end then costs nothing
+//! unless the highest peak was neither found by the scan nor by the Hamiltonian.
 
 use nalgebra::DMatrix;
 use serde::Serialize;
@@ -115,8 +122,24 @@ pub fn linf_norm(tf: &TransferFunction, options: NormOptions) -> Result<LinfNorm
         peak: PeakFrequency::Zero,
     };
     best.offer(d.abs(), PeakFrequency::Infinite);
-    for w in scan_frequencies(tf, &poles) {
-        best.offer(magnitude(w), PeakFrequency::Finite(w));
+    let mut scan = scan_frequencies(tf, &poles);
+    scan.sort_by(f64::total_cmp);
+    let scan_values: Vec<f64> = scan.iter().map(|&w| magnitude(w)).collect();
+    for (&w, &value) in scan.iter().zip(&scan_values) {
+        best.offer(value, PeakFrequency::Finite(w));
+    }
+    // Climb the largest local maxima of the scan to their tops (a peak narrower than the scan
+    // spacing, or beyond its ends, is sampled far below its top).
+    let mut maxima: Vec<usize> = (0..scan.len())
+        .filter(|&i| {
+            (i == 0 || scan_values[i] >= scan_values[i - 1])
+                && (i + 1 == scan.len() || scan_values[i] >= scan_values[i + 1])
+        })
+        .collect();
+    maxima.sort_by(|&a, &b| scan_values[b].total_cmp(&scan_values[a]));
+    for &i in maxima.iter().take(REFINED_SCAN_MAXIMA) {
+        let (w, value) = climb_to_local_maximum(&magnitude, scan[i]);
+        best.offer(value, PeakFrequency::Finite(w));
     }
 
     let ss = StateSpace::from_transfer_function(tf)?;
@@ -151,7 +174,7 @@ pub fn linf_norm(tf: &TransferFunction, options: NormOptions) -> Result<LinfNorm
     }
 
     if let PeakFrequency::Finite(w) = best.peak {
-        let (w_refined, value) = refine_peak(&magnitude, w);
+        let (w_refined, value) = climb_to_local_maximum(&magnitude, w);
         best.offer(value, PeakFrequency::Finite(w_refined));
     }
     Ok(LinfNorm {
@@ -164,6 +187,12 @@ pub fn linf_norm(tf: &TransferFunction, options: NormOptions) -> Result<LinfNorm
 
 /// Points per decade of the initial scan.
 const SCAN_POINTS_PER_DECADE: f64 = 24.0;
+
+/// Local maxima of the initial scan climbed to their tops before the Hamiltonian iteration.
+const REFINED_SCAN_MAXIMA: usize = 3;
+
+/// How far (in ln ω) a climb may travel from its start: four decades.
+const MAX_CLIMB: f64 = 4.0 * std::f64::consts::LN_10;
 
 /// The frequencies of the initial scan: every pole's |p| and |Im p|, and a logarithmic grid from a
 /// decade below the slowest to a decade above the fastest pole or zero.
@@ -184,9 +213,51 @@ fn scan_frequencies(tf: &TransferFunction, poles: &[num_complex::Complex64]) -> 
     characteristic
 }
 
-/// Maximises |G(jω)| near `omega` by golden-section search on log ω; returns (ω, value).
-pub(crate) fn refine_peak(magnitude: &dyn Fn(f64) -> f64, omega: f64) -> (f64, f64) {
-    golden_section_max(magnitude, omega * (1.0 - 1e-3), omega * (1.0 + 1e-3), 1e-13)
+/// The top of the peak of `f` on which `omega` (> 0) lies; returns (ω, value), never a value below
+/// f(omega). Uphill steps on ln ω, doubling from 1e-4, until the value stops rising (or the climb
+/// has covered [`MAX_CLIMB`]); then golden-section search on the last bracket.
+pub(crate) fn climb_to_local_maximum(f: &dyn Fn(f64) -> f64, omega: f64) -> (f64, f64) {
+    let start = omega.ln();
+    let mut best = (omega, f(omega));
+    let mut step = 1e-4;
+    let (left, right) = (f((start - step).exp()), f((start + step).exp()));
+    // f64::max ignores a NaN side; a NaN start climbs nowhere.
+    let higher = left.max(right);
+    let (low, high) = if higher.is_nan() || best.1.is_nan() || higher <= best.1 {
+        (start - step, start + step)
+    } else {
+        let direction = if right > left || left.is_nan() {
+            1.0
+        } else {
+            -1.0
+        };
+        let (mut previous, mut current) = (start, start + direction * step);
+        best = (current.exp(), higher);
+        loop {
+            step *= 2.0;
+            let next = current + direction * step;
+            let value = f(next.exp());
+            let rising = value > best.1;
+            if rising {
+                best = (next.exp(), value);
+            }
+            if !rising || (next - start).abs() > MAX_CLIMB {
+                break if direction > 0.0 {
+                    (previous, next)
+                } else {
+                    (next, previous)
+                };
+            }
+            previous = current;
+            current = next;
+        }
+    };
+    let (w, value) = golden_section_max(f, low.exp(), high.exp(), 1e-13);
+    if value > best.1 {
+        (w, value)
+    } else {
+        best
+    }
 }
 
 /// Golden-section maximisation of `f` on [a, b] (on ln ω) to a relative width `tolerance`.

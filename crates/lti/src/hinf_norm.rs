@@ -17,6 +17,9 @@
 use nalgebra::DMatrix;
 use serde::Serialize;
 
+use num_complex::Complex64;
+
+use crate::transfer_function::on_imaginary_axis;
 use crate::{eigen, FrequencyResponse, LtiError, StateSpace, TransferFunction};
 
 /// Options of the norm computation.
@@ -94,13 +97,15 @@ pub fn linf_norm(tf: &TransferFunction, options: NormOptions) -> Result<LinfNorm
             denominator_degree: tf.den().degree(),
         });
     }
+    // Poles and zeros are computed once: each is an eigenvalue problem.
     let poles = tf.poles();
     if poles.iter().any(|p| !p.re.is_finite() || !p.im.is_finite()) {
         return Err(LtiError::EigenvalueFailure { size: poles.len() });
     }
-    if let Some(pole) = tf.imaginary_axis_poles().first() {
+    if let Some(pole) = poles.iter().find(|p| on_imaginary_axis(**p)) {
         return Err(LtiError::PoleOnImaginaryAxis { pole: *pole });
     }
+    let zeros = tf.zeros();
     let stable = poles.iter().all(|p| p.re < 0.0);
     let d = tf.high_frequency_gain().expect("proper");
     let magnitude = |w: f64| tf.rational_response(w).norm();
@@ -122,7 +127,7 @@ pub fn linf_norm(tf: &TransferFunction, options: NormOptions) -> Result<LinfNorm
         peak: PeakFrequency::Zero,
     };
     best.offer(d.abs(), PeakFrequency::Infinite);
-    let mut scan = scan_frequencies(tf, &poles);
+    let mut scan = scan_frequencies(&poles, &zeros);
     scan.sort_by(f64::total_cmp);
     let scan_values: Vec<f64> = scan.iter().map(|&w| magnitude(w)).collect();
     for (&w, &value) in scan.iter().zip(&scan_values) {
@@ -142,7 +147,7 @@ pub fn linf_norm(tf: &TransferFunction, options: NormOptions) -> Result<LinfNorm
         best.offer(value, PeakFrequency::Finite(w));
     }
 
-    let ss = StateSpace::from_transfer_function(tf)?;
+    let ss = StateSpace::from_roots(tf, &poles, &zeros);
     let epsilon = options.relative_tolerance.max(1e-15);
     let mut iterations = 0;
     while iterations < options.max_iterations && best.value > 0.0 {
@@ -196,10 +201,10 @@ const MAX_CLIMB: f64 = 4.0 * std::f64::consts::LN_10;
 
 /// The frequencies of the initial scan: every pole's |p| and |Im p|, and a logarithmic grid from a
 /// decade below the slowest to a decade above the fastest pole or zero.
-fn scan_frequencies(tf: &TransferFunction, poles: &[num_complex::Complex64]) -> Vec<f64> {
+fn scan_frequencies(poles: &[Complex64], zeros: &[Complex64]) -> Vec<f64> {
     let mut characteristic: Vec<f64> = poles
         .iter()
-        .chain(tf.zeros().iter())
+        .chain(zeros)
         .flat_map(|z| [z.norm(), z.im.abs()])
         .filter(|w| w.is_finite() && *w > 0.0)
         .collect();

@@ -66,9 +66,19 @@ impl StateSpace {
                 d,
             });
         }
+        Ok(Self::from_roots(tf, &tf.poles(), &tf.zeros()))
+    }
+
+    /// The cascade realisation of a proper, delay-free, non-zero `tf` whose poles and zeros are
+    /// already known (see [`StateSpace::from_transfer_function`]).
+    pub(crate) fn from_roots(
+        tf: &TransferFunction,
+        poles: &[Complex64],
+        zeros: &[Complex64],
+    ) -> Self {
         let gain = tf.num().leading() / tf.den().leading();
-        let mut pole_factors = factors(&tf.poles());
-        let zero_factors = factors(&tf.zeros());
+        let mut pole_factors = factors(poles);
+        let zero_factors = factors(zeros);
         let quadratic_zeros = zero_factors.iter().filter(|f| f.degree() == 2).count();
         // Merge pairs of real poles into quadratic sections until every quadratic zero factor has a
         // quadratic pole section (always possible, the system being proper).
@@ -110,7 +120,7 @@ impl StateSpace {
         let mut system = system.expect("at least one pole");
         system.c *= gain;
         system.d *= gain;
-        Ok(system)
+        system
     }
 
     pub fn order(&self) -> usize {

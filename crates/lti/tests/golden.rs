@@ -38,7 +38,7 @@ fn check_peak(
 ) {
     match (peak, expected.as_f64()) {
         (PeakFrequency::Infinite, None) => {}
-        (PeakFrequency::Zero, Some(w)) if w == 0.0 => {}
+        (PeakFrequency::Zero, Some(0.0)) => {}
         (PeakFrequency::Finite(w), Some(expected_w)) if expected_w > 0.0 => {
             // Peak frequencies of flat maxima are ill-determined; the value at ours must be the norm.
             assert!(
@@ -50,7 +50,7 @@ fn check_peak(
         (peak, expected) => {
             // A peak reported at 0 or ∞ by one tool and at a finite frequency by the other is
             // acceptable only when the magnitudes agree there (a flat maximum).
-            let at = |w: Option<f64>| w.map(|w| tf(w)).unwrap_or_else(|| tf(1e12));
+            let at = |w: Option<f64>| w.map(tf).unwrap_or_else(|| tf(1e12));
             let ours = at(peak.omega_rad_s());
             let theirs = at(expected);
             assert!(

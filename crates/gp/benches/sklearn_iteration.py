@@ -28,8 +28,13 @@ y_n,k = f_n(omega_k) + N(0, 0.01^2).
 
 Timing: timeit.repeat(number=1); median over >= 5 repeats for N = 5 (default
 7) and >= 2 repeats for N = 1000 (default 2), reported in milliseconds per
-iteration.  ConvergenceWarnings are silenced.  BLAS threading is left at the
-library default (matrices are 20x20, so it hardly matters).
+iteration.  ConvergenceWarnings are silenced.  BLAS/OpenMP thread pools are
+limited to 1 thread with threadpoolctl (``--blas-threads 0`` keeps the library
+default): the matrices are 20x20, so extra threads cannot help, and on a small
+shared machine multi-threaded OpenBLAS made the timings several times slower
+and very noisy.  The loop itself is sequential (one process, no joblib).
+The machine should otherwise be idle; the script prints each repeat so that
+interference is visible.
 
 Usage:
     pip install scikit-learn    # numpy, scipy
@@ -52,6 +57,7 @@ from scipy.stats import norm
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import ConstantKernel, Matern, WhiteKernel
+from threadpoolctl import threadpool_info, threadpool_limits
 
 K_SAMPLES = 20
 GRID = np.linspace(np.log(0.1), np.log(20.0), 1000)
@@ -112,23 +118,27 @@ def main():
     ap.add_argument("--json", action="store_true", help='print {"n5_ms": .., "n1000_ms": ..} only')
     ap.add_argument("--n5-repeats", type=int, default=7)
     ap.add_argument("--n1000-repeats", type=int, default=2)
+    ap.add_argument("--blas-threads", type=int, default=1, help="0 = library default")
     args = ap.parse_args()
     assert args.n5_repeats >= 5 and args.n1000_repeats >= 2
 
     warnings.simplefilter("ignore", ConvergenceWarning)
-    r5 = bench(5, args.n5_repeats)
-    r1000 = bench(1000, args.n1000_repeats)
+    limits = args.blas_threads if args.blas_threads > 0 else None
+    with threadpool_limits(limits=limits):
+        pools = ", ".join(f"{p['internal_api']}={p['num_threads']}" for p in threadpool_info())
+        r5 = bench(5, args.n5_repeats)
+        r1000 = bench(1000, args.n1000_repeats)
 
     if args.json:
         print(json.dumps({"n5_ms": r5[0], "n1000_ms": r1000[0]}))
         return
     print(f"Python {platform.python_version()}, scikit-learn {sklearn.__version__}, "
           f"numpy {np.__version__}, scipy {scipy.__version__}; {platform.machine()}, "
-          f"{os.cpu_count()} CPUs")
+          f"{os.cpu_count()} CPUs; threads: {pools}")
     print(f"one BO iteration (K = {K_SAMPLES} samples/source, n_restarts_optimizer=3, "
           f"EI on {GRID.size} grid points):")
     for n, (med, times, u, a) in ((5, r5), (1000, r1000)):
-        print(f"  N = {n:4d}: median {med:10.1f} ms/iteration  ({med / n:.2f} ms/source; "
+        print(f"  N = {n:4d}: median {med:10.1f} ms/iteration, min {min(times) * 1e3:.1f}  ({med / n:.2f} ms/source; "
               f"{len(times)} repeats: {', '.join(f'{t * 1e3:.1f}' for t in times)} ms)  "
               f"argmax u = {u:.4f} (omega = {np.exp(u):.4f}), alpha = {a:.4e}")
 

@@ -1,0 +1,325 @@
+//! Hyperparameters by maximum marginal likelihood: L-BFGS (argmin) on ln θ mapped into the bounds by a
+//! logistic function, from a data-driven start and seeded random starts; the best evaluated point wins.
+
+use std::cell::RefCell;
+
+use argmin::core::{CostFunction, Executor, Gradient};
+use argmin::solver::linesearch::MoreThuenteLineSearch;
+use argmin::solver::quasinewton::LBFGS;
+use nalgebra::DVector;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::regression::{factorise, log_marginal_likelihood, log_marginal_likelihood_gradient};
+use crate::{GpError, Hyperparameters, Kernel};
+
+/// Box bounds on a, ℓ and σ_n² (each `(low, high)`, 0 < low ≤ high).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Bounds {
+    pub amplitude: (f64, f64),
+    pub length_scale: (f64, f64),
+    pub noise_variance: (f64, f64),
+}
+
+impl Bounds {
+    fn log_ranges(&self) -> [(f64, f64); 3] {
+        [self.amplitude, self.length_scale, self.noise_variance].map(|(lo, hi)| (lo.ln(), hi.ln()))
+    }
+
+    fn is_valid(&self) -> bool {
+        [self.amplitude, self.length_scale, self.noise_variance]
+            .iter()
+            .all(|(lo, hi)| lo.is_finite() && hi.is_finite() && *lo > 0.0 && lo <= hi)
+    }
+}
+
+/// Settings of the search: `candidates` points are screened by their likelihood (the data-driven
+/// start and seeded uniform draws in the log-bounds), and L-BFGS runs from the best `starts` of them.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FitOptions {
+    /// Screened points (at least 1: the data-driven start).
+    pub candidates: usize,
+    /// L-BFGS runs, from the best screened points.
+    pub starts: usize,
+    /// L-BFGS iterations per start.
+    pub max_iterations: u64,
+    pub seed: u64,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        Self {
+            candidates: 64,
+            starts: 3,
+            max_iterations: 60,
+            seed: 0,
+        }
+    }
+}
+
+/// The fitted hyperparameters and their log marginal likelihood.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Fit {
+    pub hyperparameters: Hyperparameters,
+    pub log_marginal_likelihood: f64,
+}
+
+/// −ln p in the unconstrained coordinates z, θ = lo + (hi − lo)·σ(z) per ln-parameter.
+struct Problem<'a> {
+    kernel: Kernel,
+    inputs: &'a [f64],
+    centred: &'a [f64],
+    ranges: [(f64, f64); 3],
+    best: RefCell<Option<Fit>>,
+}
+
+fn logistic(z: f64) -> f64 {
+    1.0 / (1.0 + (-z).exp())
+}
+
+impl Problem<'_> {
+    fn theta(&self, z: &[f64]) -> [f64; 3] {
+        let mut theta = [0.0; 3];
+        for k in 0..3 {
+            let (lo, hi) = self.ranges[k];
+            theta[k] = lo + (hi - lo) * logistic(z[k]);
+        }
+        theta
+    }
+
+    fn z_of(&self, theta: [f64; 3]) -> Vec<f64> {
+        (0..3)
+            .map(|k| {
+                let (lo, hi) = self.ranges[k];
+                if hi == lo {
+                    return 0.0;
+                }
+                let p = ((theta[k] - lo) / (hi - lo)).clamp(1e-6, 1.0 - 1e-6);
+                (p / (1.0 - p)).ln()
+            })
+            .collect()
+    }
+
+    /// ln p at θ (no gradient), recording the best point seen; `None` when not positive definite.
+    fn likelihood(&self, theta: [f64; 3]) -> Option<f64> {
+        let hp = Hyperparameters::from_log(theta);
+        let (cholesky, _) = factorise(self.kernel, &hp, self.inputs).ok()?;
+        let alpha = cholesky.solve(&DVector::from_column_slice(self.centred));
+        let lml = log_marginal_likelihood(&cholesky, &alpha, self.centred);
+        self.record(hp, lml);
+        lml.is_finite().then_some(lml)
+    }
+
+    fn record(&self, hp: Hyperparameters, lml: f64) {
+        let mut best = self.best.borrow_mut();
+        if lml.is_finite() && best.is_none_or(|b| lml > b.log_marginal_likelihood) {
+            *best = Some(Fit {
+                hyperparameters: hp,
+                log_marginal_likelihood: lml,
+            });
+        }
+    }
+
+    /// ln p and its gradient in z, recording the best point seen.
+    fn evaluate(&self, z: &[f64]) -> Result<(f64, [f64; 3]), GpError> {
+        let theta = self.theta(z);
+        let hp = Hyperparameters::from_log(theta);
+        let (cholesky, _) = factorise(self.kernel, &hp, self.inputs)?;
+        let alpha = cholesky.solve(&DVector::from_column_slice(self.centred));
+        let lml = log_marginal_likelihood(&cholesky, &alpha, self.centred);
+        let g = log_marginal_likelihood_gradient(self.kernel, &hp, self.inputs, &cholesky, &alpha);
+        self.record(hp, lml);
+        let mut gz = [0.0; 3];
+        for k in 0..3 {
+            let (lo, hi) = self.ranges[k];
+            let s = logistic(z[k]);
+            gz[k] = g[k] * (hi - lo) * s * (1.0 - s);
+        }
+        Ok((lml, gz))
+    }
+}
+
+/// The problem as argmin sees it (the executor takes ownership of its problem; the best point must
+/// outlive every start).
+struct Objective<'p, 'a>(&'p Problem<'a>);
+
+impl CostFunction for Objective<'_, '_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+
+    fn cost(&self, z: &Self::Param) -> Result<f64, argmin::core::Error> {
+        Ok(self.0.evaluate(z).map(|(lml, _)| -lml).unwrap_or(f64::MAX))
+    }
+}
+
+impl Gradient for Objective<'_, '_> {
+    type Param = Vec<f64>;
+    type Gradient = Vec<f64>;
+
+    fn gradient(&self, z: &Self::Param) -> Result<Vec<f64>, argmin::core::Error> {
+        Ok(self
+            .0
+            .evaluate(z)
+            .map(|(_, g)| g.iter().map(|x| -x).collect())
+            .unwrap_or_else(|_| vec![0.0; 3]))
+    }
+}
+
+/// Maximises ln p(y | u, θ) over θ within `bounds`, for the prior mean `mean`. The first start is
+/// a = var(y), ℓ = (span of u)/4, σ_n² = the geometric mean of its bounds (each clamped into the
+/// bounds); the other screened points are drawn from the seed. Deterministic in its arguments.
+pub fn fit_hyperparameters(
+    kernel: Kernel,
+    mean: f64,
+    inputs: &[f64],
+    outputs: &[f64],
+    bounds: &Bounds,
+    options: &FitOptions,
+) -> Result<Fit, GpError> {
+    if inputs.is_empty() {
+        return Err(GpError::Empty);
+    }
+    if inputs.len() != outputs.len() {
+        return Err(GpError::LengthMismatch {
+            inputs: inputs.len(),
+            outputs: outputs.len(),
+        });
+    }
+    if let Some(index) = inputs
+        .iter()
+        .zip(outputs)
+        .position(|(u, y)| !u.is_finite() || !y.is_finite())
+    {
+        return Err(GpError::NonFinite { index });
+    }
+    if !bounds.is_valid() {
+        return Err(GpError::InvalidHyperparameters {
+            amplitude: bounds.amplitude.0,
+            length_scale: bounds.length_scale.0,
+            noise_variance: bounds.noise_variance.0,
+        });
+    }
+    let centred: Vec<f64> = outputs.iter().map(|y| y - mean).collect();
+    let problem = Problem {
+        kernel,
+        inputs,
+        centred: &centred,
+        ranges: bounds.log_ranges(),
+        best: RefCell::new(None),
+    };
+    let n = outputs.len() as f64;
+    let variance = centred.iter().map(|y| y * y).sum::<f64>() / n;
+    let (low, high) = inputs
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &u| {
+            (a.min(u), b.max(u))
+        });
+    let clamp = |v: f64, (lo, hi): (f64, f64)| v.ln().clamp(lo, hi);
+    let ranges = problem.ranges;
+    let first = [
+        clamp(variance.max(1e-300), ranges[0]),
+        clamp(((high - low) / 4.0).max(1e-300), ranges[1]),
+        0.5 * (ranges[2].0 + ranges[2].1),
+    ];
+    let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
+    let mut candidates = vec![first];
+    for _ in 1..options.candidates.max(1) {
+        candidates.push(ranges.map(|(lo, hi)| {
+            if hi > lo {
+                rng.random_range(lo..=hi)
+            } else {
+                lo
+            }
+        }));
+    }
+    let mut screened: Vec<(f64, [f64; 3])> = candidates
+        .into_iter()
+        .filter_map(|theta| {
+            let lml = problem.likelihood(theta)?;
+            Some((lml, theta))
+        })
+        .collect();
+    screened.sort_by(|a, b| b.0.total_cmp(&a.0));
+    // The best screened points, each a quarter of the box away from those chosen before (in the
+    // normalised log-box), so that the runs climb different basins.
+    let spread = |a: &[f64; 3], b: &[f64; 3]| {
+        (0..3)
+            .map(|k| {
+                let (lo, hi) = ranges[k];
+                if hi > lo {
+                    ((a[k] - b[k]) / (hi - lo)).powi(2)
+                } else {
+                    0.0
+                }
+            })
+            .sum::<f64>()
+            .sqrt()
+    };
+    let mut chosen: Vec<[f64; 3]> = Vec::new();
+    for (_, theta) in &screened {
+        if chosen.len() >= options.starts.max(1) {
+            break;
+        }
+        if chosen.iter().all(|c| spread(c, theta) > 0.25) {
+            chosen.push(*theta);
+        }
+    }
+    for start in chosen {
+        let z0 = problem.z_of(start);
+        let solver = LBFGS::new(MoreThuenteLineSearch::new(), 5);
+        let solver = match solver.with_tolerance_cost(1e-12) {
+            Ok(s) => s,
+            Err(_) => continue,
+        };
+        // A failed line search ends this start; the best point it evaluated is kept.
+        let _ = Executor::new(Objective(&problem), solver)
+            .configure(|state| state.param(z0).max_iters(options.max_iterations))
+            .run();
+    }
+    problem
+        .best
+        .into_inner()
+        .ok_or(GpError::NotPositiveDefinite { jitter: f64::NAN })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn recovers_a_smooth_function_and_is_deterministic() {
+        let x: Vec<f64> = (0..12).map(|i| -2.0 + 4.0 * i as f64 / 11.0).collect();
+        let y: Vec<f64> = x
+            .iter()
+            .map(|u| (1.3 * u).sin() + 0.01 * (7.0 * u).cos())
+            .collect();
+        let bounds = Bounds {
+            amplitude: (1e-4, 1e2),
+            length_scale: (1e-2, 1e2),
+            noise_variance: (1e-8, 1e-1),
+        };
+        let mean = y.iter().sum::<f64>() / y.len() as f64;
+        let a = fit_hyperparameters(
+            Kernel::Matern52,
+            mean,
+            &x,
+            &y,
+            &bounds,
+            &FitOptions::default(),
+        )
+        .unwrap();
+        let b = fit_hyperparameters(
+            Kernel::Matern52,
+            mean,
+            &x,
+            &y,
+            &bounds,
+            &FitOptions::default(),
+        )
+        .unwrap();
+        assert_eq!(a, b);
+        assert!(a.hyperparameters.length_scale > 0.3 && a.hyperparameters.length_scale < 10.0);
+        assert!(a.hyperparameters.noise_variance < 1e-2);
+    }
+}

@@ -1,0 +1,110 @@
+//! Stationary kernels on a 1-D input, k(u, u') = a · ρ(|u − u'|/ℓ), with a the signal variance.
+
+use serde::{Deserialize, Serialize};
+
+/// The correlation function ρ.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Kernel {
+    /// ρ(d) = (1 + √5 d + 5d²/3) e^{−√5 d}: twice differentiable sample paths.
+    Matern52,
+    /// ρ(d) = e^{−d²/2}: infinitely differentiable sample paths.
+    SquaredExponential,
+}
+
+/// Kernel hyperparameters and the Gaussian noise variance of the observations.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Hyperparameters {
+    /// a, the prior variance of f (units of y²).
+    pub amplitude: f64,
+    /// ℓ, in units of the input u.
+    pub length_scale: f64,
+    /// σ_n², the observation noise variance (units of y²).
+    pub noise_variance: f64,
+}
+
+impl Hyperparameters {
+    pub fn is_valid(&self) -> bool {
+        [self.amplitude, self.length_scale, self.noise_variance]
+            .iter()
+            .all(|v| v.is_finite() && *v > 0.0)
+    }
+
+    /// (ln a, ln ℓ, ln σ_n²), the coordinates of the fit.
+    pub fn to_log(&self) -> [f64; 3] {
+        [
+            self.amplitude.ln(),
+            self.length_scale.ln(),
+            self.noise_variance.ln(),
+        ]
+    }
+
+    pub fn from_log(theta: [f64; 3]) -> Self {
+        Self {
+            amplitude: theta[0].exp(),
+            length_scale: theta[1].exp(),
+            noise_variance: theta[2].exp(),
+        }
+    }
+}
+
+const SQRT5: f64 = 2.236_067_977_499_79;
+
+impl Kernel {
+    /// k(u, v).
+    pub fn covariance(&self, hp: &Hyperparameters, u: f64, v: f64) -> f64 {
+        hp.amplitude * self.correlation((u - v).abs() / hp.length_scale)
+    }
+
+    /// ρ(d), d = r/ℓ ≥ 0.
+    pub fn correlation(&self, d: f64) -> f64 {
+        match self {
+            Self::Matern52 => {
+                let q = SQRT5 * d;
+                (1.0 + q + q * q / 3.0) * (-q).exp()
+            }
+            Self::SquaredExponential => (-0.5 * d * d).exp(),
+        }
+    }
+
+    /// ∂k/∂ln ℓ at u, v.
+    pub fn covariance_d_log_length(&self, hp: &Hyperparameters, u: f64, v: f64) -> f64 {
+        let d = (u - v).abs() / hp.length_scale;
+        match self {
+            Self::Matern52 => {
+                let q = SQRT5 * d;
+                hp.amplitude * q * q * (1.0 + q) / 3.0 * (-q).exp()
+            }
+            Self::SquaredExponential => hp.amplitude * d * d * (-0.5 * d * d).exp(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn derivative_matches_finite_difference() {
+        for kernel in [Kernel::Matern52, Kernel::SquaredExponential] {
+            let hp = Hyperparameters {
+                amplitude: 1.7,
+                length_scale: 0.8,
+                noise_variance: 1e-4,
+            };
+            let h: f64 = 1e-6;
+            let mut up = hp;
+            up.length_scale *= h.exp();
+            let mut down = hp;
+            down.length_scale *= (-h).exp();
+            let numeric =
+                (kernel.covariance(&up, 0.3, 1.1) - kernel.covariance(&down, 0.3, 1.1)) / (2.0 * h);
+            let analytic = kernel.covariance_d_log_length(&hp, 0.3, 1.1);
+            assert!(
+                (numeric - analytic).abs() < 1e-8,
+                "{kernel:?}: {numeric} vs {analytic}"
+            );
+            assert_eq!(kernel.covariance(&hp, 2.0, 2.0), 1.7);
+        }
+    }
+}

@@ -1,0 +1,282 @@
+//! Gaussian-process regression with a constant prior mean, eq. (4) of the paper:
+//! μ(u*) = m + k*ᵀ (K + σ_n² I)⁻¹ (y − m),  σ²(u*) = k(u*, u*) − k*ᵀ (K + σ_n² I)⁻¹ k*.
+
+use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
+
+use crate::{GpError, Hyperparameters, Kernel};
+
+/// Largest jitter added to the diagonal, relative to the amplitude, before giving up.
+const MAX_RELATIVE_JITTER: f64 = 1e-4;
+
+/// A Gaussian process conditioned on data.
+#[derive(Clone, Debug)]
+pub struct GaussianProcess {
+    kernel: Kernel,
+    hyperparameters: Hyperparameters,
+    mean: f64,
+    inputs: Vec<f64>,
+    outputs: Vec<f64>,
+    cholesky: Cholesky<f64, Dyn>,
+    /// (K + σ_n² I + jitter I)⁻¹ (y − m).
+    alpha: DVector<f64>,
+    jitter: f64,
+}
+
+impl GaussianProcess {
+    /// Conditions the prior GP(m, k) on (uᵢ, yᵢ) with noise σ_n². When K + σ_n² I is numerically not
+    /// positive definite (coincident inputs, tiny noise), jitter growing tenfold from 1e-12·a is added
+    /// to its diagonal.
+    pub fn new(
+        kernel: Kernel,
+        hyperparameters: Hyperparameters,
+        mean: f64,
+        inputs: &[f64],
+        outputs: &[f64],
+    ) -> Result<Self, GpError> {
+        if inputs.is_empty() {
+            return Err(GpError::Empty);
+        }
+        if inputs.len() != outputs.len() {
+            return Err(GpError::LengthMismatch {
+                inputs: inputs.len(),
+                outputs: outputs.len(),
+            });
+        }
+        if let Some(index) = inputs
+            .iter()
+            .zip(outputs)
+            .position(|(u, y)| !u.is_finite() || !y.is_finite())
+        {
+            return Err(GpError::NonFinite { index });
+        }
+        if !hyperparameters.is_valid() || !mean.is_finite() {
+            return Err(GpError::InvalidHyperparameters {
+                amplitude: hyperparameters.amplitude,
+                length_scale: hyperparameters.length_scale,
+                noise_variance: hyperparameters.noise_variance,
+            });
+        }
+        let n = inputs.len();
+        let (cholesky, jitter) = factorise(kernel, &hyperparameters, inputs)?;
+        let centred = DVector::from_iterator(n, outputs.iter().map(|y| y - mean));
+        let alpha = cholesky.solve(&centred);
+        Ok(Self {
+            kernel,
+            hyperparameters,
+            mean,
+            inputs: inputs.to_vec(),
+            outputs: outputs.to_vec(),
+            cholesky,
+            alpha,
+            jitter,
+        })
+    }
+
+    pub fn kernel(&self) -> Kernel {
+        self.kernel
+    }
+
+    pub fn hyperparameters(&self) -> &Hyperparameters {
+        &self.hyperparameters
+    }
+
+    /// The constant prior mean m.
+    pub fn prior_mean(&self) -> f64 {
+        self.mean
+    }
+
+    pub fn inputs(&self) -> &[f64] {
+        &self.inputs
+    }
+
+    pub fn outputs(&self) -> &[f64] {
+        &self.outputs
+    }
+
+    /// Jitter that had to be added to the diagonal (0 when none).
+    pub fn jitter(&self) -> f64 {
+        self.jitter
+    }
+
+    /// Posterior mean and latent variance (without the observation noise) at u.
+    pub fn predict(&self, u: f64) -> (f64, f64) {
+        let k_star = DVector::from_iterator(
+            self.inputs.len(),
+            self.inputs
+                .iter()
+                .map(|&x| self.kernel.covariance(&self.hyperparameters, u, x)),
+        );
+        let mean = self.mean + k_star.dot(&self.alpha);
+        let v = self
+            .cholesky
+            .l()
+            .solve_lower_triangular(&k_star)
+            .expect("the Cholesky factor is non-singular");
+        let variance = (self.hyperparameters.amplitude - v.norm_squared()).max(0.0);
+        (mean, variance)
+    }
+
+    /// ln p(y | u, θ) = −½ (y − m)ᵀ α − Σ ln Lᵢᵢ − (n/2) ln 2π.
+    pub fn log_marginal_likelihood(&self) -> f64 {
+        let centred: Vec<f64> = self.outputs.iter().map(|y| y - self.mean).collect();
+        log_marginal_likelihood(&self.cholesky, &self.alpha, &centred)
+    }
+
+    /// ∂ ln p / ∂(ln a, ln ℓ, ln σ_n²) = ½ tr((ααᵀ − K_y⁻¹) ∂K_y/∂θ).
+    pub fn log_marginal_likelihood_gradient(&self) -> [f64; 3] {
+        log_marginal_likelihood_gradient(
+            self.kernel,
+            &self.hyperparameters,
+            &self.inputs,
+            &self.cholesky,
+            &self.alpha,
+        )
+    }
+}
+
+/// Cholesky factor of K + σ_n² I, with jitter growing tenfold from 1e-12·a when needed.
+pub(crate) fn factorise(
+    kernel: Kernel,
+    hp: &Hyperparameters,
+    inputs: &[f64],
+) -> Result<(Cholesky<f64, Dyn>, f64), GpError> {
+    let n = inputs.len();
+    let covariance = DMatrix::from_fn(n, n, |i, j| {
+        kernel.covariance(hp, inputs[i], inputs[j]) + if i == j { hp.noise_variance } else { 0.0 }
+    });
+    let mut jitter = 0.0;
+    loop {
+        let mut matrix = covariance.clone();
+        for i in 0..n {
+            matrix[(i, i)] += jitter;
+        }
+        // A factor counts only when no pivot² falls below 1e-13·a: smaller pivots are rounding.
+        if let Some(c) = Cholesky::new(matrix) {
+            if c.l_dirty()
+                .diagonal()
+                .iter()
+                .all(|d| d * d > 1e-13 * hp.amplitude)
+            {
+                return Ok((c, jitter));
+            }
+        }
+        jitter = if jitter == 0.0 {
+            1e-12 * hp.amplitude
+        } else {
+            jitter * 10.0
+        };
+        if jitter > MAX_RELATIVE_JITTER * hp.amplitude {
+            return Err(GpError::NotPositiveDefinite { jitter });
+        }
+    }
+}
+
+pub(crate) fn log_marginal_likelihood(
+    cholesky: &Cholesky<f64, Dyn>,
+    alpha: &DVector<f64>,
+    centred: &[f64],
+) -> f64 {
+    let n = centred.len() as f64;
+    let fit = -0.5
+        * centred
+            .iter()
+            .zip(alpha.iter())
+            .map(|(y, a)| y * a)
+            .sum::<f64>();
+    let log_det: f64 = cholesky.l_dirty().diagonal().iter().map(|d| d.ln()).sum();
+    fit - log_det - 0.5 * n * (2.0 * std::f64::consts::PI).ln()
+}
+
+pub(crate) fn log_marginal_likelihood_gradient(
+    kernel: Kernel,
+    hp: &Hyperparameters,
+    inputs: &[f64],
+    cholesky: &Cholesky<f64, Dyn>,
+    alpha: &DVector<f64>,
+) -> [f64; 3] {
+    let n = inputs.len();
+    let w = alpha * alpha.transpose() - cholesky.inverse();
+    let (mut d_amplitude, mut d_length, mut d_noise) = (0.0, 0.0, 0.0);
+    for i in 0..n {
+        for j in 0..n {
+            let (u, v) = (inputs[i], inputs[j]);
+            d_amplitude += w[(i, j)] * kernel.covariance(hp, u, v);
+            d_length += w[(i, j)] * kernel.covariance_d_log_length(hp, u, v);
+        }
+        d_noise += w[(i, i)] * hp.noise_variance;
+    }
+    [0.5 * d_amplitude, 0.5 * d_length, 0.5 * d_noise]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn hp() -> Hyperparameters {
+        Hyperparameters {
+            amplitude: 0.5,
+            length_scale: 0.7,
+            noise_variance: 1e-4,
+        }
+    }
+
+    #[test]
+    fn interpolates_with_small_noise_and_reverts_to_the_prior_far_away() {
+        let x = [0.0, 0.5, 1.0, 1.7];
+        let y = [0.2, 0.4, 0.1, -0.3];
+        let gp = GaussianProcess::new(Kernel::Matern52, hp(), 0.1, &x, &y).unwrap();
+        for (u, target) in x.iter().zip(y) {
+            let (m, v) = gp.predict(*u);
+            assert!((m - target).abs() < 1e-3 && v < 1e-3);
+        }
+        let (m, v) = gp.predict(50.0);
+        assert!((m - 0.1).abs() < 1e-12 && (v - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn gradient_matches_finite_differences() {
+        let x = [-1.0, -0.2, 0.3, 0.9, 2.0];
+        let y = [0.1, 0.5, 0.45, 0.2, 0.9];
+        for kernel in [Kernel::Matern52, Kernel::SquaredExponential] {
+            let gp = GaussianProcess::new(kernel, hp(), 0.3, &x, &y).unwrap();
+            let g = gp.log_marginal_likelihood_gradient();
+            for k in 0..3 {
+                let h = 1e-6;
+                let mut theta = hp().to_log();
+                theta[k] += h;
+                let up =
+                    GaussianProcess::new(kernel, Hyperparameters::from_log(theta), 0.3, &x, &y)
+                        .unwrap()
+                        .log_marginal_likelihood();
+                theta[k] -= 2.0 * h;
+                let down =
+                    GaussianProcess::new(kernel, Hyperparameters::from_log(theta), 0.3, &x, &y)
+                        .unwrap()
+                        .log_marginal_likelihood();
+                let numeric = (up - down) / (2.0 * h);
+                assert!(
+                    (numeric - g[k]).abs() < 1e-6 * (1.0 + g[k].abs()),
+                    "{kernel:?} θ{k}: {numeric} vs {}",
+                    g[k]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn coincident_inputs_need_jitter_not_a_panic() {
+        let mut tiny = hp();
+        tiny.noise_variance = 1e-300;
+        let gp = GaussianProcess::new(
+            Kernel::SquaredExponential,
+            tiny,
+            0.0,
+            &[1.0, 1.0],
+            &[0.5, 0.5],
+        )
+        .unwrap();
+        assert!(gp.jitter() > 0.0);
+        assert!(GaussianProcess::new(Kernel::Matern52, hp(), 0.0, &[], &[]).is_err());
+        assert!(GaussianProcess::new(Kernel::Matern52, hp(), 0.0, &[f64::NAN], &[1.0]).is_err());
+    }
+}

@@ -7,6 +7,7 @@
 pub mod analysis;
 pub mod bound;
 pub mod example1;
+pub mod experiment;
 pub mod trajectory;
 
 pub use analysis::{analyze_pair, PairAnalysis, PairOptions, SystemSummary, TrajectoryCheck};

@@ -25,7 +25,7 @@ pub use hinf_norm::{linf_norm, LinfNorm, NormOptions, PeakFrequency};
 pub use nu_gap::{chordal_distance, nu_gap, NuGap};
 pub use polynomial::Polynomial;
 pub use signal::two_norm;
-pub use simulate::simulate;
+pub use simulate::{simulate, sinusoid_response};
 pub use state_space::StateSpace;
 pub use transfer_function::TransferFunction;
 

@@ -25,6 +25,52 @@ pub fn simulate(
     Ok(shift(&undelayed, tf.delay() / sample_period))
 }
 
+/// The exact continuous response of G, from rest, to u(t) = A sin(ωt) (zero for t < 0), sampled at
+/// t_k = kΔt, k = 0 … count − 1: the realisation is augmented with the generator
+/// ż = [[0, ω], [−ω, 0]] z of (sin ωt, cos ωt) and propagated by matrix exponentials; the delay is
+/// applied exactly, y(t) = y₀(t − τ).
+pub fn sinusoid_response(
+    tf: &TransferFunction,
+    amplitude: f64,
+    omega: f64,
+    sample_period: f64,
+    count: usize,
+) -> Result<Vec<f64>, LtiError> {
+    if !(sample_period.is_finite() && sample_period > 0.0) {
+        return Err(LtiError::InvalidSamplePeriod { sample_period });
+    }
+    let ss = StateSpace::from_transfer_function(&tf.rational_part())?;
+    let n = ss.order();
+    let mut m = DMatrix::zeros(n + 2, n + 2);
+    m.view_mut((0, 0), (n, n)).copy_from(&ss.a);
+    m.view_mut((0, n), (n, 1)).copy_from(&(&ss.b * amplitude));
+    m[(n, n + 1)] = omega;
+    m[(n + 1, n)] = -omega;
+    let output = |state: &DVector<f64>| {
+        ss.c.dot(&state.rows(0, n).into_owned()) + ss.d * amplitude * state[n]
+    };
+    let mut initial = DVector::zeros(n + 2);
+    initial[n + 1] = 1.0;
+    let tau = tf.delay();
+    let step = (&m * sample_period).exp();
+    let mut samples = Vec::with_capacity(count);
+    let mut state: Option<DVector<f64>> = None;
+    for k in 0..count {
+        let t = k as f64 * sample_period - tau;
+        if t < 0.0 {
+            samples.push(0.0);
+            continue;
+        }
+        let current = match state.take() {
+            Some(previous) => &step * previous,
+            None => (&m * t).exp() * &initial,
+        };
+        samples.push(output(&current));
+        state = Some(current);
+    }
+    Ok(samples)
+}
+
 /// Exact ZOH simulation of a realisation.
 fn simulate_state_space(ss: &StateSpace, input: &[f64], dt: f64) -> Vec<f64> {
     let n = ss.order();
@@ -99,6 +145,23 @@ mod tests {
         assert_relative_eq!(y[1], 0.0);
         assert_relative_eq!(y[2], 0.5, epsilon = 1e-12);
         assert_relative_eq!(y[5], 3.5, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn sinusoid_response_is_exact() {
+        // 1/(s + 1) driven by sin t from rest: y = (sin t − cos t + e^{−t})/2, delayed by τ.
+        let tau = 0.013;
+        let g = TransferFunction::new(&[1.0], &[1.0, 1.0], tau).unwrap();
+        let y = sinusoid_response(&g, 2.0, 1.0, 0.01, 1000).unwrap();
+        for (k, value) in y.iter().enumerate() {
+            let t = k as f64 * 0.01 - tau;
+            let expected = if t < 0.0 {
+                0.0
+            } else {
+                t.sin() - t.cos() + (-t).exp()
+            };
+            assert_relative_eq!(*value, expected, epsilon = 1e-12);
+        }
     }
 
     #[test]

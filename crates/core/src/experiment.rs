@@ -1,0 +1,255 @@
+//! Sinusoid experiments on a baseline system: the plan, and the fit of its steady-state response.
+//!
+//! A reference r(t) = A sin(ωt) is flown for a settle time plus whole periods; after the settle
+//! time the output is regressed on [sin ωt, cos ωt, 1] by linear least squares:
+//! y ≈ a sin ωt + b cos ωt + c, so that G(jω) = (a + j b)/A.
+
+use serde::{Deserialize, Serialize};
+use shareguard_lti::Complex64;
+
+/// One sinusoid experiment. Units: rad/s, metres (or the axis' unit), seconds.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ExperimentPlan {
+    pub omega_rad_s: f64,
+    /// A, the amplitude of the reference.
+    pub amplitude: f64,
+    /// Time given to transients before the fit window, s.
+    pub settle_s: f64,
+    /// Whole periods 2π/ω in the fit window.
+    pub periods: f64,
+    /// Δt of the reference and the logged output, s.
+    pub sample_period_s: f64,
+}
+
+/// How long experiments last: a settle time of `settle_periods` periods 2π/ω, but at least
+/// `min_settle_s` (it must outlast the baseline's transients), then `periods` whole periods.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DurationPolicy {
+    pub min_settle_s: f64,
+    /// Settle time in units of 1/ω (so low frequencies settle longer).
+    pub settle_periods: f64,
+    pub periods: f64,
+    pub sample_period_s: f64,
+}
+
+impl Default for DurationPolicy {
+    fn default() -> Self {
+        Self {
+            min_settle_s: 5.0,
+            settle_periods: 1.0,
+            periods: 3.0,
+            sample_period_s: 0.01,
+        }
+    }
+}
+
+impl DurationPolicy {
+    /// The plan at ω for a reference amplitude.
+    pub fn plan(&self, omega: f64, amplitude: f64) -> ExperimentPlan {
+        let period = 2.0 * std::f64::consts::PI / omega;
+        ExperimentPlan {
+            omega_rad_s: omega,
+            amplitude,
+            settle_s: (self.settle_periods * period).max(self.min_settle_s),
+            periods: self.periods,
+            sample_period_s: self.sample_period_s,
+        }
+    }
+}
+
+impl ExperimentPlan {
+    /// Settle time plus the fit window, s.
+    pub fn duration_s(&self) -> f64 {
+        self.settle_s + self.periods * 2.0 * std::f64::consts::PI / self.omega_rad_s
+    }
+
+    /// Number of samples, t_k = kΔt for k = 0 … n − 1.
+    pub fn sample_count(&self) -> usize {
+        (self.duration_s() / self.sample_period_s).ceil() as usize + 1
+    }
+
+    /// The sampled reference A sin(ω t_k).
+    pub fn reference(&self) -> Vec<f64> {
+        (0..self.sample_count())
+            .map(|k| self.amplitude * (self.omega_rad_s * k as f64 * self.sample_period_s).sin())
+            .collect()
+    }
+}
+
+/// The frequency response measured by one experiment.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FrequencyResponseSample {
+    pub omega_rad_s: f64,
+    /// Ĝ(jω) as [re, im].
+    pub response: [f64; 2],
+    /// √E|Ĝ − G|², from the residual of the fit.
+    pub standard_error: f64,
+    /// √(Σ_{h=2,3} |residual harmonic h|²) / |fundamental|: near 0 for a linear response.
+    pub harmonic_ratio: f64,
+    /// Samples in the fit window.
+    pub fitted_samples: usize,
+}
+
+impl FrequencyResponseSample {
+    pub fn response(&self) -> Complex64 {
+        Complex64::new(self.response[0], self.response[1])
+    }
+}
+
+/// Why a log could not be fitted.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum FitError {
+    #[error("{got} samples after the {settle_s} s settle time; the fit needs at least {needed} (fly {periods} whole periods)")]
+    TooShort {
+        got: usize,
+        needed: usize,
+        settle_s: f64,
+        periods: f64,
+    },
+    #[error("output sample {index} is not finite")]
+    NonFinite { index: usize },
+    #[error("the output is not proportional to the reference: no sinusoid at ω = {omega} rad/s")]
+    Degenerate { omega: f64 },
+}
+
+/// Least squares of y on the columns of `columns` (each a regressor sampled like y): returns the
+/// coefficients and the residual, solving the normal equations by Cholesky.
+fn least_squares(
+    columns: &[Vec<f64>],
+    y: &[f64],
+) -> Option<(Vec<f64>, Vec<f64>, nalgebra::DMatrix<f64>)> {
+    let p = columns.len();
+    let gram = nalgebra::DMatrix::from_fn(p, p, |i, j| {
+        columns[i].iter().zip(&columns[j]).map(|(a, b)| a * b).sum()
+    });
+    let rhs =
+        nalgebra::DVector::from_fn(p, |i, _| columns[i].iter().zip(y).map(|(a, b)| a * b).sum());
+    let cholesky = gram.cholesky()?;
+    let coefficients = cholesky.solve(&rhs);
+    let residual: Vec<f64> = (0..y.len())
+        .map(|k| y[k] - (0..p).map(|i| coefficients[i] * columns[i][k]).sum::<f64>())
+        .collect();
+    Some((
+        coefficients.iter().copied().collect(),
+        residual,
+        cholesky.inverse(),
+    ))
+}
+
+/// Fits Ĝ(jω) from the output logged while flying `plan` (sampled at the plan's Δt from t = 0).
+pub fn fit_response(
+    plan: &ExperimentPlan,
+    output: &[f64],
+) -> Result<FrequencyResponseSample, FitError> {
+    if let Some(index) = output.iter().position(|y| !y.is_finite()) {
+        return Err(FitError::NonFinite { index });
+    }
+    let dt = plan.sample_period_s;
+    let w = plan.omega_rad_s;
+    let first = (plan.settle_s / dt).ceil() as usize;
+    let window: Vec<usize> = (first..output.len()).collect();
+    let per_period = (2.0 * std::f64::consts::PI / w / dt).max(1.0);
+    let needed = ((plan.periods * per_period).floor() as usize).max(8);
+    if window.len() < needed {
+        return Err(FitError::TooShort {
+            got: window.len(),
+            needed,
+            settle_s: plan.settle_s,
+            periods: plan.periods,
+        });
+    }
+    let t: Vec<f64> = window.iter().map(|&k| k as f64 * dt).collect();
+    let y: Vec<f64> = window.iter().map(|&k| output[k]).collect();
+    let sin: Vec<f64> = t.iter().map(|t| (w * t).sin()).collect();
+    let cos: Vec<f64> = t.iter().map(|t| (w * t).cos()).collect();
+    let ones = vec![1.0; t.len()];
+    let Some((c, residual, inverse)) = least_squares(&[sin, cos, ones], &y) else {
+        return Err(FitError::Degenerate { omega: w });
+    };
+    let n = y.len() as f64;
+    let rss: f64 = residual.iter().map(|r| r * r).sum();
+    let residual_variance = rss / (n - 3.0).max(1.0);
+    let variance_ab = residual_variance * (inverse[(0, 0)] + inverse[(1, 1)]);
+    let a = plan.amplitude;
+    let fundamental = c[0].hypot(c[1]);
+    // Harmonic content of the residual at 2ω and 3ω.
+    let mut harmonic = 0.0;
+    for h in [2.0, 3.0] {
+        let s: Vec<f64> = t.iter().map(|t| (h * w * t).sin()).collect();
+        let co: Vec<f64> = t.iter().map(|t| (h * w * t).cos()).collect();
+        if let Some((hc, _, _)) = least_squares(&[s, co], &residual) {
+            harmonic += hc[0] * hc[0] + hc[1] * hc[1];
+        }
+    }
+    Ok(FrequencyResponseSample {
+        omega_rad_s: w,
+        response: [c[0] / a, c[1] / a],
+        standard_error: variance_ab.sqrt() / a.abs(),
+        harmonic_ratio: if fundamental > 0.0 {
+            harmonic.sqrt() / fundamental
+        } else {
+            f64::INFINITY
+        },
+        fitted_samples: y.len(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use shareguard_lti::{sinusoid_response, FrequencyResponse, TransferFunction};
+
+    #[test]
+    fn noise_free_fit_is_exact_across_the_band() {
+        let g = TransferFunction::new(&[16.0], &[1.0, 2.4, 16.0], 0.02).unwrap();
+        // The transient decays as e^{−1.2 t}: 15 s of settling leaves it below 1e-7.
+        let policy = DurationPolicy {
+            min_settle_s: 15.0,
+            ..DurationPolicy::default()
+        };
+        for omega in shareguard_lti::log_space(0.1, 20.0, 15) {
+            let plan = policy.plan(omega, 0.7);
+            let y = sinusoid_response(
+                &g,
+                plan.amplitude,
+                omega,
+                plan.sample_period_s,
+                plan.sample_count(),
+            )
+            .unwrap();
+            let sample = fit_response(&plan, &y).unwrap();
+            let truth = g.frequency_response(omega);
+            let error = (sample.response() - truth).norm() / truth.norm();
+            assert!(error < 1e-6, "ω={omega}: relative error {error:e}");
+            assert!(sample.harmonic_ratio < 1e-5, "{}", sample.harmonic_ratio);
+        }
+    }
+
+    #[test]
+    fn short_logs_and_nan_are_refused() {
+        let plan = DurationPolicy::default().plan(1.0, 1.0);
+        let y = vec![0.0; 10];
+        assert!(matches!(
+            fit_response(&plan, &y),
+            Err(FitError::TooShort { .. })
+        ));
+        let mut y = vec![0.0; plan.sample_count()];
+        y[3] = f64::NAN;
+        assert!(matches!(
+            fit_response(&plan, &y),
+            Err(FitError::NonFinite { index: 3 })
+        ));
+    }
+
+    #[test]
+    fn a_clipped_response_shows_harmonics() {
+        let plan = DurationPolicy::default().plan(2.0, 1.0);
+        let y: Vec<f64> = plan
+            .reference()
+            .iter()
+            .map(|r| r.clamp(-0.6, 0.6))
+            .collect();
+        let sample = fit_response(&plan, &y).unwrap();
+        assert!(sample.harmonic_ratio > 0.05, "{}", sample.harmonic_ratio);
+    }
+}

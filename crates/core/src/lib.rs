@@ -6,8 +6,10 @@
 
 pub mod analysis;
 pub mod bound;
+pub mod estimator;
 pub mod example1;
 pub mod experiment;
+pub mod robot;
 pub mod trajectory;
 
 pub use analysis::{analyze_pair, PairAnalysis, PairOptions, SystemSummary, TrajectoryCheck};

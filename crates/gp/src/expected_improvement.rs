@@ -7,7 +7,7 @@ use statrs::function::erf::erfc;
 /// against |μ − f_max| (or zero), so it never divides by zero.
 pub fn expected_improvement(mean: f64, std_dev: f64, best: f64) -> f64 {
     let gap = mean - best;
-    if !(std_dev > 1e-300) || std_dev < 1e-12 * gap.abs() {
+    if std_dev.is_nan() || std_dev <= 1e-300 || std_dev < 1e-12 * gap.abs() {
         return gap.max(0.0);
     }
     let z = gap / std_dev;

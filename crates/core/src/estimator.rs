@@ -1,0 +1,520 @@
+//! Algorithm 1, ask/tell: estimate ‖E_{t,s_n}‖∞ = sup_{ω∈W} |G_{s_n}(jω)⁻¹ G_t(jω) − 1| for N sources
+//! from sinusoid experiments on the baseline systems, one Gaussian process per source over
+//! frequency and the acquisition α(ω) = maxₙ EIₙ(ω).
+//!
+//! The estimator never runs a robot: `suggest` gives the next experiment, `observe` takes the
+//! target's and every source's fitted response at that frequency. Its state is a deterministic
+//! function of the configuration and the sequence of observations, so replaying them
+//! (`Estimator::replay`) rebuilds it exactly.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use shareguard_gp::{
+    expected_improvement, fit_hyperparameters, Bounds, FitOptions, GaussianProcess, GpError,
+    Hyperparameters, Kernel,
+};
+
+use crate::experiment::{DurationPolicy, ExperimentPlan, FrequencyResponseSample};
+
+/// The GP's input coordinate u(ω).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InputTransform {
+    /// u = ln ω: equal resolution per decade.
+    Log,
+    /// u = ω.
+    Linear,
+}
+
+impl InputTransform {
+    pub fn forward(&self, omega: f64) -> f64 {
+        match self {
+            Self::Log => omega.ln(),
+            Self::Linear => omega,
+        }
+    }
+
+    pub fn inverse(&self, u: f64) -> f64 {
+        match self {
+            Self::Log => u.exp(),
+            Self::Linear => u,
+        }
+    }
+}
+
+/// When the estimate counts as converged.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ConvergenceOptions {
+    /// The maximum of every posterior mean may move by at most this fraction between iterations…
+    pub relative_tolerance: f64,
+    /// … for this many consecutive iterations.
+    pub consecutive: usize,
+    /// Iterations (experiments) before convergence may be declared.
+    pub min_iterations: usize,
+    /// A run that reaches this many iterations stops, not converged.
+    pub max_iterations: usize,
+}
+
+impl Default for ConvergenceOptions {
+    fn default() -> Self {
+        Self {
+            relative_tolerance: 0.01,
+            consecutive: 2,
+            min_iterations: 4,
+            max_iterations: 25,
+        }
+    }
+}
+
+/// Everything the estimator needs to know besides the observations.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EstimatorConfig {
+    /// W = [ω_min, ω_max], rad/s, 0 < ω_min < ω_max.
+    pub band: (f64, f64),
+    pub kernel: Kernel,
+    pub transform: InputTransform,
+    pub convergence: ConvergenceOptions,
+    pub duration: DurationPolicy,
+    /// Amplitude of the excitation sinusoid.
+    pub amplitude: f64,
+    pub fit: FitOptions,
+    /// Grid points over W for the acquisition and the posterior maxima (then refined).
+    pub grid_points: usize,
+    pub seed: u64,
+}
+
+impl Default for EstimatorConfig {
+    fn default() -> Self {
+        Self {
+            band: (0.1, 20.0),
+            kernel: Kernel::Matern52,
+            transform: InputTransform::Log,
+            convergence: ConvergenceOptions::default(),
+            duration: DurationPolicy::default(),
+            amplitude: 1.0,
+            fit: FitOptions::default(),
+            grid_points: 256,
+            seed: 0,
+        }
+    }
+}
+
+/// Misuse of the estimator or unusable data.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum EstimatorError {
+    #[error("band [{0}, {1}] rad/s is invalid: need 0 < ω_min < ω_max, both finite")]
+    Band(f64, f64),
+    #[error("no sources: give at least one")]
+    NoSources,
+    #[error("expected {expected} source samples, got {got}")]
+    SourceCount { expected: usize, got: usize },
+    #[error("a sample is at ω = {got} rad/s but the experiment was planned at {planned} rad/s")]
+    Frequency { planned: f64, got: f64 },
+    #[error("source {source_index}: the measured response is zero at ω = {omega} rad/s; its inverse does not exist")]
+    ZeroResponse { source_index: usize, omega: f64 },
+    #[error("source {source_index}: Gaussian process: {error}")]
+    Gp { source_index: usize, error: GpError },
+}
+
+/// One iteration's measurements: the plan and the fitted responses of the target and the sources.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Observation {
+    pub plan: ExperimentPlan,
+    pub target: FrequencyResponseSample,
+    pub sources: Vec<FrequencyResponseSample>,
+}
+
+/// f_n(ω) = |Ĝ_s(jω)⁻¹ Ĝ_t(jω) − 1| and its delta-method standard deviation.
+pub fn objective(target: &FrequencyResponseSample, source: &FrequencyResponseSample) -> (f64, f64) {
+    let (gt, gs) = (target.response(), source.response());
+    let ratio = gt / gs;
+    let value = (ratio - 1.0).norm();
+    let std = ((target.standard_error / gs.norm()).powi(2)
+        + (ratio.norm() * source.standard_error / gs.norm()).powi(2))
+    .sqrt();
+    (value, std)
+}
+
+/// The current estimate for one source: Ê* = μ(ω*) + 3σ(ω*), ω* = argmax_W μ.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SourceEstimate {
+    pub e_hat: f64,
+    pub omega_star_rad_s: f64,
+    pub mean: f64,
+    pub sigma: f64,
+}
+
+/// Algorithm 1's state.
+#[derive(Clone, Debug)]
+pub struct Estimator {
+    config: EstimatorConfig,
+    source_count: usize,
+    observations: Vec<Observation>,
+    /// Per source: samples (u, f, std of f).
+    samples: Vec<Vec<(f64, f64, f64)>>,
+    gps: Vec<Option<GaussianProcess>>,
+    /// Per iteration, per source: max over W of the posterior mean.
+    history: Vec<Vec<f64>>,
+    next_omega: f64,
+}
+
+impl Estimator {
+    pub fn new(config: EstimatorConfig, source_count: usize) -> Result<Self, EstimatorError> {
+        let (low, high) = config.band;
+        if !(low.is_finite() && high.is_finite() && low > 0.0 && low < high) {
+            return Err(EstimatorError::Band(low, high));
+        }
+        if source_count == 0 {
+            return Err(EstimatorError::NoSources);
+        }
+        // Algorithm 1, line 1: ω_sample ~ U(ω_min, ω_max).
+        let next_omega = ChaCha8Rng::seed_from_u64(config.seed).random_range(low..high);
+        Ok(Self {
+            config,
+            source_count,
+            observations: Vec::new(),
+            samples: vec![Vec::new(); source_count],
+            gps: vec![None; source_count],
+            history: Vec::new(),
+            next_omega,
+        })
+    }
+
+    /// Rebuilds the estimator from its observations, in order.
+    pub fn replay(
+        config: EstimatorConfig,
+        source_count: usize,
+        observations: &[Observation],
+    ) -> Result<Self, EstimatorError> {
+        let mut estimator = Self::new(config, source_count)?;
+        for o in observations {
+            estimator.observe(o.clone())?;
+        }
+        Ok(estimator)
+    }
+
+    pub fn config(&self) -> &EstimatorConfig {
+        &self.config
+    }
+
+    pub fn observations(&self) -> &[Observation] {
+        &self.observations
+    }
+
+    pub fn iterations(&self) -> usize {
+        self.observations.len()
+    }
+
+    /// (ω, f, std f) of every sample of source `n`.
+    pub fn samples(&self, n: usize) -> Vec<(f64, f64, f64)> {
+        self.samples[n]
+            .iter()
+            .map(|&(u, f, s)| (self.config.transform.inverse(u), f, s))
+            .collect()
+    }
+
+    /// Whether the maximum of every posterior mean has been stable for the configured number of
+    /// consecutive iterations.
+    pub fn converged(&self) -> bool {
+        let c = &self.config.convergence;
+        if self.history.len() < c.min_iterations.max(c.consecutive + 1) {
+            return false;
+        }
+        let recent = &self.history[self.history.len() - c.consecutive - 1..];
+        (0..self.source_count).all(|n| {
+            recent.windows(2).all(|w| {
+                (w[1][n] - w[0][n]).abs() <= c.relative_tolerance * w[1][n].abs().max(1e-12)
+            })
+        })
+    }
+
+    /// The next experiment, or `None` when converged or out of iterations.
+    pub fn suggest(&self) -> Option<ExperimentPlan> {
+        if self.converged() || self.iterations() >= self.config.convergence.max_iterations {
+            return None;
+        }
+        Some(
+            self.config
+                .duration
+                .plan(self.next_omega, self.config.amplitude),
+        )
+    }
+
+    /// Takes the target's and every source's fitted response at the planned frequency, refits every
+    /// GP and chooses the next frequency.
+    pub fn observe(&mut self, observation: Observation) -> Result<(), EstimatorError> {
+        if observation.sources.len() != self.source_count {
+            return Err(EstimatorError::SourceCount {
+                expected: self.source_count,
+                got: observation.sources.len(),
+            });
+        }
+        let planned = observation.plan.omega_rad_s;
+        for sample in std::iter::once(&observation.target).chain(&observation.sources) {
+            if (sample.omega_rad_s - planned).abs() > 1e-9 * planned {
+                return Err(EstimatorError::Frequency {
+                    planned,
+                    got: sample.omega_rad_s,
+                });
+            }
+        }
+        let u = self.config.transform.forward(planned);
+        for (n, source) in observation.sources.iter().enumerate() {
+            if source.response().norm() == 0.0 {
+                return Err(EstimatorError::ZeroResponse {
+                    source_index: n,
+                    omega: planned,
+                });
+            }
+            let (f, std) = objective(&observation.target, source);
+            self.samples[n].push((u, f, std));
+        }
+        let count = self.observations.len() + 1;
+        for n in 0..self.source_count {
+            let gp = self
+                .fit_source(n, count)
+                .map_err(|error| EstimatorError::Gp {
+                    source_index: n,
+                    error,
+                })?;
+            self.gps[n] = Some(gp);
+        }
+        self.observations.push(observation);
+        let maxima: Vec<f64> = (0..self.source_count)
+            .map(|n| self.posterior_maximum(n).1)
+            .collect();
+        self.history.push(maxima);
+        self.next_omega = self.config.transform.inverse(self.maximise_acquisition());
+        Ok(())
+    }
+
+    /// Fits source n's GP to its samples: prior mean the sample mean; noise variance within a
+    /// decade of the mean delta-method variance of the samples; amplitude within 10⁻³…10³ of the
+    /// sample scale; length scale from 2 % of W to 10 × W (in u).
+    fn fit_source(&self, n: usize, count: usize) -> Result<GaussianProcess, GpError> {
+        let data = &self.samples[n];
+        let inputs: Vec<f64> = data.iter().map(|s| s.0).collect();
+        let outputs: Vec<f64> = data.iter().map(|s| s.1).collect();
+        let k = outputs.len() as f64;
+        let mean = outputs.iter().sum::<f64>() / k;
+        let spread = outputs.iter().map(|y| (y - mean).powi(2)).sum::<f64>() / k;
+        let scale = spread.max((0.1 * mean).powi(2)).max(1e-12);
+        let noise = (data.iter().map(|s| s.2 * s.2).sum::<f64>() / k).max(1e-10 * scale);
+        let (u0, u1) = self.band_u();
+        let width = u1 - u0;
+        let bounds = Bounds {
+            amplitude: (1e-3 * scale, 1e3 * scale),
+            length_scale: (0.02 * width, 10.0 * width),
+            noise_variance: (0.1 * noise, 10.0 * noise),
+        };
+        let options = FitOptions {
+            seed: self
+                .config
+                .seed
+                .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+                .wrapping_add((n as u64) << 20 | count as u64),
+            ..self.config.fit
+        };
+        let fit = fit_hyperparameters(
+            self.config.kernel,
+            mean,
+            &inputs,
+            &outputs,
+            &bounds,
+            &options,
+        )?;
+        GaussianProcess::new(
+            self.config.kernel,
+            fit.hyperparameters,
+            mean,
+            &inputs,
+            &outputs,
+        )
+    }
+
+    fn band_u(&self) -> (f64, f64) {
+        let t = self.config.transform;
+        (t.forward(self.config.band.0), t.forward(self.config.band.1))
+    }
+
+    fn grid(&self) -> Vec<f64> {
+        let (u0, u1) = self.band_u();
+        let count = self.config.grid_points.max(8);
+        (0..count)
+            .map(|i| u0 + (u1 - u0) * i as f64 / (count - 1) as f64)
+            .collect()
+    }
+
+    /// (u*, max μ) of source n over W: grid, then golden-section refinement.
+    fn posterior_maximum(&self, n: usize) -> (f64, f64) {
+        let gp = self.gps[n].as_ref().expect("fitted");
+        maximise(&self.grid(), &|u| gp.predict(u).0)
+    }
+
+    fn maximise_acquisition(&self) -> f64 {
+        let best: Vec<f64> = self
+            .samples
+            .iter()
+            .map(|s| s.iter().map(|x| x.1).fold(f64::NEG_INFINITY, f64::max))
+            .collect();
+        let gps: Vec<&GaussianProcess> = self
+            .gps
+            .iter()
+            .map(|g| g.as_ref().expect("fitted"))
+            .collect();
+        let alpha = |u: f64| {
+            gps.iter()
+                .zip(&best)
+                .map(|(gp, &f_max)| {
+                    let (m, v) = gp.predict(u);
+                    expected_improvement(m, v.sqrt(), f_max)
+                })
+                .fold(0.0, f64::max)
+        };
+        maximise(&self.grid(), &alpha).0
+    }
+
+    /// The estimate of every source now.
+    pub fn estimates(&self) -> Vec<Option<SourceEstimate>> {
+        (0..self.source_count)
+            .map(|n| {
+                let gp = self.gps[n].as_ref()?;
+                let (u, _) = self.posterior_maximum(n);
+                let (mean, variance) = gp.predict(u);
+                let sigma = variance.sqrt();
+                Some(SourceEstimate {
+                    e_hat: mean + 3.0 * sigma,
+                    omega_star_rad_s: self.config.transform.inverse(u),
+                    mean,
+                    sigma,
+                })
+            })
+            .collect()
+    }
+
+    /// Posterior mean and standard deviation of source n at ω (for plots).
+    pub fn posterior(&self, n: usize, omega: f64) -> Option<(f64, f64)> {
+        let gp = self.gps[n].as_ref()?;
+        let (m, v) = gp.predict(self.config.transform.forward(omega));
+        Some((m, v.sqrt()))
+    }
+
+    /// The fitted hyperparameters of source n.
+    pub fn hyperparameters(&self, n: usize) -> Option<Hyperparameters> {
+        self.gps[n].as_ref().map(|g| *g.hyperparameters())
+    }
+}
+
+/// argmax of f over a sorted grid, refined by golden section between the neighbours of the best
+/// grid point; returns (u, f(u)).
+fn maximise(grid: &[f64], f: &dyn Fn(f64) -> f64) -> (f64, f64) {
+    let values: Vec<f64> = grid.iter().map(|&u| f(u)).collect();
+    let i = (0..grid.len())
+        .max_by(|&a, &b| values[a].total_cmp(&values[b]))
+        .expect("non-empty grid");
+    let (mut lo, mut hi) = (grid[i.saturating_sub(1)], grid[(i + 1).min(grid.len() - 1)]);
+    let mut best = (grid[i], values[i]);
+    let ratio = 0.5 * (5f64.sqrt() - 1.0);
+    let mut x1 = hi - ratio * (hi - lo);
+    let mut x2 = lo + ratio * (hi - lo);
+    let (mut f1, mut f2) = (f(x1), f(x2));
+    for _ in 0..40 {
+        if f1 > f2 {
+            hi = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = hi - ratio * (hi - lo);
+            f1 = f(x1);
+        } else {
+            lo = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = lo + ratio * (hi - lo);
+            f2 = f(x2);
+        }
+    }
+    for (x, fx) in [(x1, f1), (x2, f2)] {
+        if fx > best.1 {
+            best = (x, fx);
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(omega: f64, g: shareguard_lti::Complex64) -> FrequencyResponseSample {
+        FrequencyResponseSample {
+            omega_rad_s: omega,
+            response: [g.re, g.im],
+            standard_error: 1e-3,
+            harmonic_ratio: 0.0,
+            fitted_samples: 100,
+        }
+    }
+
+    #[test]
+    fn converges_on_a_first_order_pair_and_replays_exactly() {
+        use shareguard_lti::{FrequencyResponse, TransferFunction};
+        let target = TransferFunction::new(&[1.0], &[0.5, 1.0], 0.0).unwrap();
+        let source = TransferFunction::new(&[1.0], &[0.2, 1.0], 0.0).unwrap();
+        let mut estimator = Estimator::new(EstimatorConfig::default(), 1).unwrap();
+        while let Some(plan) = estimator.suggest() {
+            let w = plan.omega_rad_s;
+            estimator
+                .observe(Observation {
+                    plan,
+                    target: sample(w, target.frequency_response(w)),
+                    sources: vec![sample(w, source.frequency_response(w))],
+                })
+                .unwrap();
+        }
+        let estimate = estimator.estimates()[0].unwrap();
+        // |E(j20)| = 0.6·|j10/(1 + j10)| = 0.597, the band supremum at ω_max.
+        let truth = 0.6 * 10.0 / 101f64.sqrt();
+        assert!(
+            estimate.e_hat >= truth * 0.99 && estimate.e_hat <= truth * 1.1,
+            "{estimate:?}"
+        );
+        let replayed =
+            Estimator::replay(EstimatorConfig::default(), 1, estimator.observations()).unwrap();
+        assert_eq!(replayed.estimates(), estimator.estimates());
+        assert_eq!(replayed.converged(), estimator.converged());
+    }
+
+    #[test]
+    fn misuse_is_refused() {
+        assert!(Estimator::new(
+            EstimatorConfig {
+                band: (1.0, 1.0),
+                ..Default::default()
+            },
+            1
+        )
+        .is_err());
+        assert!(Estimator::new(EstimatorConfig::default(), 0).is_err());
+        let mut e = Estimator::new(EstimatorConfig::default(), 2).unwrap();
+        let plan = e.suggest().unwrap();
+        let w = plan.omega_rad_s;
+        let g = shareguard_lti::Complex64::new(1.0, 0.0);
+        assert!(matches!(
+            e.observe(Observation {
+                plan,
+                target: sample(w, g),
+                sources: vec![sample(w, g)]
+            }),
+            Err(EstimatorError::SourceCount { .. })
+        ));
+        assert!(matches!(
+            e.observe(Observation {
+                plan,
+                target: sample(w * 2.0, g),
+                sources: vec![sample(w, g); 2]
+            }),
+            Err(EstimatorError::Frequency { .. })
+        ));
+    }
+}

@@ -11,8 +11,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use shareguard_gp::{
-    expected_improvement, fit_hyperparameters, Bounds, FitOptions, GaussianProcess, GpError,
-    Hyperparameters, Kernel,
+    expected_improvement, fit_hyperparameters_weighted, Bounds, FitOptions, GaussianProcess,
+    GpError, Hyperparameters, Kernel,
 };
 
 use crate::experiment::{DurationPolicy, ExperimentPlan, FrequencyResponseSample};
@@ -59,8 +59,8 @@ pub struct ConvergenceOptions {
 impl Default for ConvergenceOptions {
     fn default() -> Self {
         Self {
-            relative_tolerance: 0.01,
-            consecutive: 2,
+            relative_tolerance: 0.005,
+            consecutive: 3,
             min_iterations: 4,
             max_iterations: 25,
         }
@@ -300,7 +300,14 @@ impl Estimator {
         let mean = outputs.iter().sum::<f64>() / k;
         let spread = outputs.iter().map(|y| (y - mean).powi(2)).sum::<f64>() / k;
         let scale = spread.max((0.1 * mean).powi(2)).max(1e-12);
-        let noise = (data.iter().map(|s| s.2 * s.2).sum::<f64>() / k).max(1e-10 * scale);
+        // Heteroscedastic noise: sample i has variance σ_n² wᵢ, wᵢ its delta-method variance relative
+        // to their mean, so that σ_n² is fitted near that mean.
+        let floor = 1e-10 * scale;
+        let noise = (data.iter().map(|s| s.2 * s.2).sum::<f64>() / k).max(floor);
+        let weights: Vec<f64> = data
+            .iter()
+            .map(|s| (s.2 * s.2).max(floor) / noise)
+            .collect();
         let (u0, u1) = self.band_u();
         let width = u1 - u0;
         let bounds = Bounds {
@@ -316,20 +323,22 @@ impl Estimator {
                 .wrapping_add((n as u64) << 20 | count as u64),
             ..self.config.fit
         };
-        let fit = fit_hyperparameters(
+        let fit = fit_hyperparameters_weighted(
             self.config.kernel,
             mean,
             &inputs,
             &outputs,
+            &weights,
             &bounds,
             &options,
         )?;
-        GaussianProcess::new(
+        GaussianProcess::with_noise_weights(
             self.config.kernel,
             fit.hyperparameters,
             mean,
             &inputs,
             &outputs,
+            &weights,
         )
     }
 

@@ -22,13 +22,17 @@ pub struct ExperimentPlan {
 }
 
 /// How long experiments last: a settle time of `settle_periods` periods 2π/ω, but at least
-/// `min_settle_s` (it must outlast the baseline's transients), then `periods` whole periods.
+/// `min_settle_s` (it must outlast the baseline's transients), then `periods` whole periods, or more
+/// to fill `min_window_s`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DurationPolicy {
     pub min_settle_s: f64,
     /// Settle time in units of 1/ω (so low frequencies settle longer).
     pub settle_periods: f64,
+    /// Whole periods in the fit window…
     pub periods: f64,
+    /// … raised until the window lasts at least this long, s (more data where periods are short).
+    pub min_window_s: f64,
     pub sample_period_s: f64,
 }
 
@@ -38,6 +42,7 @@ impl Default for DurationPolicy {
             min_settle_s: 5.0,
             settle_periods: 1.0,
             periods: 3.0,
+            min_window_s: 5.0,
             sample_period_s: 0.01,
         }
     }
@@ -51,7 +56,7 @@ impl DurationPolicy {
             omega_rad_s: omega,
             amplitude,
             settle_s: (self.settle_periods * period).max(self.min_settle_s),
-            periods: self.periods,
+            periods: self.periods.max((self.min_window_s / period).ceil()),
             sample_period_s: self.sample_period_s,
         }
     }

@@ -6,6 +6,7 @@
 
 pub mod analysis;
 pub mod bound;
+pub mod certify;
 pub mod estimator;
 pub mod example1;
 pub mod experiment;

@@ -69,10 +69,16 @@ pub struct Fit {
 struct Problem<'a> {
     kernel: Kernel,
     inputs: &'a [f64],
+    noise_weights: &'a [f64],
     centred: &'a [f64],
     ranges: [(f64, f64); 3],
     best: RefCell<Option<Fit>>,
+    /// Evaluations left in the current run: a line search that stalls is cut off.
+    budget: std::cell::Cell<usize>,
 }
+
+/// Likelihood evaluations allowed per L-BFGS run.
+const EVALUATIONS_PER_RUN: usize = 150;
 
 fn logistic(z: f64) -> f64 {
     1.0 / (1.0 + (-z).exp())
@@ -104,7 +110,7 @@ impl Problem<'_> {
     /// ln p at θ (no gradient), recording the best point seen; `None` when not positive definite.
     fn likelihood(&self, theta: [f64; 3]) -> Option<f64> {
         let hp = Hyperparameters::from_log(theta);
-        let (cholesky, _) = factorise(self.kernel, &hp, self.inputs).ok()?;
+        let (cholesky, _) = factorise(self.kernel, &hp, self.inputs, self.noise_weights).ok()?;
         let alpha = cholesky.solve(&DVector::from_column_slice(self.centred));
         let lml = log_marginal_likelihood(&cholesky, &alpha, self.centred);
         self.record(hp, lml);
@@ -121,14 +127,36 @@ impl Problem<'_> {
         }
     }
 
+    /// `evaluate`, as an error that ends the run when the budget is spent, the covariance is not
+    /// positive definite or the likelihood is not finite.
+    fn evaluate_within_budget(&self, z: &[f64]) -> Result<(f64, [f64; 3]), argmin::core::Error> {
+        let left = self.budget.get();
+        if left == 0 {
+            return Err(argmin::core::Error::msg("evaluation budget spent"));
+        }
+        self.budget.set(left - 1);
+        match self.evaluate(z) {
+            Ok((lml, g)) if lml.is_finite() && g.iter().all(|x| x.is_finite()) => Ok((lml, g)),
+            Ok(_) => Err(argmin::core::Error::msg("non-finite likelihood")),
+            Err(e) => Err(argmin::core::Error::msg(e.to_string())),
+        }
+    }
+
     /// ln p and its gradient in z, recording the best point seen.
     fn evaluate(&self, z: &[f64]) -> Result<(f64, [f64; 3]), GpError> {
         let theta = self.theta(z);
         let hp = Hyperparameters::from_log(theta);
-        let (cholesky, _) = factorise(self.kernel, &hp, self.inputs)?;
+        let (cholesky, _) = factorise(self.kernel, &hp, self.inputs, self.noise_weights)?;
         let alpha = cholesky.solve(&DVector::from_column_slice(self.centred));
         let lml = log_marginal_likelihood(&cholesky, &alpha, self.centred);
-        let g = log_marginal_likelihood_gradient(self.kernel, &hp, self.inputs, &cholesky, &alpha);
+        let g = log_marginal_likelihood_gradient(
+            self.kernel,
+            &hp,
+            self.inputs,
+            self.noise_weights,
+            &cholesky,
+            &alpha,
+        );
         self.record(hp, lml);
         let mut gz = [0.0; 3];
         for k in 0..3 {
@@ -158,11 +186,8 @@ impl Gradient for Objective<'_, '_> {
     type Gradient = Vec<f64>;
 
     fn gradient(&self, z: &Self::Param) -> Result<Vec<f64>, argmin::core::Error> {
-        Ok(self
-            .0
-            .evaluate(z)
-            .map(|(_, g)| g.iter().map(|x| -x).collect())
-            .unwrap_or_else(|_| vec![0.0; 3]))
+        let (_, g) = self.0.evaluate_within_budget(z)?;
+        Ok(g.iter().map(|x| -x).collect())
     }
 }
 
@@ -177,6 +202,27 @@ pub fn fit_hyperparameters(
     bounds: &Bounds,
     options: &FitOptions,
 ) -> Result<Fit, GpError> {
+    fit_hyperparameters_weighted(
+        kernel,
+        mean,
+        inputs,
+        outputs,
+        &vec![1.0; inputs.len()],
+        bounds,
+        options,
+    )
+}
+
+/// As [`fit_hyperparameters`] with heteroscedastic noise σ_n² wᵢ on sample i.
+pub fn fit_hyperparameters_weighted(
+    kernel: Kernel,
+    mean: f64,
+    inputs: &[f64],
+    outputs: &[f64],
+    noise_weights: &[f64],
+    bounds: &Bounds,
+    options: &FitOptions,
+) -> Result<Fit, GpError> {
     if inputs.is_empty() {
         return Err(GpError::Empty);
     }
@@ -186,11 +232,17 @@ pub fn fit_hyperparameters(
             outputs: outputs.len(),
         });
     }
-    if let Some(index) = inputs
-        .iter()
-        .zip(outputs)
-        .position(|(u, y)| !u.is_finite() || !y.is_finite())
-    {
+    if noise_weights.len() != inputs.len() {
+        return Err(GpError::LengthMismatch {
+            inputs: inputs.len(),
+            outputs: noise_weights.len(),
+        });
+    }
+    if let Some(index) = (0..inputs.len()).position(|i| {
+        !inputs[i].is_finite()
+            || !outputs[i].is_finite()
+            || !(noise_weights[i].is_finite() && noise_weights[i] > 0.0)
+    }) {
         return Err(GpError::NonFinite { index });
     }
     if !bounds.is_valid() {
@@ -204,9 +256,11 @@ pub fn fit_hyperparameters(
     let problem = Problem {
         kernel,
         inputs,
+        noise_weights,
         centred: &centred,
         ranges: bounds.log_ranges(),
         best: RefCell::new(None),
+        budget: std::cell::Cell::new(0),
     };
     let n = outputs.len() as f64;
     let variance = centred.iter().map(|y| y * y).sum::<f64>() / n;
@@ -266,6 +320,7 @@ pub fn fit_hyperparameters(
         }
     }
     for start in chosen {
+        problem.budget.set(EVALUATIONS_PER_RUN);
         let z0 = problem.z_of(start);
         let solver = LBFGS::new(MoreThuenteLineSearch::new(), 5);
         let solver = match solver.with_tolerance_cost(1e-12) {

@@ -10,7 +10,9 @@ pub mod kernel;
 pub mod regression;
 
 pub use expected_improvement::expected_improvement;
-pub use hyperparameters::{fit_hyperparameters, Bounds, FitOptions};
+pub use hyperparameters::{
+    fit_hyperparameters, fit_hyperparameters_weighted, Bounds, Fit, FitOptions,
+};
 pub use kernel::{Hyperparameters, Kernel};
 pub use regression::GaussianProcess;
 

@@ -16,6 +16,7 @@ pub struct GaussianProcess {
     mean: f64,
     inputs: Vec<f64>,
     outputs: Vec<f64>,
+    noise_weights: Vec<f64>,
     cholesky: Cholesky<f64, Dyn>,
     /// (K + σ_n² I + jitter I)⁻¹ (y − m).
     alpha: DVector<f64>,
@@ -33,6 +34,25 @@ impl GaussianProcess {
         inputs: &[f64],
         outputs: &[f64],
     ) -> Result<Self, GpError> {
+        Self::with_noise_weights(
+            kernel,
+            hyperparameters,
+            mean,
+            inputs,
+            outputs,
+            &vec![1.0; inputs.len()],
+        )
+    }
+
+    /// As [`GaussianProcess::new`] with heteroscedastic noise: sample i has variance σ_n² wᵢ.
+    pub fn with_noise_weights(
+        kernel: Kernel,
+        hyperparameters: Hyperparameters,
+        mean: f64,
+        inputs: &[f64],
+        outputs: &[f64],
+        noise_weights: &[f64],
+    ) -> Result<Self, GpError> {
         if inputs.is_empty() {
             return Err(GpError::Empty);
         }
@@ -42,11 +62,17 @@ impl GaussianProcess {
                 outputs: outputs.len(),
             });
         }
-        if let Some(index) = inputs
-            .iter()
-            .zip(outputs)
-            .position(|(u, y)| !u.is_finite() || !y.is_finite())
-        {
+        if noise_weights.len() != inputs.len() {
+            return Err(GpError::LengthMismatch {
+                inputs: inputs.len(),
+                outputs: noise_weights.len(),
+            });
+        }
+        if let Some(index) = (0..inputs.len()).position(|i| {
+            !inputs[i].is_finite()
+                || !outputs[i].is_finite()
+                || !(noise_weights[i].is_finite() && noise_weights[i] > 0.0)
+        }) {
             return Err(GpError::NonFinite { index });
         }
         if !hyperparameters.is_valid() || !mean.is_finite() {
@@ -57,7 +83,7 @@ impl GaussianProcess {
             });
         }
         let n = inputs.len();
-        let (cholesky, jitter) = factorise(kernel, &hyperparameters, inputs)?;
+        let (cholesky, jitter) = factorise(kernel, &hyperparameters, inputs, noise_weights)?;
         let centred = DVector::from_iterator(n, outputs.iter().map(|y| y - mean));
         let alpha = cholesky.solve(&centred);
         Ok(Self {
@@ -66,6 +92,7 @@ impl GaussianProcess {
             mean,
             inputs: inputs.to_vec(),
             outputs: outputs.to_vec(),
+            noise_weights: noise_weights.to_vec(),
             cholesky,
             alpha,
             jitter,
@@ -128,21 +155,35 @@ impl GaussianProcess {
             self.kernel,
             &self.hyperparameters,
             &self.inputs,
+            &self.noise_weights,
             &self.cholesky,
             &self.alpha,
         )
     }
 }
 
-/// Cholesky factor of K + σ_n² I, with jitter growing tenfold from 1e-12·a when needed.
+/// Cholesky factor of K + σ_n² diag(w), with jitter growing tenfold from 1e-12·a when needed.
 pub(crate) fn factorise(
     kernel: Kernel,
     hp: &Hyperparameters,
     inputs: &[f64],
+    noise_weights: &[f64],
 ) -> Result<(Cholesky<f64, Dyn>, f64), GpError> {
+    if !hp.is_valid() {
+        return Err(GpError::InvalidHyperparameters {
+            amplitude: hp.amplitude,
+            length_scale: hp.length_scale,
+            noise_variance: hp.noise_variance,
+        });
+    }
     let n = inputs.len();
     let covariance = DMatrix::from_fn(n, n, |i, j| {
-        kernel.covariance(hp, inputs[i], inputs[j]) + if i == j { hp.noise_variance } else { 0.0 }
+        kernel.covariance(hp, inputs[i], inputs[j])
+            + if i == j {
+                hp.noise_variance * noise_weights[i]
+            } else {
+                0.0
+            }
     });
     let mut jitter = 0.0;
     loop {
@@ -191,6 +232,7 @@ pub(crate) fn log_marginal_likelihood_gradient(
     kernel: Kernel,
     hp: &Hyperparameters,
     inputs: &[f64],
+    noise_weights: &[f64],
     cholesky: &Cholesky<f64, Dyn>,
     alpha: &DVector<f64>,
 ) -> [f64; 3] {
@@ -203,7 +245,7 @@ pub(crate) fn log_marginal_likelihood_gradient(
             d_amplitude += w[(i, j)] * kernel.covariance(hp, u, v);
             d_length += w[(i, j)] * kernel.covariance_d_log_length(hp, u, v);
         }
-        d_noise += w[(i, i)] * hp.noise_variance;
+        d_noise += w[(i, i)] * hp.noise_variance * noise_weights[i];
     }
     [0.5 * d_amplitude, 0.5 * d_length, 0.5 * d_noise]
 }

@@ -1,0 +1,253 @@
+//! Accuracy of Algorithm 1 on three synthetic fleets (N = 5 sources each): the ratio Ê*/(true band
+//! supremum of |E|, exact delays) over 20 seeds, W = [0.1, 20] rad/s, noise std 0.01 at amplitude 1.
+//!
+//! cargo run --release -p shareguard --example accuracy [-- SEEDS [linear]]
+
+use shareguard::certify::run_algorithm1;
+use shareguard::estimator::{Estimator, EstimatorConfig, InputTransform};
+use shareguard::experiment::DurationPolicy;
+use shareguard::robot::{LtiRobot, Robot};
+use shareguard_lti::{ErrorSystem, TransferFunction};
+
+fn first_order(tau: f64) -> TransferFunction {
+    TransferFunction::new(&[1.0], &[tau, 1.0], 0.0).unwrap()
+}
+
+fn second_order(omega: f64, zeta: f64, delay: f64) -> TransferFunction {
+    TransferFunction::new(
+        &[omega * omega],
+        &[1.0, 2.0 * zeta * omega, omega * omega],
+        delay,
+    )
+    .unwrap()
+}
+
+fn fleets() -> Vec<(&'static str, TransferFunction, Vec<TransferFunction>)> {
+    vec![
+        (
+            "first order",
+            first_order(0.3),
+            [0.2, 0.25, 0.4, 0.6, 1.0].map(first_order).to_vec(),
+        ),
+        (
+            "second order with delay",
+            second_order(4.0, 0.6, 0.02),
+            vec![
+                second_order(5.0, 0.7, 0.0),
+                second_order(3.0, 0.5, 0.05),
+                second_order(4.0, 0.3, 0.01),
+                second_order(6.0, 0.9, 0.03),
+                second_order(2.5, 0.7, 0.08),
+            ],
+        ),
+        (
+            "quadrotor-like",
+            second_order(4.0, 0.3, 0.02),
+            vec![
+                second_order(4.2, 0.3, 0.02),
+                second_order(4.0, 0.3, 0.0),
+                second_order(2.0, 0.8, 0.1),
+                second_order(2.0, 0.8, 0.0),
+                second_order(2.2, 0.7, 0.08),
+            ],
+        ),
+    ]
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let seeds: u64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(20);
+    let transform = if args.iter().any(|a| a == "linear") {
+        InputTransform::Linear
+    } else {
+        InputTransform::Log
+    };
+    let band = (0.1, 20.0);
+    let mut all = Vec::new();
+    for (name, target, sources) in fleets() {
+        let truths: Vec<f64> = sources
+            .iter()
+            .map(|s| {
+                ErrorSystem::new(&target, s)
+                    .unwrap()
+                    .band_supremum(band.0, band.1)
+                    .unwrap()
+                    .value
+            })
+            .collect();
+        let start = std::time::Instant::now();
+        let results: Vec<(Vec<f64>, usize, bool, f64)> = std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..2u64)
+                .map(|worker| {
+                    let (target, sources) = (&target, &sources);
+                    scope.spawn(move || {
+                        (0..seeds)
+                            .filter(|seed| seed % 2 == worker)
+                            .map(|seed| {
+                                let mut convergence =
+                                    shareguard::estimator::ConvergenceOptions::default();
+                                if let Some(v) =
+                                    std::env::var("TOL").ok().and_then(|v| v.parse().ok())
+                                {
+                                    convergence.relative_tolerance = v;
+                                }
+                                if let Some(v) = std::env::var("CONSECUTIVE")
+                                    .ok()
+                                    .and_then(|v| v.parse().ok())
+                                {
+                                    convergence.consecutive = v;
+                                }
+                                let config = EstimatorConfig {
+                                    band,
+                                    transform,
+                                    convergence,
+                                    duration: DurationPolicy {
+                                        sample_period_s: 0.005,
+                                        ..DurationPolicy::default()
+                                    },
+                                    seed,
+                                    ..EstimatorConfig::default()
+                                };
+                                let mut t =
+                                    LtiRobot::new("t", target.clone(), 0.01, seed * 100).unwrap();
+                                let mut robots: Vec<LtiRobot> = sources
+                                    .iter()
+                                    .enumerate()
+                                    .map(|(i, s)| {
+                                        LtiRobot::new(
+                                            "s",
+                                            s.clone(),
+                                            0.01,
+                                            seed * 100 + 1 + i as u64,
+                                        )
+                                        .unwrap()
+                                    })
+                                    .collect();
+                                let mut refs: Vec<&mut dyn Robot> =
+                                    robots.iter_mut().map(|r| r as &mut dyn Robot).collect();
+                                let mut estimator = Estimator::new(config, sources.len()).unwrap();
+                                let trace = std::env::var("TRACE").is_ok();
+                                let clock = std::time::Instant::now();
+                                run_algorithm1(&mut estimator, &mut t, &mut refs, &mut |e| {
+                                    if trace {
+                                        let o = e.observations().last().unwrap();
+                                        eprintln!(
+                                            "seed {seed} it {} ω {:.4} t {:.2}s",
+                                            e.iterations(),
+                                            o.plan.omega_rad_s,
+                                            clock.elapsed().as_secs_f64()
+                                        );
+                                    }
+                                })
+                                .unwrap();
+                                let estimates: Vec<f64> = estimator
+                                    .estimates()
+                                    .iter()
+                                    .map(|e| e.unwrap().e_hat)
+                                    .collect();
+                                (
+                                    estimates,
+                                    estimator.iterations(),
+                                    estimator.converged(),
+                                    t.seconds_flown(),
+                                )
+                            })
+                            .collect::<Vec<_>>()
+                    })
+                })
+                .collect();
+            handles
+                .into_iter()
+                .flat_map(|h| h.join().unwrap())
+                .collect()
+        });
+        let mut ratios = Vec::new();
+        let mut iterations = Vec::new();
+        let mut seconds = Vec::new();
+        let mut not_converged = 0;
+        for (estimates, its, converged, secs) in &results {
+            for (e, truth) in estimates.iter().zip(&truths) {
+                ratios.push(e / truth);
+            }
+            iterations.push(*its as f64);
+            seconds.push(*secs);
+            not_converged += usize::from(!converged);
+        }
+        if std::env::var("DETAIL").is_ok() {
+            for (i, truth) in truths.iter().enumerate() {
+                let mut r: Vec<f64> = ratios
+                    .iter()
+                    .skip(i)
+                    .step_by(truths.len())
+                    .copied()
+                    .collect();
+                r.sort_by(f64::total_cmp);
+                println!(
+                    "    source {i} (truth {truth:.4}): min {:.4} median {:.4} max {:.4}",
+                    r[0],
+                    r[r.len() / 2],
+                    r[r.len() - 1]
+                );
+            }
+        }
+        summarise(
+            name,
+            &truths,
+            &ratios,
+            &iterations,
+            &seconds,
+            not_converged,
+            start.elapsed().as_secs_f64(),
+        );
+        all.extend(ratios);
+    }
+    let inside = all.iter().filter(|r| (1.0..=1.10).contains(*r)).count();
+    let minimum = all.iter().copied().fold(f64::INFINITY, f64::min);
+    println!(
+        "\nall fleets ({transform:?}): {} source-runs, {:.1} % in [1.00, 1.10], minimum ratio {:.4}",
+        all.len(),
+        100.0 * inside as f64 / all.len() as f64,
+        minimum
+    );
+}
+
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    sorted[((sorted.len() - 1) as f64 * q).round() as usize]
+}
+
+fn summarise(
+    name: &str,
+    truths: &[f64],
+    ratios: &[f64],
+    iterations: &[f64],
+    seconds: &[f64],
+    not_converged: usize,
+    elapsed: f64,
+) {
+    let mut sorted = ratios.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let inside = ratios.iter().filter(|r| (1.0..=1.10).contains(*r)).count();
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    println!(
+        "{name}: true band suprema {:?}",
+        truths.iter().map(|t| format!("{t:.4}")).collect::<Vec<_>>()
+    );
+    println!(
+        "  Ê*/truth: min {:.4}, 5 % {:.4}, median {:.4}, 95 % {:.4}, max {:.4}; {:.1} % in [1.00, 1.10]",
+        sorted[0],
+        quantile(&sorted, 0.05),
+        quantile(&sorted, 0.5),
+        quantile(&sorted, 0.95),
+        sorted[sorted.len() - 1],
+        100.0 * inside as f64 / ratios.len() as f64
+    );
+    let mut its = iterations.to_vec();
+    its.sort_by(f64::total_cmp);
+    println!(
+        "  iterations: min {}, median {}, max {}; not converged {not_converged}; target seconds mean {:.0}; {elapsed:.1} s",
+        its[0],
+        quantile(&its, 0.5),
+        its[its.len() - 1],
+        mean(seconds)
+    );
+}

@@ -1,0 +1,143 @@
+//! The driver of Algorithm 1 against robots, and the certificates it yields (Theorem 1, Remark 1).
+
+use serde::Serialize;
+use shareguard_lti::two_norm;
+
+use crate::estimator::{Estimator, EstimatorError, SourceEstimate};
+use crate::experiment::{fit_response, ExperimentPlan, FitError};
+use crate::robot::{Robot, RobotError};
+use crate::{Certificate, SumOfSinusoids};
+
+/// Why a certification run stopped.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum DriverError {
+    #[error(transparent)]
+    Robot(#[from] RobotError),
+    #[error("robot `{robot}`, experiment at {omega} rad/s: {error}")]
+    Fit {
+        robot: String,
+        omega: f64,
+        error: FitError,
+    },
+    #[error(transparent)]
+    Estimator(#[from] EstimatorError),
+    #[error("trajectory: {0}")]
+    Trajectory(#[from] crate::TrajectoryError),
+}
+
+/// Flies `plan` on `robot` and fits its response.
+fn measure(
+    robot: &mut dyn Robot,
+    plan: &ExperimentPlan,
+) -> Result<crate::experiment::FrequencyResponseSample, DriverError> {
+    let output = robot.run(&plan.reference(), plan.sample_period_s)?;
+    fit_response(plan, &output).map_err(|error| DriverError::Fit {
+        robot: robot.name().to_string(),
+        omega: plan.omega_rad_s,
+        error,
+    })
+}
+
+/// Runs Algorithm 1 to the end: while the estimator suggests an experiment, fly it on the target
+/// and every source and tell the estimator. `progress` is called after each iteration.
+pub fn run_algorithm1(
+    estimator: &mut Estimator,
+    target: &mut dyn Robot,
+    sources: &mut [&mut dyn Robot],
+    progress: &mut dyn FnMut(&Estimator),
+) -> Result<(), DriverError> {
+    while let Some(plan) = estimator.suggest() {
+        let target_sample = measure(target, &plan)?;
+        let mut source_samples = Vec::with_capacity(sources.len());
+        for source in sources.iter_mut() {
+            source_samples.push(measure(&mut **source, &plan)?);
+        }
+        estimator.observe(crate::estimator::Observation {
+            plan,
+            target: target_sample,
+            sources: source_samples,
+        })?;
+        progress(estimator);
+    }
+    Ok(())
+}
+
+/// The certificate of one source's module on one desired trajectory.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TrajectoryCertificate {
+    pub trajectory: String,
+    pub source: String,
+    /// ‖y_d‖₂.
+    pub desired_norm: f64,
+    #[serde(flatten)]
+    pub certificate: Certificate,
+}
+
+/// ‖e_{t,b}‖₂: flies y_d on the target's baseline (reference = y_d) and measures ‖y_a − y_d‖₂.
+pub fn baseline_error(
+    target: &mut dyn Robot,
+    trajectory: &SumOfSinusoids,
+    sample_period: f64,
+) -> Result<(f64, f64), DriverError> {
+    let desired = trajectory.sample(sample_period)?;
+    let output = target.run(&desired, sample_period)?;
+    let error: Vec<f64> = output.iter().zip(&desired).map(|(y, d)| y - d).collect();
+    Ok((
+        two_norm(&error, sample_period),
+        two_norm(&desired, sample_period),
+    ))
+}
+
+/// Certificates ē = Ê* ‖y_d‖₂ against ‖e_{t,b}‖₂ for every source.
+pub fn certificates(
+    trajectory: &SumOfSinusoids,
+    desired_norm: f64,
+    baseline: f64,
+    sources: &[(String, SourceEstimate)],
+) -> Vec<TrajectoryCertificate> {
+    sources
+        .iter()
+        .map(|(name, estimate)| TrajectoryCertificate {
+            trajectory: trajectory.expression.clone(),
+            source: name.clone(),
+            desired_norm,
+            certificate: Certificate::new(estimate.e_hat * desired_norm, baseline),
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::estimator::EstimatorConfig;
+    use crate::robot::LtiRobot;
+    use shareguard_lti::{ErrorSystem, TransferFunction};
+
+    #[test]
+    fn estimate_covers_the_band_supremum_on_a_delayed_pair() {
+        let target = TransferFunction::new(&[16.0], &[1.0, 2.4, 16.0], 0.02).unwrap();
+        let source = TransferFunction::new(&[1.0], &[0.25, 1.0], 0.0).unwrap();
+        let truth = ErrorSystem::new(&target, &source)
+            .unwrap()
+            .band_supremum(0.1, 20.0)
+            .unwrap()
+            .value;
+        let mut t = LtiRobot::new("t", target, 0.01, 1).unwrap();
+        let mut s = LtiRobot::new("s", source, 0.01, 2).unwrap();
+        let mut estimator = Estimator::new(EstimatorConfig::default(), 1).unwrap();
+        run_algorithm1(&mut estimator, &mut t, &mut [&mut s], &mut |_| {}).unwrap();
+        let estimate = estimator.estimates()[0].unwrap();
+        let ratio = estimate.e_hat / truth;
+        assert!(
+            (0.97..=1.15).contains(&ratio),
+            "Ê* {} vs {truth}: {ratio}",
+            estimate.e_hat
+        );
+        assert!(t.seconds_flown() > 0.0);
+        let trajectory = SumOfSinusoids::parse("0.25*sin(1.087*t)", 20.0).unwrap();
+        let (baseline, norm) = baseline_error(&mut t, &trajectory, 0.01).unwrap();
+        let c = certificates(&trajectory, norm, baseline, &[("s".into(), estimate)]);
+        assert_eq!(c.len(), 1);
+        assert!((c[0].certificate.bound - estimate.e_hat * norm).abs() < 1e-12);
+    }
+}

@@ -11,7 +11,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::regression::{factorise, log_marginal_likelihood, log_marginal_likelihood_gradient};
+use crate::regression::{
+    check_training_data, factorise, log_marginal_likelihood, log_marginal_likelihood_gradient,
+};
 use crate::{GpError, Hyperparameters, Kernel};
 
 /// Box bounds on a, ℓ and σ_n² (each `(low, high)`, 0 < low ≤ high).
@@ -223,28 +225,7 @@ pub fn fit_hyperparameters_weighted(
     bounds: &Bounds,
     options: &FitOptions,
 ) -> Result<Fit, GpError> {
-    if inputs.is_empty() {
-        return Err(GpError::Empty);
-    }
-    if inputs.len() != outputs.len() {
-        return Err(GpError::LengthMismatch {
-            inputs: inputs.len(),
-            outputs: outputs.len(),
-        });
-    }
-    if noise_weights.len() != inputs.len() {
-        return Err(GpError::LengthMismatch {
-            inputs: inputs.len(),
-            outputs: noise_weights.len(),
-        });
-    }
-    if let Some(index) = (0..inputs.len()).position(|i| {
-        !inputs[i].is_finite()
-            || !outputs[i].is_finite()
-            || !(noise_weights[i].is_finite() && noise_weights[i] > 0.0)
-    }) {
-        return Err(GpError::NonFinite { index });
-    }
+    check_training_data(inputs, outputs, noise_weights)?;
     if !bounds.is_valid() {
         return Err(GpError::InvalidHyperparameters {
             amplitude: bounds.amplitude.0,

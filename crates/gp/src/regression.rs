@@ -53,28 +53,7 @@ impl GaussianProcess {
         outputs: &[f64],
         noise_weights: &[f64],
     ) -> Result<Self, GpError> {
-        if inputs.is_empty() {
-            return Err(GpError::Empty);
-        }
-        if inputs.len() != outputs.len() {
-            return Err(GpError::LengthMismatch {
-                inputs: inputs.len(),
-                outputs: outputs.len(),
-            });
-        }
-        if noise_weights.len() != inputs.len() {
-            return Err(GpError::LengthMismatch {
-                inputs: inputs.len(),
-                outputs: noise_weights.len(),
-            });
-        }
-        if let Some(index) = (0..inputs.len()).position(|i| {
-            !inputs[i].is_finite()
-                || !outputs[i].is_finite()
-                || !(noise_weights[i].is_finite() && noise_weights[i] > 0.0)
-        }) {
-            return Err(GpError::NonFinite { index });
-        }
+        check_training_data(inputs, outputs, noise_weights)?;
         if !hyperparameters.is_valid() || !mean.is_finite() {
             return Err(GpError::InvalidHyperparameters {
                 amplitude: hyperparameters.amplitude,
@@ -159,6 +138,34 @@ impl GaussianProcess {
             &self.cholesky,
             &self.alpha,
         )
+    }
+}
+
+/// Non-empty, equal lengths, finite samples, finite positive noise weights.
+pub(crate) fn check_training_data(
+    inputs: &[f64],
+    outputs: &[f64],
+    noise_weights: &[f64],
+) -> Result<(), GpError> {
+    if inputs.is_empty() {
+        return Err(GpError::Empty);
+    }
+    for other in [outputs.len(), noise_weights.len()] {
+        if other != inputs.len() {
+            return Err(GpError::LengthMismatch {
+                inputs: inputs.len(),
+                outputs: other,
+            });
+        }
+    }
+    match (0..inputs.len()).position(|i| {
+        !(inputs[i].is_finite()
+            && outputs[i].is_finite()
+            && noise_weights[i].is_finite()
+            && noise_weights[i] > 0.0)
+    }) {
+        Some(index) => Err(GpError::NonFinite { index }),
+        None => Ok(()),
     }
 }
 

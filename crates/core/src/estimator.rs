@@ -89,7 +89,7 @@ impl Default for EstimatorConfig {
         Self {
             band: (0.1, 20.0),
             kernel: Kernel::Matern52,
-            transform: InputTransform::Log,
+            transform: InputTransform::Linear,
             convergence: ConvergenceOptions::default(),
             duration: DurationPolicy::default(),
             amplitude: 1.0,

@@ -39,6 +39,42 @@ pub struct AnalyzeSpec {
     pub sample_period: Option<f64>,
 }
 
+/// `[certify]`: Algorithm 1 on simulated robots (the systems plus measurement noise).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CertifySpec {
+    pub target: String,
+    pub sources: Vec<String>,
+    /// W = [ω_min, ω_max], rad/s.
+    pub band: [f64; 2],
+    /// Standard deviation of the measurement noise of every robot's output.
+    pub noise_std: f64,
+    /// Amplitude of the excitation sinusoid.
+    pub amplitude: f64,
+    #[serde(default)]
+    pub seed: u64,
+    /// "matern52" (default) or "squared_exponential".
+    pub kernel: Option<shareguard_gp::Kernel>,
+    /// GP input: "linear" ω (default) or "log" ω.
+    pub input: Option<shareguard::estimator::InputTransform>,
+    pub relative_tolerance: Option<f64>,
+    pub consecutive: Option<usize>,
+    pub min_iterations: Option<usize>,
+    pub max_iterations: Option<usize>,
+    /// Seconds of settling before the fit window, at least.
+    pub min_settle: Option<f64>,
+    /// Settling in periods 2π/ω, when longer than `min_settle`.
+    pub settle_periods: Option<f64>,
+    /// Whole periods in the fit window…
+    pub periods: Option<f64>,
+    /// … or more, to fill this many seconds.
+    pub min_window: Option<f64>,
+    /// Sample period of references and logs, s.
+    pub sample_period: Option<f64>,
+    /// Grid points of the acquisition over W.
+    pub grid_points: Option<usize>,
+}
+
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct FileSpec {
@@ -47,6 +83,7 @@ struct FileSpec {
     trajectories: Vec<TrajectorySpec>,
     #[serde(default)]
     analyze: AnalyzeSpec,
+    certify: Option<CertifySpec>,
 }
 
 /// A validated input file.
@@ -55,6 +92,7 @@ pub struct SystemsFile {
     pub systems: BTreeMap<String, TransferFunction>,
     pub trajectories: Vec<SumOfSinusoids>,
     pub analyze: AnalyzeSpec,
+    pub certify: Option<CertifySpec>,
 }
 
 impl SystemsFile {
@@ -100,6 +138,7 @@ impl SystemsFile {
             systems,
             trajectories,
             analyze: spec.analyze,
+            certify: spec.certify,
         })
     }
 

@@ -24,12 +24,15 @@ struct Cli {
 enum Command {
     /// Exact analysis of known models: Theorem 1, ‖E‖∞ both ways, band supremum, ν-gap, bounds.
     Analyze(commands::analyze::AnalyzeArgs),
+    /// Algorithm 1 on simulated robots: estimate ‖E‖∞ from sinusoid experiments, then certify.
+    Certify(commands::certify::CertifyArgs),
 }
 
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Analyze(args) => commands::analyze::run(&args),
+        Command::Certify(args) => commands::certify::run(&args),
     };
     if let Err(error) = result {
         eprintln!("error: {}", error.message());

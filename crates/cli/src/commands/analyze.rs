@@ -567,9 +567,8 @@ fn write_plots(
     let reverse = ErrorSystem::new(source, target).map_err(|e| CliError::Runtime(e.to_string()))?;
     let (low, high) = plot_range(&forward, options);
     let grid = log_space(low, high, 600);
-    let curve = |label: String, f: &dyn Fn(f64) -> f64| Series {
-        label,
-        points: grid.iter().map(|&w| (w, f(w))).collect(),
+    let curve = |label: String, f: &dyn Fn(f64) -> f64| {
+        Series::line(label, grid.iter().map(|&w| (w, f(w))).collect())
     };
     let charts = [
         (

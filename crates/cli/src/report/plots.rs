@@ -9,6 +9,33 @@ use plotters::prelude::*;
 pub struct Series {
     pub label: String,
     pub points: Vec<(f64, f64)>,
+    pub style: Style,
+}
+
+/// How a series is drawn.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub enum Style {
+    Line,
+    /// Markers only (measured samples).
+    Points,
+}
+
+impl Series {
+    pub fn line(label: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
+        Self {
+            label: label.into(),
+            points,
+            style: Style::Line,
+        }
+    }
+
+    pub fn points(label: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
+        Self {
+            label: label.into(),
+            points,
+            style: Style::Points,
+        }
+    }
 }
 
 /// Axis scales of a chart.
@@ -96,12 +123,22 @@ pub fn write_svg(path: &Path, chart: &Chart) -> Result<()> {
                         && (chart.x_scale == Scale::Linear || *x > 0.0)
                         && (chart.y_scale == Scale::Linear || *y > 0.0)
                 });
-                context
-                    .draw_series(LineSeries::new(points, colour.stroke_width(2)))?
-                    .label(s.label.clone())
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-                    });
+                match s.style {
+                    Style::Line => {
+                        context
+                            .draw_series(LineSeries::new(points, colour.stroke_width(2)))?
+                            .label(s.label.clone())
+                            .legend(move |(x, y)| {
+                                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                            });
+                    }
+                    Style::Points => {
+                        context
+                            .draw_series(points.map(|p| Circle::new(p, 4, colour.filled())))?
+                            .label(s.label.clone())
+                            .legend(move |(x, y)| Circle::new((x + 10, y), 4, colour.filled()));
+                    }
+                }
             }
             context
                 .configure_series_labels()

@@ -1,0 +1,167 @@
+//! End-to-end tests of `shareguard certify`: JSON keys, determinism, plots and bad configurations.
+
+use assert_cmd::Command;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+fn example() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/certify.toml")
+}
+
+fn shareguard() -> Command {
+    Command::cargo_bin("shareguard").expect("binary built")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir =
+        std::env::temp_dir().join(format!("shareguard-certify-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn json_of(path: &Path) -> (Vec<u8>, Value) {
+    let output = shareguard()
+        .arg("certify")
+        .arg(path)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let value = serde_json::from_slice(&output.stdout).unwrap();
+    (output.stdout, value)
+}
+
+#[test]
+fn example_estimates_cover_the_truth_and_are_deterministic() {
+    let (bytes, v) = json_of(&example());
+    let (again, _) = json_of(&example());
+    assert_eq!(bytes, again, "same config and seed: byte-identical JSON");
+    assert_eq!(v["converged"], true);
+    assert!(v["iterations"].as_u64().unwrap() >= 4);
+    let target_seconds = v["target_seconds"].as_f64().unwrap();
+    assert!(
+        target_seconds > 0.0 && target_seconds < 400.0,
+        "{target_seconds}"
+    );
+    let sources = v["sources"].as_array().unwrap();
+    assert_eq!(sources.len(), 5);
+    for s in sources {
+        let e_hat = s["e_hat"].as_f64().unwrap();
+        let truth = s["true_band_sup"].as_f64().unwrap();
+        assert!(
+            e_hat / truth >= 0.97 && e_hat / truth <= 1.15,
+            "{}: {e_hat} vs {truth}",
+            s["name"]
+        );
+        for key in ["omega_star_rad_s", "mean", "sigma"] {
+            assert!(s[key].as_f64().is_some(), "{key}");
+        }
+        assert_eq!(
+            s["samples"].as_array().unwrap().len() as u64,
+            v["iterations"].as_u64().unwrap()
+        );
+    }
+    let certificates = v["certificates"].as_array().unwrap();
+    assert_eq!(certificates.len(), 10);
+    for c in certificates {
+        let guaranteed = c["verdict"] == "guaranteed_positive";
+        assert_eq!(
+            guaranteed,
+            c["bound"].as_f64().unwrap() < c["baseline_error"].as_f64().unwrap()
+        );
+    }
+    // The agile near-copy is certified on both trajectories, the Parrot-like robots on neither.
+    let verdict = |source: &str| {
+        certificates
+            .iter()
+            .filter(|c| c["source"] == source)
+            .map(|c| c["verdict"] == "guaranteed_positive")
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(verdict("light"), vec![true, true]);
+    assert_eq!(verdict("parrot"), vec![false, false]);
+}
+
+#[test]
+fn another_seed_changes_the_run_and_plots_are_written() {
+    let dir = temp_dir("seed");
+    let text = std::fs::read_to_string(example())
+        .unwrap()
+        .replace("seed = 0", "seed = 7");
+    let path = dir.join("seeded.toml");
+    std::fs::write(&path, text).unwrap();
+    let (seven, _) = json_of(&path);
+    let (zero, _) = json_of(&example());
+    assert_ne!(seven, zero);
+    let plots = dir.join("plots");
+    let output = shareguard()
+        .arg("certify")
+        .arg(&path)
+        .arg("--plot")
+        .arg(&plots)
+        .output()
+        .unwrap();
+    assert!(output.status.success());
+    let svg = std::fs::read_to_string(plots.join("posterior_target_light.svg")).unwrap();
+    assert!(svg.contains("<circle") && svg.contains("<polyline"));
+}
+
+fn bad(replace: &str, with: &str) -> String {
+    let dir = temp_dir("bad");
+    let text = std::fs::read_to_string(example()).unwrap();
+    assert!(text.contains(replace), "{replace}");
+    let path = dir.join("bad.toml");
+    std::fs::write(&path, text.replacen(replace, with, 1)).unwrap();
+    let output = shareguard().arg("certify").arg(&path).output().unwrap();
+    assert_eq!(
+        output.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let stderr = String::from_utf8(output.stderr).unwrap();
+    assert!(!stderr.contains("panicked"));
+    stderr
+}
+
+#[test]
+fn bad_configurations_name_the_key() {
+    let e = bad("target = \"target\"", "target = \"nobody\"");
+    assert!(
+        e.contains("[certify] target") && e.contains("nobody"),
+        "{e}"
+    );
+    let e = bad("sources = [\"light\",", "sources = [\"ghost\", \"light\",");
+    assert!(
+        e.contains("[certify] sources") && e.contains("ghost"),
+        "{e}"
+    );
+    let e = bad("band = [0.1, 20.0]", "band = [20.0, 0.1]");
+    assert!(e.contains("[certify] band"), "{e}");
+    let e = bad("band = [0.1, 20.0]", "band = [0.0, 20.0]");
+    assert!(e.contains("[certify] band"), "{e}");
+    let e = bad("noise_std = 0.01", "noise_std = -0.01");
+    assert!(e.contains("[certify] noise_std"), "{e}");
+    let e = bad(
+        "sources = [\"light\", \"simulator\", \"parrot\", \"parrot_simulator\", \"bebop\"]",
+        "sources = []",
+    );
+    assert!(e.contains("[certify] sources"), "{e}");
+    let e = bad("amplitude = 1.0", "amplitude = 1.0\nwindow = 3");
+    assert!(e.contains("window"), "{e}");
+    let e = bad("seed = 0", "seed = 0\nsample_period = 0.5");
+    assert!(e.contains("[certify] sample_period"), "{e}");
+    // A non-minimum-phase source: its inverse module is unstable, no certificate can hold.
+    let e = bad("num = [4.84]", "num = [-4.84, 4.84]");
+    assert!(
+        e.contains("bebop") && e.contains("non-minimum-phase"),
+        "{e}"
+    );
+    let e = bad("[certify]", "[certification]");
+    assert!(e.contains("certification"), "{e}");
+}

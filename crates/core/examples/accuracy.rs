@@ -1,66 +1,27 @@
 //! Accuracy of Algorithm 1 on three synthetic fleets (N = 5 sources each): the ratio Ê*/(true band
 //! supremum of |E|, exact delays) over 20 seeds, W = [0.1, 20] rad/s, noise std 0.01 at amplitude 1.
 //!
-//! cargo run --release -p shareguard --example accuracy [-- SEEDS [linear]]
+//! cargo run --release -p shareguard --example accuracy [-- SEEDS [log|linear]]
 
 use shareguard::certify::run_algorithm1;
 use shareguard::estimator::{Estimator, EstimatorConfig, InputTransform};
 use shareguard::experiment::DurationPolicy;
 use shareguard::robot::{LtiRobot, Robot};
-use shareguard_lti::{ErrorSystem, TransferFunction};
+use shareguard_lti::ErrorSystem;
 
-fn first_order(tau: f64) -> TransferFunction {
-    TransferFunction::new(&[1.0], &[tau, 1.0], 0.0).unwrap()
-}
-
-fn second_order(omega: f64, zeta: f64, delay: f64) -> TransferFunction {
-    TransferFunction::new(
-        &[omega * omega],
-        &[1.0, 2.0 * zeta * omega, omega * omega],
-        delay,
-    )
-    .unwrap()
-}
-
-fn fleets() -> Vec<(&'static str, TransferFunction, Vec<TransferFunction>)> {
-    vec![
-        (
-            "first order",
-            first_order(0.3),
-            [0.2, 0.25, 0.4, 0.6, 1.0].map(first_order).to_vec(),
-        ),
-        (
-            "second order with delay",
-            second_order(4.0, 0.6, 0.02),
-            vec![
-                second_order(5.0, 0.7, 0.0),
-                second_order(3.0, 0.5, 0.05),
-                second_order(4.0, 0.3, 0.01),
-                second_order(6.0, 0.9, 0.03),
-                second_order(2.5, 0.7, 0.08),
-            ],
-        ),
-        (
-            "quadrotor-like",
-            second_order(4.0, 0.3, 0.02),
-            vec![
-                second_order(4.2, 0.3, 0.02),
-                second_order(4.0, 0.3, 0.0),
-                second_order(2.0, 0.8, 0.1),
-                second_order(2.0, 0.8, 0.0),
-                second_order(2.2, 0.7, 0.08),
-            ],
-        ),
-    ]
-}
+#[path = "../tests/common/fleets.rs"]
+mod fleets;
+use fleets::fleets;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let seeds: u64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(20);
-    let transform = if args.iter().any(|a| a == "linear") {
+    let transform = if args.iter().any(|a| a == "log") {
+        InputTransform::Log
+    } else if args.iter().any(|a| a == "linear") {
         InputTransform::Linear
     } else {
-        InputTransform::Log
+        EstimatorConfig::default().transform
     };
     let band = (0.1, 20.0);
     let mut all = Vec::new();

@@ -230,6 +230,39 @@ mod tests {
         }
     }
 
+    /// With white noise on the output, |Ĝ − G|²/se² is (nearly) χ²₂/2, so
+    /// P(|Ĝ − G| ≤ k·se) = 1 − e^{−k²}: 63.2 % at k = 1, 98.2 % at k = 2.
+    #[test]
+    fn standard_error_covers_the_truth_at_the_expected_rate() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let g = TransferFunction::new(&[1.0], &[0.2, 1.0], 0.0).unwrap();
+        let policy = DurationPolicy::default();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(42);
+        let noise = Normal::new(0.0, 0.05).unwrap();
+        let trials = 400;
+        let (mut within_one, mut within_two) = (0, 0);
+        for trial in 0..trials {
+            let omega = 0.5 + 10.0 * trial as f64 / trials as f64;
+            let plan = policy.plan(omega, 1.0);
+            let clean =
+                sinusoid_response(&g, 1.0, omega, plan.sample_period_s, plan.sample_count())
+                    .unwrap();
+            let noisy: Vec<f64> = clean.iter().map(|y| y + noise.sample(&mut rng)).collect();
+            let sample = fit_response(&plan, &noisy).unwrap();
+            let error = (sample.response() - g.frequency_response(omega)).norm();
+            within_one += usize::from(error <= sample.standard_error);
+            within_two += usize::from(error <= 2.0 * sample.standard_error);
+        }
+        let (one, two) = (
+            within_one as f64 / trials as f64,
+            within_two as f64 / trials as f64,
+        );
+        // Binomial standard deviation at n = 400: 2.4 % at p = 0.632, 0.7 % at p = 0.982.
+        assert!((0.56..=0.71).contains(&one), "within 1 se: {one}");
+        assert!((0.95..=1.0).contains(&two), "within 2 se: {two}");
+    }
+
     #[test]
     fn short_logs_and_nan_are_refused() {
         let plan = DurationPolicy::default().plan(1.0, 1.0);

@@ -1,0 +1,49 @@
+//! The three synthetic fleets of the accuracy checks (N = 5 sources each), shared by
+//! `tests/accuracy.rs` and `examples/accuracy.rs`.
+
+use shareguard_lti::TransferFunction;
+
+fn first_order(tau: f64) -> TransferFunction {
+    TransferFunction::new(&[1.0], &[tau, 1.0], 0.0).unwrap()
+}
+
+fn second_order(omega: f64, zeta: f64, delay: f64) -> TransferFunction {
+    TransferFunction::new(
+        &[omega * omega],
+        &[1.0, 2.0 * zeta * omega, omega * omega],
+        delay,
+    )
+    .unwrap()
+}
+
+pub fn fleets() -> Vec<(&'static str, TransferFunction, Vec<TransferFunction>)> {
+    vec![
+        (
+            "first order",
+            first_order(0.3),
+            [0.2, 0.25, 0.4, 0.6, 1.0].map(first_order).to_vec(),
+        ),
+        (
+            "second order with delay",
+            second_order(4.0, 0.6, 0.02),
+            vec![
+                second_order(5.0, 0.7, 0.0),
+                second_order(3.0, 0.5, 0.05),
+                second_order(4.0, 0.3, 0.01),
+                second_order(6.0, 0.9, 0.03),
+                second_order(2.5, 0.7, 0.08),
+            ],
+        ),
+        (
+            "quadrotor-like",
+            second_order(4.0, 0.3, 0.02),
+            vec![
+                second_order(4.2, 0.3, 0.02),
+                second_order(4.0, 0.3, 0.0),
+                second_order(2.0, 0.8, 0.1),
+                second_order(2.0, 0.8, 0.0),
+                second_order(2.2, 0.7, 0.08),
+            ],
+        ),
+    ]
+}

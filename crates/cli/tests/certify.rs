@@ -12,9 +12,14 @@ fn shareguard() -> Command {
     Command::cargo_bin("shareguard").expect("binary built")
 }
 
+/// A fresh directory per call: tests run in parallel threads of one process.
 fn temp_dir(name: &str) -> PathBuf {
-    let dir =
-        std::env::temp_dir().join(format!("shareguard-certify-{name}-{}", std::process::id()));
+    static COUNTER: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let k = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!(
+        "shareguard-certify-{name}-{}-{k}",
+        std::process::id()
+    ));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir

@@ -17,6 +17,12 @@ use shareguard_gp::{
 
 use crate::experiment::{DurationPolicy, ExperimentPlan, FrequencyResponseSample};
 
+/// Samples per source up to which every refit is a full hyperparameter search.
+const FULL_SEARCH_SAMPLES: usize = 6;
+/// Screened points and L-BFGS runs of the lighter, warm-started refits after that.
+const WARM_CANDIDATES: usize = 16;
+const WARM_STARTS: usize = 2;
+
 /// The GP's input coordinate u(ω).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -315,7 +321,22 @@ impl Estimator {
             length_scale: (0.02 * width, 10.0 * width),
             noise_variance: (0.1 * noise, 10.0 * noise),
         };
+        // Full searches while the data are few; then a lighter search that also starts from the
+        // previous optimum (the state stays a function of the observations in order).
+        let previous = self.gps[n].as_ref().map(|g| *g.hyperparameters());
+        let warm = count > FULL_SEARCH_SAMPLES;
         let options = FitOptions {
+            candidates: if warm {
+                WARM_CANDIDATES
+            } else {
+                self.config.fit.candidates
+            },
+            starts: if warm {
+                WARM_STARTS
+            } else {
+                self.config.fit.starts
+            },
+            warm_start: if warm { previous } else { None },
             seed: self
                 .config
                 .seed
@@ -358,7 +379,9 @@ impl Estimator {
     /// (u*, max μ) of source n over W: grid, then golden-section refinement.
     fn posterior_maximum(&self, n: usize) -> (f64, f64) {
         let gp = self.gps[n].as_ref().expect("fitted");
-        maximise(&self.grid(), &|u| gp.predict(u).0)
+        let grid = self.grid();
+        let values: Vec<f64> = gp.predict_many(&grid).iter().map(|p| p.0).collect();
+        maximise(&grid, &values, &|u| gp.predict(u).0)
     }
 
     fn maximise_acquisition(&self) -> f64 {
@@ -381,7 +404,14 @@ impl Estimator {
                 })
                 .fold(0.0, f64::max)
         };
-        maximise(&self.grid(), &alpha).0
+        let grid = self.grid();
+        let mut values = vec![0.0f64; grid.len()];
+        for (gp, &f_max) in gps.iter().zip(&best) {
+            for (value, (m, v)) in values.iter_mut().zip(gp.predict_many(&grid)) {
+                *value = value.max(expected_improvement(m, v.sqrt(), f_max));
+            }
+        }
+        maximise(&grid, &values, &alpha).0
     }
 
     /// The estimate of every source now.
@@ -415,10 +445,9 @@ impl Estimator {
     }
 }
 
-/// argmax of f over a sorted grid, refined by golden section between the neighbours of the best
-/// grid point; returns (u, f(u)).
-fn maximise(grid: &[f64], f: &dyn Fn(f64) -> f64) -> (f64, f64) {
-    let values: Vec<f64> = grid.iter().map(|&u| f(u)).collect();
+/// argmax of f over a sorted grid (with its values already computed), refined by golden section
+/// between the neighbours of the best grid point; returns (u, f(u)).
+fn maximise(grid: &[f64], values: &[f64], f: &dyn Fn(f64) -> f64) -> (f64, f64) {
     let i = (0..grid.len())
         .max_by(|&a, &b| values[a].total_cmp(&values[b]))
         .expect("non-empty grid");

@@ -47,6 +47,8 @@ pub struct FitOptions {
     /// L-BFGS iterations per start.
     pub max_iterations: u64,
     pub seed: u64,
+    /// A previous optimum (e.g. from one sample fewer): screened, and always one of the runs' starts.
+    pub warm_start: Option<Hyperparameters>,
 }
 
 impl Default for FitOptions {
@@ -56,6 +58,7 @@ impl Default for FitOptions {
             starts: 3,
             max_iterations: 60,
             seed: 0,
+            warm_start: None,
         }
     }
 }
@@ -292,6 +295,12 @@ pub fn fit_hyperparameters_weighted(
             .sqrt()
     };
     let mut chosen: Vec<[f64; 3]> = Vec::new();
+    if let Some(warm) = options.warm_start {
+        let theta = warm.to_log();
+        let theta = [0, 1, 2].map(|k| theta[k].clamp(ranges[k].0, ranges[k].1));
+        problem.likelihood(theta);
+        chosen.push(theta);
+    }
     for (_, theta) in &screened {
         if chosen.len() >= options.starts.max(1) {
             break;

@@ -113,13 +113,36 @@ impl GaussianProcess {
                 .map(|&x| self.kernel.covariance(&self.hyperparameters, u, x)),
         );
         let mean = self.mean + k_star.dot(&self.alpha);
+        // `solve_lower_triangular` reads only the lower triangle, so the factor need not be copied.
         let v = self
             .cholesky
-            .l()
+            .l_dirty()
             .solve_lower_triangular(&k_star)
             .expect("the Cholesky factor is non-singular");
         let variance = (self.hyperparameters.amplitude - v.norm_squared()).max(0.0);
         (mean, variance)
+    }
+
+    /// `predict` at many points at once (one triangular solve with all right-hand sides).
+    pub fn predict_many(&self, points: &[f64]) -> Vec<(f64, f64)> {
+        let n = self.inputs.len();
+        let k_star = DMatrix::from_fn(n, points.len(), |i, j| {
+            self.kernel
+                .covariance(&self.hyperparameters, points[j], self.inputs[i])
+        });
+        let means = k_star.transpose() * &self.alpha;
+        let v = self
+            .cholesky
+            .l_dirty()
+            .solve_lower_triangular(&k_star)
+            .expect("the Cholesky factor is non-singular");
+        (0..points.len())
+            .map(|j| {
+                let variance =
+                    (self.hyperparameters.amplitude - v.column(j).norm_squared()).max(0.0);
+                (self.mean + means[j], variance)
+            })
+            .collect()
     }
 
     /// ln p(y | u, θ) = −½ (y − m)ᵀ α − Σ ln Lᵢᵢ − (n/2) ln 2π.
@@ -280,6 +303,18 @@ mod tests {
         }
         let (m, v) = gp.predict(50.0);
         assert!((m - 0.1).abs() < 1e-12 && (v - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn batch_prediction_equals_pointwise() {
+        let x = [0.0, 0.5, 1.0, 1.7];
+        let y = [0.2, 0.4, 0.1, -0.3];
+        let gp = GaussianProcess::new(Kernel::Matern52, hp(), 0.1, &x, &y).unwrap();
+        let points = [-1.0, 0.25, 0.9, 3.0];
+        for (p, (m, v)) in points.iter().zip(gp.predict_many(&points)) {
+            let (m1, v1) = gp.predict(*p);
+            assert!((m - m1).abs() < 1e-14 && (v - v1).abs() < 1e-14);
+        }
     }
 
     #[test]

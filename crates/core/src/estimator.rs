@@ -22,6 +22,8 @@ const FULL_SEARCH_SAMPLES: usize = 6;
 /// Screened points and L-BFGS runs of the lighter, warm-started refits after that.
 const WARM_CANDIDATES: usize = 16;
 const WARM_STARTS: usize = 2;
+/// Likelihood evaluations per run of a warm refit (it starts next to its optimum).
+const WARM_EVALUATIONS: usize = 30;
 
 /// The GP's input coordinate u(ω).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -337,6 +339,16 @@ impl Estimator {
                 self.config.fit.starts
             },
             warm_start: if warm { previous } else { None },
+            evaluations_per_run: if warm {
+                WARM_EVALUATIONS
+            } else {
+                self.config.fit.evaluations_per_run
+            },
+            gradient_tolerance: if warm {
+                1e-4
+            } else {
+                self.config.fit.gradient_tolerance
+            },
             seed: self
                 .config
                 .seed

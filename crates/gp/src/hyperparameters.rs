@@ -49,6 +49,12 @@ pub struct FitOptions {
     pub seed: u64,
     /// A previous optimum (e.g. from one sample fewer): screened, and always one of the runs' starts.
     pub warm_start: Option<Hyperparameters>,
+    /// Likelihood evaluations allowed per L-BFGS run (a stalled line search is cut off).
+    pub evaluations_per_run: usize,
+    /// L-BFGS stops when −ln p changes by less than this between iterations…
+    pub cost_tolerance: f64,
+    /// … or the gradient norm (in the logistic coordinates) falls below this.
+    pub gradient_tolerance: f64,
 }
 
 impl Default for FitOptions {
@@ -59,6 +65,9 @@ impl Default for FitOptions {
             max_iterations: 60,
             seed: 0,
             warm_start: None,
+            evaluations_per_run: 150,
+            cost_tolerance: 1e-12,
+            gradient_tolerance: 1.5e-8,
         }
     }
 }
@@ -81,9 +90,6 @@ struct Problem<'a> {
     /// Evaluations left in the current run: a line search that stalls is cut off.
     budget: std::cell::Cell<usize>,
 }
-
-/// Likelihood evaluations allowed per L-BFGS run.
-const EVALUATIONS_PER_RUN: usize = 150;
 
 fn logistic(z: f64) -> f64 {
     1.0 / (1.0 + (-z).exp())
@@ -310,10 +316,13 @@ pub fn fit_hyperparameters_weighted(
         }
     }
     for start in chosen {
-        problem.budget.set(EVALUATIONS_PER_RUN);
+        problem.budget.set(options.evaluations_per_run);
         let z0 = problem.z_of(start);
         let solver = LBFGS::new(MoreThuenteLineSearch::new(), 5);
-        let solver = match solver.with_tolerance_cost(1e-12) {
+        let solver = match solver
+            .with_tolerance_cost(options.cost_tolerance)
+            .and_then(|s| s.with_tolerance_grad(options.gradient_tolerance))
+        {
             Ok(s) => s,
             Err(_) => continue,
         };

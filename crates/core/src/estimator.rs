@@ -15,6 +15,8 @@ use shareguard_gp::{
     GpError, Hyperparameters, Kernel,
 };
 
+use shareguard_lti::hinf_norm::golden_section_maximum;
+
 use crate::experiment::{DurationPolicy, ExperimentPlan, FrequencyResponseSample};
 
 /// Samples per source up to which every refit is a full hyperparameter search.
@@ -463,33 +465,13 @@ fn maximise(grid: &[f64], values: &[f64], f: &dyn Fn(f64) -> f64) -> (f64, f64) 
     let i = (0..grid.len())
         .max_by(|&a, &b| values[a].total_cmp(&values[b]))
         .expect("non-empty grid");
-    let (mut lo, mut hi) = (grid[i.saturating_sub(1)], grid[(i + 1).min(grid.len() - 1)]);
-    let mut best = (grid[i], values[i]);
-    let ratio = 0.5 * (5f64.sqrt() - 1.0);
-    let mut x1 = hi - ratio * (hi - lo);
-    let mut x2 = lo + ratio * (hi - lo);
-    let (mut f1, mut f2) = (f(x1), f(x2));
-    for _ in 0..40 {
-        if f1 > f2 {
-            hi = x2;
-            x2 = x1;
-            f2 = f1;
-            x1 = hi - ratio * (hi - lo);
-            f1 = f(x1);
-        } else {
-            lo = x1;
-            x1 = x2;
-            f1 = f2;
-            x2 = lo + ratio * (hi - lo);
-            f2 = f(x2);
-        }
+    let (lo, hi) = (grid[i.saturating_sub(1)], grid[(i + 1).min(grid.len() - 1)]);
+    let refined = golden_section_maximum(f, lo, hi, 1e-9 * (hi - lo).abs().max(1e-300));
+    if refined.1 > values[i] {
+        refined
+    } else {
+        (grid[i], values[i])
     }
-    for (x, fx) in [(x1, f1), (x2, f2)] {
-        if fx > best.1 {
-            best = (x, fx);
-        }
-    }
-    best
 }
 
 #[cfg(test)]

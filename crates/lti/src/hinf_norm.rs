@@ -272,14 +272,30 @@ pub(crate) fn golden_section_max(
     b: f64,
     tolerance: f64,
 ) -> (f64, f64) {
+    let (x, value) = golden_section_maximum(
+        &|x: f64| f(x.exp()),
+        a.max(f64::MIN_POSITIVE).ln(),
+        b.ln(),
+        tolerance,
+    );
+    (x.exp(), value)
+}
+
+/// Golden-section search for the maximum of `f` on [lo, hi] until the bracket is narrower than
+/// `width` (at most 200 steps); returns the best point evaluated and its value.
+pub fn golden_section_maximum(
+    f: &dyn Fn(f64) -> f64,
+    mut lo: f64,
+    mut hi: f64,
+    width: f64,
+) -> (f64, f64) {
     let ratio = 0.5 * (5f64.sqrt() - 1.0);
-    let (mut lo, mut hi) = (a.max(f64::MIN_POSITIVE).ln(), b.ln());
     let mut x1 = hi - ratio * (hi - lo);
     let mut x2 = lo + ratio * (hi - lo);
-    let (mut f1, mut f2) = (f(x1.exp()), f(x2.exp()));
+    let (mut f1, mut f2) = (f(x1), f(x2));
     let mut best = if f1 > f2 { (x1, f1) } else { (x2, f2) };
     for _ in 0..200 {
-        if (hi - lo).abs() <= tolerance {
+        if (hi - lo).abs() <= width {
             break;
         }
         if f1 > f2 {
@@ -287,13 +303,13 @@ pub(crate) fn golden_section_max(
             x2 = x1;
             f2 = f1;
             x1 = hi - ratio * (hi - lo);
-            f1 = f(x1.exp());
+            f1 = f(x1);
         } else {
             lo = x1;
             x1 = x2;
             f1 = f2;
             x2 = lo + ratio * (hi - lo);
-            f2 = f(x2.exp());
+            f2 = f(x2);
         }
         for (x, fx) in [(x1, f1), (x2, f2)] {
             if fx > best.1 {
@@ -301,7 +317,7 @@ pub(crate) fn golden_section_max(
             }
         }
     }
-    (best.0.exp(), best.1)
+    best
 }
 
 struct Candidate {

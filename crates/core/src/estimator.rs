@@ -9,6 +9,7 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use shareguard_gp::{
     expected_improvement, fit_hyperparameters_weighted, Bounds, FitOptions, GaussianProcess,
@@ -292,6 +293,7 @@ impl Estimator {
         }
         self.observations.push(observation);
         let maxima: Vec<f64> = (0..self.source_count)
+            .into_par_iter()
             .map(|n| self.posterior_maximum(n).1)
             .collect();
         self.history.push(maxima);
@@ -419,12 +421,19 @@ impl Estimator {
                 .fold(0.0, f64::max)
         };
         let grid = self.grid();
-        let mut values = vec![0.0f64; grid.len()];
-        for (gp, &f_max) in gps.iter().zip(&best) {
-            for (value, (m, v)) in values.iter_mut().zip(gp.predict_many(&grid)) {
-                *value = value.max(expected_improvement(m, v.sqrt(), f_max));
-            }
-        }
+        let values = gps
+            .par_iter()
+            .zip(&best)
+            .map(|(gp, &f_max)| {
+                gp.predict_many(&grid)
+                    .into_iter()
+                    .map(|(m, v)| expected_improvement(m, v.sqrt(), f_max))
+                    .collect::<Vec<f64>>()
+            })
+            .reduce(
+                || vec![0.0f64; grid.len()],
+                |a, b| a.iter().zip(&b).map(|(x, y)| x.max(*y)).collect(),
+            );
         maximise(&grid, &values, &alpha).0
     }
 

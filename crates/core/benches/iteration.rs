@@ -1,0 +1,317 @@
+//! One iteration of Algorithm 1 (`Estimator::observe`) with N = 5 and N = 1000 sources, each with
+//! 19 samples already (the timed call adds the 20th), the loop `sklearn_iteration.py` times with
+//! scikit-learn. One `observe` refits every source's GP (hyperparameter search, default
+//! `FitOptions`: 64 screened candidates, 3 L-BFGS runs) and maximises maxₙ EIₙ over the grid
+//! (256 points) plus golden-section refinement; it also records every posterior maximum.
+//!
+//! ```text
+//! cargo bench -p shareguard --bench iteration
+//! python3 crates/gp/benches/sklearn_iteration.py
+//! ```
+//!
+//! Synthetic data as in the python script (same construction, not the same random draws: numpy's
+//! PCG64 is not reproduced, ChaCha8 seeded 20261216 is used instead): 20 frequencies ωₖ
+//! log-uniform in [0.1, 20] rad/s (sorted), τₙ ~ U[0.05, 1], Gₙ = 1/(τₙ s + 1), G_t = 1/(0.3 s + 1).
+//! Each `FrequencyResponseSample` is the exact G(jω) plus a complex Gaussian perturbation with
+//! E|Ĝ − G|² = 0.001² (0.001/√2 per component) and `standard_error = 0.001`, so the estimator's
+//! objective fₙ = |Ĝₙ⁻¹ Ĝ_t − 1| carries noise (its delta-method std) of order 0.001–0.03.
+//! The python script instead adds N(0, 0.01²) to fₙ directly.
+//!
+//! Everything but the 20th `observe` (data, replay of the first 19 observations, the clone of the
+//! estimator) happens outside the timed region.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use shareguard::estimator::{ConvergenceOptions, Estimator, EstimatorConfig, Observation};
+use shareguard::experiment::{DurationPolicy, FrequencyResponseSample};
+use shareguard_gp::{fit_hyperparameters_weighted, Bounds, FitOptions, GaussianProcess, Kernel};
+use shareguard_lti::{Complex64, FrequencyResponse, TransferFunction};
+
+const SEED: u64 = 20261216;
+const SAMPLES: usize = 20;
+const TAU_TARGET: f64 = 0.3;
+const STANDARD_ERROR: f64 = 1e-3;
+
+fn first_order(tau: f64) -> TransferFunction {
+    TransferFunction::new(&[1.0], &[tau, 1.0], 0.0).expect("valid first-order system")
+}
+
+fn config() -> EstimatorConfig {
+    EstimatorConfig {
+        convergence: ConvergenceOptions {
+            max_iterations: 100,
+            ..Default::default()
+        },
+        ..Default::default()
+    }
+}
+
+/// The 20 observations of `sources` first-order sources, deterministic in `SEED`.
+fn observations(sources: usize) -> Vec<Observation> {
+    let mut rng = ChaCha8Rng::seed_from_u64(SEED);
+    let (low, high) = (0.1f64.ln(), 20f64.ln());
+    let mut omegas: Vec<f64> = (0..SAMPLES)
+        .map(|_| rng.random_range(low..high).exp())
+        .collect();
+    omegas.sort_by(f64::total_cmp);
+    let target = first_order(TAU_TARGET);
+    let systems: Vec<TransferFunction> = (0..sources)
+        .map(|_| first_order(rng.random_range(0.05..=1.0)))
+        .collect();
+    let noise = Normal::new(0.0, STANDARD_ERROR / 2f64.sqrt()).expect("valid normal");
+    let policy = DurationPolicy::default();
+    let mut sample = |omega: f64, g: Complex64, window: usize| {
+        let g = g + Complex64::new(noise.sample(&mut rng), noise.sample(&mut rng));
+        FrequencyResponseSample {
+            omega_rad_s: omega,
+            response: [g.re, g.im],
+            standard_error: STANDARD_ERROR,
+            harmonic_ratio: 0.0,
+            fitted_samples: window,
+        }
+    };
+    omegas
+        .iter()
+        .map(|&omega| {
+            let plan = policy.plan(omega, 1.0);
+            let window =
+                plan.sample_count() - (plan.settle_s / plan.sample_period_s).ceil() as usize;
+            Observation {
+                plan,
+                target: sample(omega, target.frequency_response(omega), window),
+                sources: systems
+                    .iter()
+                    .map(|g| sample(omega, g.frequency_response(omega), window))
+                    .collect(),
+            }
+        })
+        .collect()
+}
+
+/// The estimator after 19 observations of `sources` sources, and the 20th observation.
+fn setup(sources: usize) -> (Estimator, Observation) {
+    let mut all = observations(sources);
+    let last = all.pop().expect("20 observations");
+    let before = Estimator::replay(config(), sources, &all).expect("replay of 19 observations");
+    assert_eq!(before.iterations(), SAMPLES - 1);
+    // Once, outside timing: the call works and leaves an estimator that goes on.
+    let mut check = before.clone();
+    check.observe(last.clone()).expect("20th observation");
+    let next = check.suggest().expect("not stopped at 20 iterations");
+    eprintln!(
+        "N = {sources}: after 20 samples/source the next ω = {:.4} rad/s",
+        next.omega_rad_s
+    );
+    (before, last)
+}
+
+fn bench_iteration(c: &mut Criterion) {
+    let mut group = c.benchmark_group("observe_20th");
+    for sources in [5usize, 1000] {
+        if sources >= 1000 {
+            group
+                .sample_size(10)
+                .warm_up_time(Duration::from_secs(1))
+                .measurement_time(Duration::from_secs(20));
+        } else {
+            group
+                .sample_size(50)
+                .warm_up_time(Duration::from_secs(2))
+                .measurement_time(Duration::from_secs(10));
+        }
+        // Built on first use, so that a filtered-out benchmark costs nothing.
+        let mut state: Option<(Estimator, Observation)> = None;
+        group.bench_function(format!("n{sources}"), |b| {
+            let (before, last) = state.get_or_insert_with(|| setup(sources));
+            b.iter_batched(
+                || (before.clone(), last.clone()),
+                |(mut estimator, observation)| {
+                    estimator.observe(black_box(observation)).expect("observe");
+                    estimator
+                },
+                BatchSize::LargeInput,
+            )
+        });
+    }
+    group.finish();
+}
+
+/// Source n's fit problem as `Estimator::fit_source` builds it (copied: that function is private):
+/// (prior mean, inputs u = ω, outputs f, noise weights, bounds).
+struct SourceProblem {
+    mean: f64,
+    inputs: Vec<f64>,
+    outputs: Vec<f64>,
+    weights: Vec<f64>,
+    bounds: Bounds,
+}
+
+fn source_problem(estimator: &Estimator, n: usize) -> SourceProblem {
+    let data = estimator.samples(n);
+    let k = data.len() as f64;
+    let inputs: Vec<f64> = data.iter().map(|s| s.0).collect();
+    let outputs: Vec<f64> = data.iter().map(|s| s.1).collect();
+    let mean = outputs.iter().sum::<f64>() / k;
+    let spread = outputs.iter().map(|y| (y - mean).powi(2)).sum::<f64>() / k;
+    let scale = spread.max((0.1 * mean).powi(2)).max(1e-12);
+    let floor = 1e-10 * scale;
+    let noise = (data.iter().map(|s| s.2 * s.2).sum::<f64>() / k).max(floor);
+    let weights = data
+        .iter()
+        .map(|s| (s.2 * s.2).max(floor) / noise)
+        .collect();
+    let (u0, u1) = estimator.config().band;
+    let width = u1 - u0;
+    SourceProblem {
+        mean,
+        inputs,
+        outputs,
+        weights,
+        bounds: Bounds {
+            amplitude: (1e-3 * scale, 1e3 * scale),
+            length_scale: (0.02 * width, 10.0 * width),
+            noise_variance: (0.1 * noise, 10.0 * noise),
+        },
+    }
+}
+
+/// Sub-steps of the N = 5 iteration, through the public API, for the profile in BENCHMARKS.md:
+/// hyperparameter searches of source 0 at 20 samples under several `FitOptions`, one likelihood
+/// evaluation (with and without gradient), and the predictions of the acquisition.
+fn bench_substeps(c: &mut Criterion) {
+    let mut all = observations(5);
+    let last = all.pop().expect("20 observations");
+    let before = Estimator::replay(config(), 5, &all).expect("replay");
+    let mut after = before.clone();
+    after.observe(last).expect("20th observation");
+    let p = source_problem(&after, 0);
+    let previous = before.hyperparameters(0).expect("fitted");
+    // The options `fit_source` uses at 20 samples (warm refit: 16 candidates, 2 starts).
+    let seed = 20u64;
+    let warm = FitOptions {
+        candidates: 16,
+        starts: 2,
+        warm_start: Some(previous),
+        seed,
+        ..FitOptions::default()
+    };
+    let fit = |options: &FitOptions| {
+        fit_hyperparameters_weighted(
+            Kernel::Matern52,
+            p.mean,
+            &p.inputs,
+            &p.outputs,
+            &p.weights,
+            &p.bounds,
+            options,
+        )
+        .expect("fit")
+    };
+    let reproduced = fit(&warm);
+    if Some(reproduced.hyperparameters) != after.hyperparameters(0) {
+        eprintln!(
+            "warning: the copy of fit_source no longer matches the estimator ({:?} vs {:?})",
+            reproduced.hyperparameters,
+            after.hyperparameters(0)
+        );
+    }
+    let variants = [
+        ("fit_warm_16c_2s (as observe)", warm),
+        (
+            "fit_full_64c_3s",
+            FitOptions {
+                seed,
+                ..FitOptions::default()
+            },
+        ),
+        (
+            "fit_warm_1c_1s",
+            FitOptions {
+                candidates: 1,
+                starts: 1,
+                ..warm
+            },
+        ),
+        (
+            "fit_warm_1c_1s_10it",
+            FitOptions {
+                candidates: 1,
+                starts: 1,
+                max_iterations: 10,
+                ..warm
+            },
+        ),
+        (
+            "fit_warm_1c_1s_3it",
+            FitOptions {
+                candidates: 1,
+                starts: 1,
+                max_iterations: 3,
+                ..warm
+            },
+        ),
+    ];
+    for (name, options) in &variants {
+        eprintln!(
+            "{name}: ln p = {:.6}, {:?}",
+            fit(options).log_marginal_likelihood,
+            fit(options).hyperparameters
+        );
+    }
+    let hp = reproduced.hyperparameters;
+    let gp = GaussianProcess::with_noise_weights(
+        Kernel::Matern52,
+        hp,
+        p.mean,
+        &p.inputs,
+        &p.outputs,
+        &p.weights,
+    )
+    .expect("gp");
+    let (u0, u1) = after.config().band;
+    let points = after.config().grid_points;
+    let grid: Vec<f64> = (0..points)
+        .map(|i| u0 + (u1 - u0) * i as f64 / (points - 1) as f64)
+        .collect();
+
+    let mut group = c.benchmark_group("substeps_n5_source0");
+    group
+        .sample_size(30)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2));
+    for (name, options) in &variants {
+        group.bench_function(*name, |b| b.iter(|| fit(black_box(options))));
+    }
+    let build = || {
+        GaussianProcess::with_noise_weights(
+            Kernel::Matern52,
+            black_box(hp),
+            p.mean,
+            &p.inputs,
+            &p.outputs,
+            &p.weights,
+        )
+        .expect("gp")
+    };
+    group.bench_function("lml (factorise + solve)", |b| {
+        b.iter(|| build().log_marginal_likelihood())
+    });
+    group.bench_function("lml + gradient", |b| {
+        b.iter(|| build().log_marginal_likelihood_gradient())
+    });
+    group.bench_function("predict (1 point)", |b| {
+        b.iter(|| gp.predict(black_box(3.7)))
+    });
+    group.bench_function(format!("predict_many ({points} points)"), |b| {
+        b.iter(|| gp.predict_many(black_box(&grid)))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_iteration, bench_substeps);
+criterion_main!(benches);

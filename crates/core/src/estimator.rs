@@ -282,13 +282,16 @@ impl Estimator {
             self.samples[n].push((u, f, std));
         }
         let count = self.observations.len() + 1;
-        for n in 0..self.source_count {
-            let gp = self
-                .fit_source(n, count)
-                .map_err(|error| EstimatorError::Gp {
-                    source_index: n,
-                    error,
-                })?;
+        // Sources are independent: fit them in parallel (the result does not depend on the threads).
+        let fits: Vec<Result<GaussianProcess, GpError>> = (0..self.source_count)
+            .into_par_iter()
+            .map(|n| self.fit_source(n, count))
+            .collect();
+        for (n, fit) in fits.into_iter().enumerate() {
+            let gp = fit.map_err(|error| EstimatorError::Gp {
+                source_index: n,
+                error,
+            })?;
             self.gps[n] = Some(gp);
         }
         self.observations.push(observation);

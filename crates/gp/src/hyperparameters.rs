@@ -79,6 +79,9 @@ pub struct Fit {
     pub log_marginal_likelihood: f64,
 }
 
+/// A point z with ln p and its gradient there.
+type Evaluation = (Vec<f64>, f64, [f64; 3]);
+
 /// −ln p in the unconstrained coordinates z, θ = lo + (hi − lo)·σ(z) per ln-parameter.
 struct Problem<'a> {
     kernel: Kernel,
@@ -89,6 +92,8 @@ struct Problem<'a> {
     best: RefCell<Option<Fit>>,
     /// Evaluations left in the current run: a line search that stalls is cut off.
     budget: std::cell::Cell<usize>,
+    /// The last point evaluated, with ln p and its gradient.
+    last: RefCell<Option<Evaluation>>,
 }
 
 fn logistic(z: f64) -> f64 {
@@ -141,13 +146,23 @@ impl Problem<'_> {
     /// `evaluate`, as an error that ends the run when the budget is spent, the covariance is not
     /// positive definite or the likelihood is not finite.
     fn evaluate_within_budget(&self, z: &[f64]) -> Result<(f64, [f64; 3]), argmin::core::Error> {
+        // The line search asks for the cost and then the gradient at the same point: one
+        // evaluation serves both.
+        if let Some((at, lml, g)) = self.last.borrow().as_ref() {
+            if at.as_slice() == z {
+                return Ok((*lml, *g));
+            }
+        }
         let left = self.budget.get();
         if left == 0 {
             return Err(argmin::core::Error::msg("evaluation budget spent"));
         }
         self.budget.set(left - 1);
         match self.evaluate(z) {
-            Ok((lml, g)) if lml.is_finite() && g.iter().all(|x| x.is_finite()) => Ok((lml, g)),
+            Ok((lml, g)) if lml.is_finite() && g.iter().all(|x| x.is_finite()) => {
+                *self.last.borrow_mut() = Some((z.to_vec(), lml, g));
+                Ok((lml, g))
+            }
             Ok(_) => Err(argmin::core::Error::msg("non-finite likelihood")),
             Err(e) => Err(argmin::core::Error::msg(e.to_string())),
         }
@@ -251,6 +266,7 @@ pub fn fit_hyperparameters_weighted(
         ranges: bounds.log_ranges(),
         best: RefCell::new(None),
         budget: std::cell::Cell::new(0),
+        last: RefCell::new(None),
     };
     let n = outputs.len() as f64;
     let variance = centred.iter().map(|y| y * y).sum::<f64>() / n;

@@ -67,6 +67,22 @@ impl Kernel {
         }
     }
 
+    /// (k(u, v), ∂k/∂ln ℓ at u, v), sharing one exponential.
+    pub fn covariance_and_d_log_length(&self, hp: &Hyperparameters, u: f64, v: f64) -> (f64, f64) {
+        let d = (u - v).abs() / hp.length_scale;
+        match self {
+            Self::Matern52 => {
+                let q = SQRT5 * d;
+                let e = hp.amplitude * (-q).exp();
+                ((1.0 + q + q * q / 3.0) * e, q * q * (1.0 + q) / 3.0 * e)
+            }
+            Self::SquaredExponential => {
+                let e = hp.amplitude * (-0.5 * d * d).exp();
+                (e, d * d * e)
+            }
+        }
+    }
+
     /// ∂k/∂ln ℓ at u, v.
     pub fn covariance_d_log_length(&self, hp: &Hyperparameters, u: f64, v: f64) -> f64 {
         let d = (u - v).abs() / hp.length_scale;
@@ -100,6 +116,11 @@ mod tests {
             let numeric =
                 (kernel.covariance(&up, 0.3, 1.1) - kernel.covariance(&down, 0.3, 1.1)) / (2.0 * h);
             let analytic = kernel.covariance_d_log_length(&hp, 0.3, 1.1);
+            let (k, dk) = kernel.covariance_and_d_log_length(&hp, 0.3, 1.1);
+            assert!(
+                (k - kernel.covariance(&hp, 0.3, 1.1)).abs() < 1e-15
+                    && (dk - analytic).abs() < 1e-15
+            );
             assert!(
                 (numeric - analytic).abs() < 1e-8,
                 "{kernel:?}: {numeric} vs {analytic}"

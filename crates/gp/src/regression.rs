@@ -269,11 +269,13 @@ pub(crate) fn log_marginal_likelihood_gradient(
     let n = inputs.len();
     let w = alpha * alpha.transpose() - cholesky.inverse();
     let (mut d_amplitude, mut d_length, mut d_noise) = (0.0, 0.0, 0.0);
+    // W and ∂K are symmetric: sum the lower triangle, off-diagonal terms twice.
     for i in 0..n {
-        for j in 0..n {
-            let (u, v) = (inputs[i], inputs[j]);
-            d_amplitude += w[(i, j)] * kernel.covariance(hp, u, v);
-            d_length += w[(i, j)] * kernel.covariance_d_log_length(hp, u, v);
+        for j in 0..=i {
+            let (k, dk) = kernel.covariance_and_d_log_length(hp, inputs[i], inputs[j]);
+            let weight = if i == j { w[(i, j)] } else { 2.0 * w[(i, j)] };
+            d_amplitude += weight * k;
+            d_length += weight * dk;
         }
         d_noise += w[(i, i)] * hp.noise_variance * noise_weights[i];
     }

@@ -1,6 +1,8 @@
 //! End-to-end tests of `shareguard analyze`: the shipped examples, JSON keys, plots and bad input.
 
-use assert_cmd::Command;
+mod common;
+
+use common::{shareguard, temp_dir};
 use serde_json::Value;
 use std::path::PathBuf;
 
@@ -8,25 +10,10 @@ fn examples() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples")
 }
 
-fn shareguard() -> Command {
-    Command::cargo_bin("shareguard").expect("binary built")
-}
-
 fn write(dir: &std::path::Path, name: &str, text: &str) -> PathBuf {
     let path = dir.join(name);
     std::fs::write(&path, text).unwrap();
     path
-}
-
-/// A fresh directory per call: tests run in parallel threads of one process.
-fn temp_dir(name: &str) -> PathBuf {
-    static COUNTER: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-    let k = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let dir =
-        std::env::temp_dir().join(format!("shareguard-test-{name}-{}-{k}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 #[test]

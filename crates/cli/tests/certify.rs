@@ -1,28 +1,13 @@
 //! End-to-end tests of `shareguard certify`: JSON keys, determinism, plots and bad configurations.
 
-use assert_cmd::Command;
+mod common;
+
+use common::{shareguard, temp_dir};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
 fn example() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/certify.toml")
-}
-
-fn shareguard() -> Command {
-    Command::cargo_bin("shareguard").expect("binary built")
-}
-
-/// A fresh directory per call: tests run in parallel threads of one process.
-fn temp_dir(name: &str) -> PathBuf {
-    static COUNTER: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-    let k = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let dir = std::env::temp_dir().join(format!(
-        "shareguard-certify-{name}-{}-{k}",
-        std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 fn json_of(path: &Path) -> (Vec<u8>, Value) {

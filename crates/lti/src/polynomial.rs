@@ -258,7 +258,8 @@ impl Polynomial {
 fn quadratic_roots(a: f64, b: f64, c: f64) -> [Complex64; 2] {
     let discriminant = b * b - 4.0 * a * c;
     if discriminant >= 0.0 {
-        let q = -0.5 * (b + b.signum_or_one() * discriminant.sqrt());
+        let sign = if b < 0.0 { -1.0 } else { 1.0 };
+        let q = -0.5 * (b + sign * discriminant.sqrt());
         let r1 = q / a;
         let r2 = if q != 0.0 { c / q } else { 0.0 };
         [Complex64::new(r1, 0.0), Complex64::new(r2, 0.0)]
@@ -266,20 +267,6 @@ fn quadratic_roots(a: f64, b: f64, c: f64) -> [Complex64; 2] {
         let re = -b / (2.0 * a);
         let im = (-discriminant).sqrt() / (2.0 * a).abs();
         [Complex64::new(re, im), Complex64::new(re, -im)]
-    }
-}
-
-trait SignumOrOne {
-    fn signum_or_one(self) -> f64;
-}
-
-impl SignumOrOne for f64 {
-    fn signum_or_one(self) -> f64 {
-        if self < 0.0 {
-            -1.0
-        } else {
-            1.0
-        }
     }
 }
 

@@ -163,11 +163,7 @@ fn source_problem(estimator: &Estimator, n: usize) -> SourceProblem {
     let spread = outputs.iter().map(|y| (y - mean).powi(2)).sum::<f64>() / k;
     let scale = spread.max((0.1 * mean).powi(2)).max(1e-12);
     let floor = 1e-10 * scale;
-    let noise = (data.iter().map(|s| s.2 * s.2).sum::<f64>() / k).max(floor);
-    let weights = data
-        .iter()
-        .map(|s| (s.2 * s.2).max(floor) / noise)
-        .collect();
+    let weights = data.iter().map(|s| (s.2 * s.2).max(floor)).collect();
     let (u0, u1) = estimator.config().band;
     let width = u1 - u0;
     SourceProblem {
@@ -178,7 +174,7 @@ fn source_problem(estimator: &Estimator, n: usize) -> SourceProblem {
         bounds: Bounds {
             amplitude: (1e-3 * scale, 1e3 * scale),
             length_scale: (0.02 * width, 10.0 * width),
-            noise_variance: (0.1 * noise, 10.0 * noise),
+            noise_variance: (0.1, 10.0),
         },
     }
 }
@@ -375,20 +371,22 @@ fn bench_substeps(c: &mut Criterion) {
         };
         eprintln!(
             "source {n}: at the previous optimum ln p = {:.4}, d ln p/d ln θ = {:.3?}; \
-             one warm run of 5/10/30 evaluations: {:.4}/{:.4}/{:.4}; as observe: {:.4}",
+             one warm run of 5/10/30 evaluations: {:.4}/{:.4}/{:.4}; as observe: {:.4} \
+             ({} evaluations)",
             at_previous.log_marginal_likelihood(),
             at_previous.log_marginal_likelihood_gradient(),
             lml(5),
             lml(10),
             lml(30),
-            fit(q, &options[n]).log_marginal_likelihood
+            fit(q, &options[n]).log_marginal_likelihood,
+            fit(q, &options[n]).evaluations
         );
     }
     for (name, options) in &variants {
         let f = fit(p, options);
         eprintln!(
-            "source 0, {name}: ln p = {:.6}, {:?}",
-            f.log_marginal_likelihood, f.hyperparameters
+            "source 0, {name}: ln p = {:.6} after {} evaluations, {:?}",
+            f.log_marginal_likelihood, f.evaluations, f.hyperparameters
         );
     }
     let hp = after.hyperparameters(0).expect("fitted");

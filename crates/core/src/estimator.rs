@@ -156,6 +156,14 @@ pub struct SourceEstimate {
     pub sigma: f64,
 }
 
+/// One source's posterior evaluated on the grid over W.
+struct SourceGrid {
+    /// (u*, μ(u*)), u* = argmax_W μ.
+    maximum: (f64, f64),
+    /// EIₙ at every grid point.
+    expected_improvement: Vec<f64>,
+}
+
 /// Algorithm 1's state.
 #[derive(Clone, Debug)]
 pub struct Estimator {
@@ -165,6 +173,8 @@ pub struct Estimator {
     /// Per source: samples (u, f, std of f).
     samples: Vec<Vec<(f64, f64, f64)>>,
     gps: Vec<Option<GaussianProcess>>,
+    /// Per source: (u*, μ(u*)), the maximum of the posterior mean over W.
+    maxima: Vec<(f64, f64)>,
     /// Per iteration, per source: max over W of the posterior mean.
     history: Vec<Vec<f64>>,
     next_omega: f64,
@@ -187,6 +197,7 @@ impl Estimator {
             observations: Vec::new(),
             samples: vec![Vec::new(); source_count],
             gps: vec![None; source_count],
+            maxima: vec![(f64::NAN, f64::NAN); source_count],
             history: Vec::new(),
             next_omega,
         })
@@ -282,31 +293,47 @@ impl Estimator {
             self.samples[n].push((u, f, std));
         }
         let count = self.observations.len() + 1;
-        // Sources are independent: fit them in parallel (the result does not depend on the threads).
-        let fits: Vec<Result<GaussianProcess, GpError>> = (0..self.source_count)
+        let grid = self.grid();
+        // Sources are independent: fit them, and evaluate each posterior on the grid once, in
+        // parallel (the result does not depend on the threads).
+        let fits: Vec<Result<(GaussianProcess, SourceGrid), GpError>> = (0..self.source_count)
             .into_par_iter()
-            .map(|n| self.fit_source(n, count))
+            .map(|n| {
+                let gp = self.fit_source(n, count)?;
+                let grid_values = self.source_grid(n, &gp, &grid);
+                Ok((gp, grid_values))
+            })
             .collect();
+        let mut acquisition = vec![(0.0f64, 0usize); grid.len()];
         for (n, fit) in fits.into_iter().enumerate() {
-            let gp = fit.map_err(|error| EstimatorError::Gp {
+            let (gp, source_grid) = fit.map_err(|error| EstimatorError::Gp {
                 source_index: n,
                 error,
             })?;
+            for (slot, &ei) in acquisition
+                .iter_mut()
+                .zip(&source_grid.expected_improvement)
+            {
+                if ei > slot.0 {
+                    *slot = (ei, n);
+                }
+            }
             self.gps[n] = Some(gp);
+            self.maxima[n] = source_grid.maximum;
         }
         self.observations.push(observation);
-        let maxima: Vec<f64> = (0..self.source_count)
-            .into_par_iter()
-            .map(|n| self.posterior_maximum(n).1)
-            .collect();
-        self.history.push(maxima);
-        self.next_omega = self.config.transform.inverse(self.maximise_acquisition());
+        self.history
+            .push(self.maxima.iter().map(|&(_, value)| value).collect());
+        self.next_omega = self
+            .config
+            .transform
+            .inverse(self.maximise_acquisition(&grid, &acquisition));
         Ok(())
     }
 
-    /// Fits source n's GP to its samples: prior mean the sample mean; noise variance within a
-    /// decade of the mean delta-method variance of the samples; amplitude within 10⁻³…10³ of the
-    /// sample scale; length scale from 2 % of W to 10 × W (in u).
+    /// Fits source n's GP to its samples: prior mean the sample mean; noise variance c·sᵢ² on
+    /// sample i, sᵢ its delta-method standard deviation, with c fitted within a decade of 1;
+    /// amplitude within 10⁻³…10³ of the sample scale; length scale from 2 % of W to 10 × W (in u).
     fn fit_source(&self, n: usize, count: usize) -> Result<GaussianProcess, GpError> {
         let data = &self.samples[n];
         let inputs: Vec<f64> = data.iter().map(|s| s.0).collect();
@@ -315,20 +342,16 @@ impl Estimator {
         let mean = outputs.iter().sum::<f64>() / k;
         let spread = outputs.iter().map(|y| (y - mean).powi(2)).sum::<f64>() / k;
         let scale = spread.max((0.1 * mean).powi(2)).max(1e-12);
-        // Heteroscedastic noise: sample i has variance σ_n² wᵢ, wᵢ its delta-method variance relative
-        // to their mean, so that σ_n² is fitted near that mean.
+        // c multiplies each sample's own variance, so a previous optimum stays one for the samples
+        // it was fitted to when a new one arrives.
         let floor = 1e-10 * scale;
-        let noise = (data.iter().map(|s| s.2 * s.2).sum::<f64>() / k).max(floor);
-        let weights: Vec<f64> = data
-            .iter()
-            .map(|s| (s.2 * s.2).max(floor) / noise)
-            .collect();
+        let weights: Vec<f64> = data.iter().map(|s| (s.2 * s.2).max(floor)).collect();
         let (u0, u1) = self.band_u();
         let width = u1 - u0;
         let bounds = Bounds {
             amplitude: (1e-3 * scale, 1e3 * scale),
             length_scale: (0.02 * width, 10.0 * width),
-            noise_variance: (0.1 * noise, 10.0 * noise),
+            noise_variance: (0.1, 10.0),
         };
         // Full searches while the data are few; then a lighter search that also starts from the
         // previous optimum (the state stays a function of the observations in order).
@@ -395,49 +418,55 @@ impl Estimator {
             .collect()
     }
 
-    /// (u*, max μ) of source n over W: grid, then golden-section refinement.
-    fn posterior_maximum(&self, n: usize) -> (f64, f64) {
-        let gp = self.gps[n].as_ref().expect("fitted");
-        let grid = self.grid();
-        let values: Vec<f64> = gp.predict_many(&grid).iter().map(|p| p.0).collect();
-        maximise(&grid, &values, &|u| gp.predict(u).0)
+    /// Source n's posterior on the grid: (u*, max μ) over W (grid, then golden-section
+    /// refinement) and EIₙ at every grid point.
+    fn source_grid(&self, n: usize, gp: &GaussianProcess, grid: &[f64]) -> SourceGrid {
+        let f_max = self.samples[n]
+            .iter()
+            .map(|x| x.1)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let predictions = gp.predict_many(grid);
+        let means: Vec<f64> = predictions.iter().map(|p| p.0).collect();
+        SourceGrid {
+            maximum: maximise(grid, &means, &|u| gp.predict(u).0),
+            expected_improvement: predictions
+                .iter()
+                .map(|&(m, v)| expected_improvement(m, v.sqrt(), f_max))
+                .collect(),
+        }
     }
 
-    fn maximise_acquisition(&self) -> f64 {
-        let best: Vec<f64> = self
-            .samples
-            .iter()
-            .map(|s| s.iter().map(|x| x.1).fold(f64::NEG_INFINITY, f64::max))
-            .collect();
-        let gps: Vec<&GaussianProcess> = self
-            .gps
-            .iter()
-            .map(|g| g.as_ref().expect("fitted"))
-            .collect();
-        let alpha = |u: f64| {
-            gps.iter()
-                .zip(&best)
-                .map(|(gp, &f_max)| {
-                    let (m, v) = gp.predict(u);
-                    expected_improvement(m, v.sqrt(), f_max)
-                })
-                .fold(0.0, f64::max)
+    /// argmax over W of α(u) = maxₙ EIₙ(u), from its grid values (with the source attaining each):
+    /// the best grid point, refined by golden section on the EI of the source attaining it, kept
+    /// when α there is higher.
+    fn maximise_acquisition(&self, grid: &[f64], acquisition: &[(f64, usize)]) -> f64 {
+        let best = |n: usize| {
+            self.samples[n]
+                .iter()
+                .map(|x| x.1)
+                .fold(f64::NEG_INFINITY, f64::max)
         };
-        let grid = self.grid();
-        let values = gps
-            .par_iter()
-            .zip(&best)
-            .map(|(gp, &f_max)| {
-                gp.predict_many(&grid)
-                    .into_iter()
-                    .map(|(m, v)| expected_improvement(m, v.sqrt(), f_max))
-                    .collect::<Vec<f64>>()
-            })
-            .reduce(
-                || vec![0.0f64; grid.len()],
-                |a, b| a.iter().zip(&b).map(|(x, y)| x.max(*y)).collect(),
-            );
-        maximise(&grid, &values, &alpha).0
+        let expected_improvement_of = |n: usize, u: f64| {
+            let (m, v) = self.gps[n].as_ref().expect("fitted").predict(u);
+            expected_improvement(m, v.sqrt(), best(n))
+        };
+        let i = (0..grid.len())
+            .max_by(|&a, &b| acquisition[a].0.total_cmp(&acquisition[b].0))
+            .expect("non-empty grid");
+        let leader = acquisition[i].1;
+        let values: Vec<f64> = acquisition.iter().map(|a| a.0).collect();
+        let (u, _) = maximise(grid, &values, &|u| expected_improvement_of(leader, u));
+        if u == grid[i] {
+            return u;
+        }
+        let alpha = (0..self.source_count)
+            .map(|n| expected_improvement_of(n, u))
+            .fold(0.0, f64::max);
+        if alpha > acquisition[i].0 {
+            u
+        } else {
+            grid[i]
+        }
     }
 
     /// The estimate of every source now.
@@ -445,7 +474,7 @@ impl Estimator {
         (0..self.source_count)
             .map(|n| {
                 let gp = self.gps[n].as_ref()?;
-                let (u, _) = self.posterior_maximum(n);
+                let (u, _) = self.maxima[n];
                 let (mean, variance) = gp.predict(u);
                 let sigma = variance.sqrt();
                 Some(SourceEstimate {

@@ -6,14 +6,12 @@ use std::cell::RefCell;
 use argmin::core::{CostFunction, Executor, Gradient};
 use argmin::solver::linesearch::MoreThuenteLineSearch;
 use argmin::solver::quasinewton::LBFGS;
-use nalgebra::DVector;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::regression::{
-    check_training_data, factorise, log_marginal_likelihood, log_marginal_likelihood_gradient,
-};
+use crate::likelihood::Likelihood;
+use crate::regression::check_training_data;
 use crate::{GpError, Hyperparameters, Kernel};
 
 /// Box bounds on a, ℓ and σ_n² (each `(low, high)`, 0 < low ≤ high).
@@ -77,6 +75,8 @@ impl Default for FitOptions {
 pub struct Fit {
     pub hyperparameters: Hyperparameters,
     pub log_marginal_likelihood: f64,
+    /// Likelihood evaluations the search made (screening and climbs).
+    pub evaluations: usize,
 }
 
 /// A point z with ln p and its gradient there.
@@ -84,14 +84,13 @@ type Evaluation = (Vec<f64>, f64, [f64; 3]);
 
 /// −ln p in the unconstrained coordinates z, θ = lo + (hi − lo)·σ(z) per ln-parameter.
 struct Problem<'a> {
-    kernel: Kernel,
-    inputs: &'a [f64],
-    noise_weights: &'a [f64],
-    centred: &'a [f64],
+    likelihood: RefCell<Likelihood<'a>>,
     ranges: [(f64, f64); 3],
     best: RefCell<Option<Fit>>,
     /// Evaluations left in the current run: a line search that stalls is cut off.
     budget: std::cell::Cell<usize>,
+    /// Likelihood evaluations so far.
+    evaluations: std::cell::Cell<usize>,
     /// The last point evaluated, with ln p and its gradient.
     last: RefCell<Option<Evaluation>>,
 }
@@ -126,9 +125,8 @@ impl Problem<'_> {
     /// ln p at θ (no gradient), recording the best point seen; `None` when not positive definite.
     fn likelihood(&self, theta: [f64; 3]) -> Option<f64> {
         let hp = Hyperparameters::from_log(theta);
-        let (cholesky, _) = factorise(self.kernel, &hp, self.inputs, self.noise_weights).ok()?;
-        let alpha = cholesky.solve(&DVector::from_column_slice(self.centred));
-        let lml = log_marginal_likelihood(&cholesky, &alpha, self.centred);
+        self.evaluations.set(self.evaluations.get() + 1);
+        let (lml, _) = self.likelihood.borrow_mut().evaluate(&hp, false).ok()?;
         self.record(hp, lml);
         lml.is_finite().then_some(lml)
     }
@@ -139,18 +137,22 @@ impl Problem<'_> {
             *best = Some(Fit {
                 hyperparameters: hp,
                 log_marginal_likelihood: lml,
+                evaluations: 0,
             });
         }
     }
 
-    /// `evaluate`, as an error that ends the run when the budget is spent, the covariance is not
-    /// positive definite or the likelihood is not finite.
-    fn evaluate_within_budget(&self, z: &[f64]) -> Result<(f64, [f64; 3]), argmin::core::Error> {
+    /// `evaluate` within the run's budget (an error that ends the run once it is spent); `None`
+    /// where the covariance is not positive definite or the likelihood is not finite.
+    fn evaluate_within_budget(
+        &self,
+        z: &[f64],
+    ) -> Result<Option<(f64, [f64; 3])>, argmin::core::Error> {
         // The line search asks for the cost and then the gradient at the same point: one
         // evaluation serves both.
         if let Some((at, lml, g)) = self.last.borrow().as_ref() {
             if at.as_slice() == z {
-                return Ok((*lml, *g));
+                return Ok(Some((*lml, *g)));
             }
         }
         let left = self.budget.get();
@@ -161,10 +163,9 @@ impl Problem<'_> {
         match self.evaluate(z) {
             Ok((lml, g)) if lml.is_finite() && g.iter().all(|x| x.is_finite()) => {
                 *self.last.borrow_mut() = Some((z.to_vec(), lml, g));
-                Ok((lml, g))
+                Ok(Some((lml, g)))
             }
-            Ok(_) => Err(argmin::core::Error::msg("non-finite likelihood")),
-            Err(e) => Err(argmin::core::Error::msg(e.to_string())),
+            _ => Ok(None),
         }
     }
 
@@ -172,17 +173,9 @@ impl Problem<'_> {
     fn evaluate(&self, z: &[f64]) -> Result<(f64, [f64; 3]), GpError> {
         let theta = self.theta(z);
         let hp = Hyperparameters::from_log(theta);
-        let (cholesky, _) = factorise(self.kernel, &hp, self.inputs, self.noise_weights)?;
-        let alpha = cholesky.solve(&DVector::from_column_slice(self.centred));
-        let lml = log_marginal_likelihood(&cholesky, &alpha, self.centred);
-        let g = log_marginal_likelihood_gradient(
-            self.kernel,
-            &hp,
-            self.inputs,
-            self.noise_weights,
-            &cholesky,
-            &alpha,
-        );
+        self.evaluations.set(self.evaluations.get() + 1);
+        let (lml, g) = self.likelihood.borrow_mut().evaluate(&hp, true)?;
+        let g = g.expect("asked for the gradient");
         self.record(hp, lml);
         let mut gz = [0.0; 3];
         for k in 0..3 {
@@ -203,7 +196,11 @@ impl CostFunction for Objective<'_, '_> {
     type Output = f64;
 
     fn cost(&self, z: &Self::Param) -> Result<f64, argmin::core::Error> {
-        Ok(self.0.evaluate(z).map(|(lml, _)| -lml).unwrap_or(f64::MAX))
+        // An infeasible point is a very high cost, so that the line search backs off.
+        Ok(self
+            .0
+            .evaluate_within_budget(z)?
+            .map_or(f64::MAX, |(lml, _)| -lml))
     }
 }
 
@@ -212,7 +209,9 @@ impl Gradient for Objective<'_, '_> {
     type Gradient = Vec<f64>;
 
     fn gradient(&self, z: &Self::Param) -> Result<Vec<f64>, argmin::core::Error> {
-        let (_, g) = self.0.evaluate_within_budget(z)?;
+        let (_, g) = self.0.evaluate_within_budget(z)?.ok_or_else(|| {
+            argmin::core::Error::msg("no gradient: covariance not positive definite")
+        })?;
         Ok(g.iter().map(|x| -x).collect())
     }
 }
@@ -259,13 +258,11 @@ pub fn fit_hyperparameters_weighted(
     }
     let centred: Vec<f64> = outputs.iter().map(|y| y - mean).collect();
     let problem = Problem {
-        kernel,
-        inputs,
-        noise_weights,
-        centred: &centred,
+        likelihood: RefCell::new(Likelihood::new(kernel, inputs, noise_weights, &centred)),
         ranges: bounds.log_ranges(),
         best: RefCell::new(None),
         budget: std::cell::Cell::new(0),
+        evaluations: std::cell::Cell::new(0),
         last: RefCell::new(None),
     };
     let n = outputs.len() as f64;
@@ -347,9 +344,11 @@ pub fn fit_hyperparameters_weighted(
             .configure(|state| state.param(z0).max_iters(options.max_iterations))
             .run();
     }
+    let evaluations = problem.evaluations.get();
     problem
         .best
         .into_inner()
+        .map(|fit| Fit { evaluations, ..fit })
         .ok_or(GpError::NotPositiveDefinite { jitter: f64::NAN })
 }
 

@@ -7,6 +7,7 @@
 pub mod expected_improvement;
 pub mod hyperparameters;
 pub mod kernel;
+mod likelihood;
 pub mod regression;
 
 pub use expected_improvement::expected_improvement;

@@ -3,10 +3,8 @@
 
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 
+use crate::likelihood::{next_jitter, Likelihood, MIN_RELATIVE_PIVOT};
 use crate::{GpError, Hyperparameters, Kernel};
-
-/// Largest jitter added to the diagonal, relative to the amplitude, before giving up.
-const MAX_RELATIVE_JITTER: f64 = 1e-4;
 
 /// A Gaussian process conditioned on data.
 #[derive(Clone, Debug)]
@@ -145,22 +143,21 @@ impl GaussianProcess {
             .collect()
     }
 
-    /// ln p(y | u, θ) = −½ (y − m)ᵀ α − Σ ln Lᵢᵢ − (n/2) ln 2π.
+    /// ln p(y | u, θ) = −½ (y − m)ᵀ α − ½ ln |K_y| − (n/2) ln 2π.
     pub fn log_marginal_likelihood(&self) -> f64 {
-        let centred: Vec<f64> = self.outputs.iter().map(|y| y - self.mean).collect();
-        log_marginal_likelihood(&self.cholesky, &self.alpha, &centred)
+        self.likelihood(false).0
     }
 
     /// ∂ ln p / ∂(ln a, ln ℓ, ln σ_n²) = ½ tr((ααᵀ − K_y⁻¹) ∂K_y/∂θ).
     pub fn log_marginal_likelihood_gradient(&self) -> [f64; 3] {
-        log_marginal_likelihood_gradient(
-            self.kernel,
-            &self.hyperparameters,
-            &self.inputs,
-            &self.noise_weights,
-            &self.cholesky,
-            &self.alpha,
-        )
+        self.likelihood(true).1.expect("asked for the gradient")
+    }
+
+    fn likelihood(&self, with_gradient: bool) -> (f64, Option<[f64; 3]>) {
+        let centred: Vec<f64> = self.outputs.iter().map(|y| y - self.mean).collect();
+        Likelihood::new(self.kernel, &self.inputs, &self.noise_weights, &centred)
+            .evaluate(&self.hyperparameters, with_gradient)
+            .expect("the training covariance factorised when the process was built")
     }
 }
 
@@ -226,60 +223,14 @@ pub(crate) fn factorise(
             if c.l_dirty()
                 .diagonal()
                 .iter()
-                .all(|d| d * d > 1e-13 * hp.amplitude)
+                .all(|d| d * d > MIN_RELATIVE_PIVOT * hp.amplitude)
             {
                 return Ok((c, jitter));
             }
         }
-        jitter = if jitter == 0.0 {
-            1e-12 * hp.amplitude
-        } else {
-            jitter * 10.0
-        };
-        if jitter > MAX_RELATIVE_JITTER * hp.amplitude {
-            return Err(GpError::NotPositiveDefinite { jitter });
-        }
+        jitter =
+            next_jitter(jitter, hp.amplitude).ok_or(GpError::NotPositiveDefinite { jitter })?;
     }
-}
-
-pub(crate) fn log_marginal_likelihood(
-    cholesky: &Cholesky<f64, Dyn>,
-    alpha: &DVector<f64>,
-    centred: &[f64],
-) -> f64 {
-    let n = centred.len() as f64;
-    let fit = -0.5
-        * centred
-            .iter()
-            .zip(alpha.iter())
-            .map(|(y, a)| y * a)
-            .sum::<f64>();
-    let log_det: f64 = cholesky.l_dirty().diagonal().iter().map(|d| d.ln()).sum();
-    fit - log_det - 0.5 * n * (2.0 * std::f64::consts::PI).ln()
-}
-
-pub(crate) fn log_marginal_likelihood_gradient(
-    kernel: Kernel,
-    hp: &Hyperparameters,
-    inputs: &[f64],
-    noise_weights: &[f64],
-    cholesky: &Cholesky<f64, Dyn>,
-    alpha: &DVector<f64>,
-) -> [f64; 3] {
-    let n = inputs.len();
-    let w = alpha * alpha.transpose() - cholesky.inverse();
-    let (mut d_amplitude, mut d_length, mut d_noise) = (0.0, 0.0, 0.0);
-    // W and ∂K are symmetric: sum the lower triangle, off-diagonal terms twice.
-    for i in 0..n {
-        for j in 0..=i {
-            let (k, dk) = kernel.covariance_and_d_log_length(hp, inputs[i], inputs[j]);
-            let weight = if i == j { w[(i, j)] } else { 2.0 * w[(i, j)] };
-            d_amplitude += weight * k;
-            d_length += weight * dk;
-        }
-        d_noise += w[(i, i)] * hp.noise_variance * noise_weights[i];
-    }
-    [0.5 * d_amplitude, 0.5 * d_length, 0.5 * d_noise]
 }
 
 #[cfg(test)]

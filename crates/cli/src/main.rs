@@ -26,6 +26,10 @@ enum Command {
     Analyze(commands::analyze::AnalyzeArgs),
     /// Algorithm 1 on simulated robots: estimate ‖E‖∞ from sinusoid experiments, then certify.
     Certify(commands::certify::CertifyArgs),
+    /// Fly one simulated quadrotor of the fleet (t, s1 … s5) on a trajectory.
+    Fly(commands::fly::FlyArgs),
+    /// Measure the simulated fleet's per-axis frequency responses and |E_t,s| between them.
+    Fleet(commands::fleet::FleetArgs),
 }
 
 fn main() {
@@ -33,6 +37,8 @@ fn main() {
     let result = match cli.command {
         Command::Analyze(args) => commands::analyze::run(&args),
         Command::Certify(args) => commands::certify::run(&args),
+        Command::Fly(args) => commands::fly::run(&args),
+        Command::Fleet(args) => commands::fleet::run(&args),
     };
     if let Err(error) = result {
         eprintln!("error: {}", error.message());

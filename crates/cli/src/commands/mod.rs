@@ -2,3 +2,5 @@
 
 pub mod analyze;
 pub mod certify;
+pub mod fleet;
+pub mod fly;

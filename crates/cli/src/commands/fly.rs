@@ -1,0 +1,252 @@
+//! `shareguard fly`: one simulated quadrotor of the fleet on a 3-D trajectory, flown as the
+//! baseline reference (y_r = y_d); time series as CSV, ‖e‖₂ per axis and in 3-D, SVG plots.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use anyhow::Context;
+use serde_json::json;
+use shareguard::trajectory::SumOfSinusoids;
+use shareguard_lti::signal::{combined_norm, two_norm};
+use shareguard_quadrotor::{fleet, Axis, FlightError, Quadrotor, Reference3, ROBOT_NAMES};
+
+use crate::error::{input, CliError, CliResult};
+use crate::format::significant;
+use crate::report::plots::{write_svg, Chart, Scale, Series};
+
+/// The paper's test trajectories (Sec. V-B): (ω_x, ω_y, ω_z) in rad/s of
+/// y_d = [0.25 sin(ω_x t), 0.25 cos(ω_y t), 0.25 sin(ω_z t)] m.
+pub const PAPER_TRAJECTORIES: [[f64; 3]; 5] = [
+    [1.087, 0.557, 0.849],
+    [1.690, 0.009, 0.243],
+    [1.342, 1.652, 0.273],
+    [1.150, 1.783, 0.418],
+    [1.957, 1.623, 0.344],
+];
+
+const SAMPLE_PERIOD_S: f64 = 0.01;
+
+#[derive(clap::Args)]
+pub struct FlyArgs {
+    /// The robot: t (Crazyflie 2.0 target), s1 … s5.
+    pub robot: String,
+    /// `paper-1` … `paper-5`, or sums of sinusoids per axis, `x=0.25*sin(1.1*t); z=0.1*sin(0.5*t)`
+    /// (axes left out hold 0).
+    #[arg(long)]
+    pub trajectory: String,
+    /// Flight time, s.
+    #[arg(long, default_value_t = 30.0)]
+    pub duration: f64,
+    /// Seed of the measurement noise.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Write the time series (t and y_d, y_r, y_a per axis) as CSV.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Write SVG plots of the trajectories into DIR.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The spec of robot `name`, or an input error listing the valid names.
+pub fn robot_spec(name: &str) -> CliResult<fleet::RobotSpec> {
+    fleet::robot(name).ok_or_else(|| {
+        CliError::Input(format!(
+            "unknown robot `{name}`: choose one of {}",
+            ROBOT_NAMES.join(", ")
+        ))
+    })
+}
+
+/// The three axes' trajectories from a `--trajectory` spec.
+pub fn parse_trajectory(spec: &str, duration: f64) -> CliResult<[SumOfSinusoids; 3]> {
+    let at = |message: String| CliError::Input(format!("--trajectory `{spec}`: {message}"));
+    let parse = |e: &str| SumOfSinusoids::parse(e, duration).map_err(|err| at(err.to_string()));
+    if let Some(n) = spec.trim().strip_prefix("paper-") {
+        let w = n
+            .parse::<usize>()
+            .ok()
+            .filter(|k| (1..=5).contains(k))
+            .map(|k| PAPER_TRAJECTORIES[k - 1])
+            .ok_or_else(|| at("the paper's trajectories are paper-1 … paper-5".into()))?;
+        return Ok([
+            parse(&format!("0.25*sin({}*t)", w[0]))?,
+            parse(&format!("0.25*cos({}*t)", w[1]))?,
+            parse(&format!("0.25*sin({}*t)", w[2]))?,
+        ]);
+    }
+    let mut axes: [Option<SumOfSinusoids>; 3] = [None, None, None];
+    for part in spec.split(';').map(str::trim).filter(|p| !p.is_empty()) {
+        let (name, expression) = part.split_once('=').ok_or_else(|| {
+            at(format!(
+                "`{part}`: write AXIS=EXPRESSION, e.g. x=0.25*sin(1.1*t)"
+            ))
+        })?;
+        let index = match name.trim() {
+            "x" => 0,
+            "y" => 1,
+            "z" => 2,
+            other => return Err(at(format!("unknown axis `{other}`: use x, y or z"))),
+        };
+        if axes[index].is_some() {
+            return Err(at(format!("axis {} given twice", name.trim())));
+        }
+        axes[index] = Some(parse(expression)?);
+    }
+    if axes.iter().all(Option::is_none) {
+        return Err(at(
+            "give paper-1 … paper-5 or at least one AXIS=EXPRESSION".into()
+        ));
+    }
+    let [x, y, z] = axes;
+    let zero = || parse("0");
+    Ok([
+        x.map_or_else(zero, Ok)?,
+        y.map_or_else(zero, Ok)?,
+        z.map_or_else(zero, Ok)?,
+    ])
+}
+
+/// y_d sampled at t_k = kΔt on [0, T).
+pub fn sample(trajectory: &[SumOfSinusoids; 3], duration: f64) -> Reference3 {
+    let n = (duration / SAMPLE_PERIOD_S).round() as usize;
+    let axes = [0, 1, 2].map(|i| {
+        (0..n)
+            .map(|k| trajectory[i].value(k as f64 * SAMPLE_PERIOD_S))
+            .collect()
+    });
+    Reference3 {
+        sample_period_s: SAMPLE_PERIOD_S,
+        axes,
+    }
+}
+
+/// Envelope and reference errors are the user's; divergence is a run-time failure.
+pub fn flight_error(e: FlightError) -> CliError {
+    match e {
+        FlightError::Diverged { .. } | FlightError::InvalidSpec { .. } => {
+            CliError::Runtime(e.to_string())
+        }
+        _ => CliError::Input(e.to_string()),
+    }
+}
+
+pub fn run(args: &FlyArgs) -> CliResult<()> {
+    let spec = robot_spec(&args.robot)?;
+    if !(args.duration.is_finite() && args.duration >= 1.0 && args.duration <= 3600.0) {
+        return input(format!(
+            "--duration {}: give a flight time between 1 and 3600 s",
+            args.duration
+        ));
+    }
+    let trajectory = parse_trajectory(&args.trajectory, args.duration)?;
+    let reference = sample(&trajectory, args.duration);
+    let description = spec.description.clone();
+    let mut quadrotor = Quadrotor::new(spec, args.seed).map_err(flight_error)?;
+    let flight = quadrotor.fly(&reference).map_err(flight_error)?;
+    let dt = flight.sample_period_s;
+    let errors: Vec<f64> = (0..3)
+        .map(|i| {
+            let e: Vec<f64> = flight.reference[i]
+                .iter()
+                .zip(&flight.output[i])
+                .map(|(d, a)| d - a)
+                .collect();
+            two_norm(&e, dt)
+        })
+        .collect();
+    let total = combined_norm(&errors);
+    let desired: Vec<f64> = (0..3).map(|i| two_norm(&flight.reference[i], dt)).collect();
+
+    if let Some(path) = &args.out {
+        let mut csv = String::from("t,x_d,x_r,x_a,y_d,y_r,y_a,z_d,z_r,z_a\n");
+        for k in 0..reference.len() {
+            let _ = write!(csv, "{:.2}", k as f64 * dt);
+            for i in 0..3 {
+                let d = flight.reference[i][k];
+                let _ = write!(csv, ",{d:.6},{d:.6},{:.6}", flight.output[i][k]);
+            }
+            csv.push('\n');
+        }
+        std::fs::write(path, csv)
+            .with_context(|| format!("cannot write the CSV {}", path.display()))?;
+    }
+    if let Some(dir) = &args.plot {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("cannot create the plot directory {}", dir.display()))?;
+        for axis in Axis::ALL {
+            let i = axis.index();
+            let t = |k: usize| k as f64 * dt;
+            let series = |v: &[f64]| v.iter().enumerate().map(|(k, y)| (t(k), *y)).collect();
+            let title = format!("{} ({}): {}", args.robot, description, axis.name());
+            let y_label = format!("{} (m)", axis.name());
+            let chart = Chart {
+                title: &title,
+                x_label: "t (s)",
+                y_label: &y_label,
+                x_scale: Scale::Linear,
+                y_scale: Scale::Linear,
+                series: vec![
+                    Series::line("y_d = y_r", series(&flight.reference[i])),
+                    Series::line("y_a", series(&flight.output[i])),
+                ],
+            };
+            write_svg(
+                &dir.join(format!("fly_{}_{}.svg", args.robot, axis.name())),
+                &chart,
+            )?;
+        }
+    }
+    if args.json {
+        let axes: serde_json::Map<String, serde_json::Value> = Axis::ALL
+            .iter()
+            .map(|a| {
+                let i = a.index();
+                (
+                    a.name().to_string(),
+                    json!({"error_2norm": errors[i], "desired_2norm": desired[i]}),
+                )
+            })
+            .collect();
+        let out = json!({
+            "robot": args.robot,
+            "description": description,
+            "trajectory": args.trajectory,
+            "duration_s": args.duration,
+            "sample_period_s": dt,
+            "seed": args.seed,
+            "axes": axes,
+            "error_2norm_3d": total,
+            "max_tilt_deg": flight.max_tilt_rad.to_degrees(),
+            "saturated_fraction": flight.saturated_fraction,
+        });
+        println!("{}", serde_json::to_string_pretty(&out).context("JSON")?);
+        return Ok(());
+    }
+    let mut text = format!(
+        "robot {} ({description}), trajectory {}, {} s, seed {}\n",
+        args.robot, args.trajectory, args.duration, args.seed
+    );
+    for a in Axis::ALL {
+        let i = a.index();
+        let _ = writeln!(
+            text,
+            "  {}: ‖e‖₂ = {} m·s^½  (‖y_d‖₂ = {})",
+            a.name(),
+            significant(errors[i], 4),
+            significant(desired[i], 4)
+        );
+    }
+    let _ = writeln!(
+        text,
+        "  3-D ‖e‖₂ = {} m·s^½; largest tilt {}°, rotor saturation in {} % of updates",
+        significant(total, 4),
+        significant(flight.max_tilt_rad.to_degrees(), 3),
+        significant(100.0 * flight.saturated_fraction, 2)
+    );
+    print!("{text}");
+    Ok(())
+}

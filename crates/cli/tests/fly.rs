@@ -1,0 +1,121 @@
+//! End-to-end tests of `shareguard fly`.
+
+mod common;
+
+use common::{shareguard, temp_dir};
+
+fn stderr(out: &std::process::Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+#[test]
+fn paper_trajectory_json_csv_and_plots() {
+    let dir = temp_dir("fly");
+    let csv = dir.join("run.csv");
+    let plots = dir.join("plots");
+    let out = shareguard()
+        .args([
+            "fly",
+            "t",
+            "--trajectory",
+            "paper-1",
+            "--duration",
+            "20",
+            "--seed",
+            "3",
+            "--json",
+        ])
+        .arg("--out")
+        .arg(&csv)
+        .arg("--plot")
+        .arg(&plots)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "robot",
+        "trajectory",
+        "axes",
+        "error_2norm_3d",
+        "max_tilt_deg",
+        "seed",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    let e: Vec<f64> = ["x", "y", "z"]
+        .iter()
+        .map(|a| v["axes"][a]["error_2norm"].as_f64().unwrap())
+        .collect();
+    let total = v["error_2norm_3d"].as_f64().unwrap();
+    assert!((total - e.iter().map(|x| x * x).sum::<f64>().sqrt()).abs() < 1e-12);
+    assert!(total > 0.0 && total < 2.0, "{total}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t,x_d,x_r,x_a,y_d,y_r,y_a,z_d,z_r,z_a"
+    );
+    assert_eq!(lines.count(), 2000);
+    for axis in ["x", "y", "z"] {
+        assert!(plots.join(format!("fly_t_{axis}.svg")).exists());
+    }
+}
+
+#[test]
+fn same_seed_same_output() {
+    let run = |seed: &str| {
+        shareguard()
+            .args([
+                "fly",
+                "s3",
+                "--trajectory",
+                "x=0.2*sin(0.7*t); z=0.1*cos(1.3*t)",
+            ])
+            .args(["--duration", "10", "--json", "--seed", seed])
+            .output()
+            .unwrap()
+    };
+    let (a, b, c) = (run("5"), run("5"), run("6"));
+    assert!(a.status.success(), "{}", stderr(&a));
+    assert_eq!(a.stdout, b.stdout);
+    assert_ne!(a.stdout, c.stdout);
+}
+
+#[test]
+fn bad_inputs_exit_2_with_a_message() {
+    let cases: [(&[&str], &str); 6] = [
+        (
+            &["fly", "s9", "--trajectory", "paper-1"],
+            "choose one of t, s1, s2, s3, s4, s5",
+        ),
+        (
+            &["fly", "t", "--trajectory", "paper-6"],
+            "paper-1 … paper-5",
+        ),
+        (&["fly", "t", "--trajectory", "x=0.25*sin(1.1*t"], "column"),
+        (
+            &["fly", "t", "--trajectory", "w=0.1*sin(t)"],
+            "unknown axis `w`",
+        ),
+        (
+            &["fly", "s3", "--trajectory", "x=0.9*sin(4*t)"],
+            "velocity on x",
+        ),
+        (
+            &["fly", "t", "--trajectory", "paper-1", "--duration", "0.5"],
+            "--duration",
+        ),
+    ];
+    for (args, message) in cases {
+        let out = shareguard().args(args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", stderr(&out));
+        assert!(stderr(&out).contains(message), "{args:?}: {}", stderr(&out));
+    }
+    let out = shareguard()
+        .args(["fly", "t", "--trajectory", "y=1.5*sin(0.3*t)"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("amplitude on y"), "{}", stderr(&out));
+}

@@ -184,11 +184,12 @@ fn source_problem(estimator: &Estimator, n: usize) -> SourceProblem {
 /// optimum).
 fn warm_options(before: &Estimator, n: usize) -> FitOptions {
     FitOptions {
-        candidates: 16,
+        candidates: 8,
         starts: 2,
         warm_start: before.hyperparameters(n),
-        evaluations_per_run: 30,
+        evaluations_per_run: 20,
         gradient_tolerance: 1e-4,
+        cost_tolerance: 1e-6,
         seed: (n as u64) << 20 | SAMPLES as u64,
         ..FitOptions::default()
     }

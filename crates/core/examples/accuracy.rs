@@ -40,7 +40,7 @@ fn main() {
         let results: Vec<(Vec<f64>, usize, bool, f64)> = std::thread::scope(|scope| {
             let handles: Vec<_> = (0..2u64)
                 .map(|worker| {
-                    let (target, sources) = (&target, &sources);
+                    let (target, sources, truths) = (&target, &sources, &truths);
                     scope.spawn(move || {
                         (0..seeds)
                             .filter(|seed| seed % 2 == worker)
@@ -106,6 +106,20 @@ fn main() {
                                     .iter()
                                     .map(|e| e.unwrap().e_hat)
                                     .collect();
+                                if std::env::var("OUTLIERS").is_ok() {
+                                    for (n, e) in estimator.estimates().iter().enumerate() {
+                                        let e = e.unwrap();
+                                        let ratio = e.e_hat / truths[n];
+                                        if !(1.0..=1.1).contains(&ratio) {
+                                            eprintln!(
+                                                "{name}: seed {seed} source {n}: ratio {ratio:.4} \
+                                                 after {} iterations, {e:?}, {:?}",
+                                                estimator.iterations(),
+                                                estimator.hyperparameters(n).unwrap()
+                                            );
+                                        }
+                                    }
+                                }
                                 (
                                     estimates,
                                     estimator.iterations(),

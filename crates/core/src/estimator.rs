@@ -23,10 +23,12 @@ use crate::experiment::{DurationPolicy, ExperimentPlan, FrequencyResponseSample}
 /// Samples per source up to which every refit is a full hyperparameter search.
 const FULL_SEARCH_SAMPLES: usize = 6;
 /// Screened points and L-BFGS runs of the lighter, warm-started refits after that.
-const WARM_CANDIDATES: usize = 16;
+const WARM_CANDIDATES: usize = 8;
 const WARM_STARTS: usize = 2;
 /// Likelihood evaluations per run of a warm refit (it starts next to its optimum).
-const WARM_EVALUATIONS: usize = 30;
+const WARM_EVALUATIONS: usize = 20;
+/// A warm run stops once an iteration gains less than this in ln p.
+const WARM_COST_TOLERANCE: f64 = 1e-6;
 
 /// The GP's input coordinate u(ω).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -378,6 +380,11 @@ impl Estimator {
                 1e-4
             } else {
                 self.config.fit.gradient_tolerance
+            },
+            cost_tolerance: if warm {
+                WARM_COST_TOLERANCE
+            } else {
+                self.config.fit.cost_tolerance
             },
             seed: self
                 .config

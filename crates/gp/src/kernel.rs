@@ -48,7 +48,7 @@ impl Hyperparameters {
     }
 }
 
-const SQRT5: f64 = 2.236_067_977_499_79;
+pub(crate) const SQRT5: f64 = 2.236_067_977_499_79;
 
 impl Kernel {
     /// k(u, v).
@@ -73,8 +73,7 @@ impl Kernel {
         match self {
             Self::Matern52 => {
                 let q = SQRT5 * d;
-                let e = hp.amplitude * (-q).exp();
-                ((1.0 + q + q * q / 3.0) * e, q * q * (1.0 + q) / 3.0 * e)
+                matern52_terms(hp.amplitude, q, (-q).exp())
             }
             Self::SquaredExponential => {
                 let e = hp.amplitude * (-0.5 * d * d).exp();
@@ -96,9 +95,72 @@ impl Kernel {
     }
 }
 
+/// Matérn 5/2 at q = √5 r/ℓ from e = e^{−q}: (a(1 + q + q²/3)e, ∂/∂ln ℓ = a q²(1 + q)e/3).
+pub(crate) fn matern52_terms(amplitude: f64, q: f64, e: f64) -> (f64, f64) {
+    let e = amplitude * e;
+    ((1.0 + q + q * q / 3.0) * e, q * q * (1.0 + q) / 3.0 * e)
+}
+
+/// Largest c·(span of the points) for which e^{−c|u − v|} is taken from per-point factors: the
+/// factors' exponents carry a rounding error of about that many ulps.
+const MAX_SPLIT_EXPONENT: f64 = 40.0;
+
+/// e^{−c|u − v|} = e^{−c(u − o)} · e^{c(v − o)} for u ≥ v: two exponentials per point instead of
+/// one per pair (Matérn 5/2's e^{−√5 r/ℓ}).
+pub(crate) struct SplitExponential {
+    /// Per point: (u, e^{−c(u − o)}, e^{c(u − o)}).
+    factors: Vec<(f64, f64, f64)>,
+}
+
+impl SplitExponential {
+    /// `None` when c·|u − o| is too large for the factors to be accurate (then exponentiate pairs).
+    pub(crate) fn new(rate: f64, points: &[f64], origin: f64) -> Option<Self> {
+        let span = points
+            .iter()
+            .fold(0.0f64, |m, &u| m.max((u - origin).abs()));
+        (rate * span <= MAX_SPLIT_EXPONENT).then(|| Self {
+            factors: points
+                .iter()
+                .map(|&u| {
+                    let e = (-rate * (u - origin)).exp();
+                    (u, e, 1.0 / e)
+                })
+                .collect(),
+        })
+    }
+
+    /// e^{−c|uᵢ − vⱼ|}, uᵢ point i of `self` and vⱼ point j of `other` (same c and origin).
+    pub(crate) fn between(&self, i: usize, other: &Self, j: usize) -> f64 {
+        let (u, u_down, u_up) = self.factors[i];
+        let (v, v_down, v_up) = other.factors[j];
+        if u >= v {
+            u_down * v_up
+        } else {
+            v_down * u_up
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn split_exponential_equals_the_direct_one_and_refuses_large_spans() {
+        let points = [0.1, 3.7, 20.0, 7.25, 7.25, 12.0];
+        let grid = [0.1, 5.0, 19.9, 20.0];
+        let rate = SQRT5 / 2.0;
+        let a = SplitExponential::new(rate, &points, points[0]).unwrap();
+        let b = SplitExponential::new(rate, &grid, points[0]).unwrap();
+        for (i, u) in points.iter().enumerate() {
+            for (j, v) in grid.iter().enumerate() {
+                let direct = (-rate * (u - v).abs()).exp();
+                let split = a.between(i, &b, j);
+                assert!((split - direct).abs() <= 1e-13 * direct, "{u} {v}");
+            }
+        }
+        assert!(SplitExponential::new(SQRT5 / 0.5, &points, points[0]).is_none());
+    }
 
     #[test]
     fn derivative_matches_finite_difference() {

@@ -7,6 +7,7 @@
 //! allocated once, and K_y⁻¹ = L⁻ᵀ L⁻¹ comes from the triangular inverse (n³/6 flops) rather than
 //! from solving against the identity.
 
+use crate::kernel::{matern52_terms, SplitExponential, SQRT5};
 use crate::{GpError, Hyperparameters, Kernel};
 
 /// Largest jitter added to the diagonal, relative to the amplitude, before giving up.
@@ -69,11 +70,23 @@ impl<'a> Likelihood<'a> {
         with_gradient: bool,
     ) -> Result<(f64, Option<[f64; 3]>), GpError> {
         let n = self.inputs.len();
+        let rate = SQRT5 / hp.length_scale;
+        let split = match self.kernel {
+            Kernel::Matern52 => SplitExponential::new(rate, self.inputs, self.inputs[0]),
+            Kernel::SquaredExponential => None,
+        };
         for i in 0..n {
             for j in 0..=i {
-                let (k, dk) =
-                    self.kernel
-                        .covariance_and_d_log_length(hp, self.inputs[i], self.inputs[j]);
+                let (k, dk) = match &split {
+                    Some(split) => {
+                        let q = rate * (self.inputs[i] - self.inputs[j]).abs();
+                        matern52_terms(hp.amplitude, q, split.between(i, split, j))
+                    }
+                    None => {
+                        self.kernel
+                            .covariance_and_d_log_length(hp, self.inputs[i], self.inputs[j])
+                    }
+                };
                 self.covariance[i * n + j] = k;
                 self.d_log_length[i * n + j] = dk;
             }

@@ -3,6 +3,7 @@
 
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 
+use crate::kernel::{matern52_terms, SplitExponential, SQRT5};
 use crate::likelihood::{next_jitter, Likelihood, MIN_RELATIVE_PIVOT};
 use crate::{GpError, Hyperparameters, Kernel};
 
@@ -124,9 +125,20 @@ impl GaussianProcess {
     /// `predict` at many points at once (one triangular solve with all right-hand sides).
     pub fn predict_many(&self, points: &[f64]) -> Vec<(f64, f64)> {
         let n = self.inputs.len();
-        let k_star = DMatrix::from_fn(n, points.len(), |i, j| {
-            self.kernel
-                .covariance(&self.hyperparameters, points[j], self.inputs[i])
+        let hp = &self.hyperparameters;
+        let rate = SQRT5 / hp.length_scale;
+        let origin = self.inputs[0];
+        let split = match self.kernel {
+            Kernel::Matern52 => SplitExponential::new(rate, &self.inputs, origin)
+                .zip(SplitExponential::new(rate, points, origin)),
+            Kernel::SquaredExponential => None,
+        };
+        let k_star = DMatrix::from_fn(n, points.len(), |i, j| match &split {
+            Some((inputs, points_split)) => {
+                let q = rate * (self.inputs[i] - points[j]).abs();
+                matern52_terms(hp.amplitude, q, inputs.between(i, points_split, j)).0
+            }
+            None => self.kernel.covariance(hp, points[j], self.inputs[i]),
         });
         let means = k_star.transpose() * &self.alpha;
         let v = self

@@ -1,9 +1,9 @@
 //! One iteration of Algorithm 1 (`Estimator::observe`) with N = 5 and N = 1000 sources, each with
 //! 19 samples already (the timed call adds the 20th), the loop `sklearn_iteration.py` times with
 //! scikit-learn. One `observe` refits every source's GP (hyperparameter search; at 20 samples the
-//! estimator's warm refit: 16 screened candidates plus the previous optimum, 2 L-BFGS runs) and
-//! maximises maxₙ EIₙ over the grid (`grid_points` = 256) plus golden-section refinement; it also
-//! finds every posterior maximum. The configuration is `EstimatorConfig::default()` (GP input
+//! estimator's warm refit: two L-BFGS runs, from the previous optimum and from the best of 8
+//! screened points and the previous runner-up) and evaluates each posterior once on the grid
+//! (`grid_points` = 256) for its maximum and for maxₙ EIₙ, both refined by golden section. The configuration is `EstimatorConfig::default()` (GP input
 //! u = ω, Matérn 5/2) with `max_iterations` raised to 100 so that nothing stops.
 //!
 //! ```text
@@ -32,7 +32,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use shareguard::estimator::{ConvergenceOptions, Estimator, EstimatorConfig, Observation};
 use shareguard::experiment::{DurationPolicy, FrequencyResponseSample};
-use shareguard_gp::{fit_hyperparameters_weighted, Bounds, FitOptions, GaussianProcess, Kernel};
+use shareguard_gp::GaussianProcess;
 use shareguard_lti::{Complex64, FrequencyResponse, TransferFunction};
 
 const SEED: u64 = 20261216;
@@ -144,281 +144,31 @@ fn bench_iteration(c: &mut Criterion) {
     group.finish();
 }
 
-/// Source n's fit problem as `Estimator::fit_source` builds it (copied: that function is private):
-/// (prior mean, inputs u = ω, outputs f, noise weights, bounds).
-struct SourceProblem {
-    mean: f64,
-    inputs: Vec<f64>,
-    outputs: Vec<f64>,
-    weights: Vec<f64>,
-    bounds: Bounds,
-}
-
-fn source_problem(estimator: &Estimator, n: usize) -> SourceProblem {
-    let data = estimator.samples(n);
-    let k = data.len() as f64;
-    let inputs: Vec<f64> = data.iter().map(|s| s.0).collect();
-    let outputs: Vec<f64> = data.iter().map(|s| s.1).collect();
-    let mean = outputs.iter().sum::<f64>() / k;
-    let spread = outputs.iter().map(|y| (y - mean).powi(2)).sum::<f64>() / k;
-    let scale = spread.max((0.1 * mean).powi(2)).max(1e-12);
-    let floor = 1e-10 * scale;
-    let weights = data.iter().map(|s| (s.2 * s.2).max(floor)).collect();
-    let (u0, u1) = estimator.config().band;
-    let width = u1 - u0;
-    SourceProblem {
-        mean,
-        inputs,
-        outputs,
-        weights,
-        bounds: Bounds {
-            amplitude: (1e-3 * scale, 1e3 * scale),
-            length_scale: (0.02 * width, 10.0 * width),
-            noise_variance: (0.1, 10.0),
-        },
-    }
-}
-
-/// The options `Estimator::fit_source` uses for source n at 20 samples (copied: a warm refit,
-/// 16 candidates, 2 runs of at most 30 evaluations, gradient tolerance 1e-4, from the previous
-/// optimum).
-fn warm_options(before: &Estimator, n: usize) -> FitOptions {
-    FitOptions {
-        candidates: 8,
-        starts: 2,
-        warm_start: before.hyperparameters(n),
-        evaluations_per_run: 20,
-        gradient_tolerance: 1e-4,
-        cost_tolerance: 1e-6,
-        seed: (n as u64) << 20 | SAMPLES as u64,
-        ..FitOptions::default()
-    }
-}
-
-fn fit(p: &SourceProblem, options: &FitOptions) -> shareguard_gp::Fit {
-    fit_hyperparameters_weighted(
-        Kernel::Matern52,
-        p.mean,
-        &p.inputs,
-        &p.outputs,
-        &p.weights,
-        &p.bounds,
-        options,
-    )
-    .expect("fit")
-}
-
-/// A prototype of a cheaper likelihood evaluation, for the profile only (not used by the
-/// estimator): ln p and ∂ ln p/∂(ln a, ln ℓ, ln σ_n²) for the Matérn 5/2 kernel on plain arrays,
-/// with one exp per pair i ≤ j shared by K and ∂K/∂ln ℓ, and K⁻¹ = L⁻ᵀ L⁻¹ from the triangular
-/// inverse instead of `Cholesky::inverse` (no jitter handling: the caller's K must factorise).
-fn prototype_lml_gradient(
-    hp: &shareguard_gp::Hyperparameters,
-    inputs: &[f64],
-    weights: &[f64],
-    centred: &[f64],
-) -> (f64, [f64; 3]) {
-    let n = inputs.len();
-    let (a, l) = (hp.amplitude, hp.length_scale);
-    let mut k = vec![0.0; n * n];
-    let mut dk = vec![0.0; n * n];
-    for i in 0..n {
-        for j in 0..=i {
-            let q = 5f64.sqrt() * (inputs[i] - inputs[j]).abs() / l;
-            let e = (-q).exp();
-            k[i * n + j] = a * (1.0 + q + q * q / 3.0) * e;
-            dk[i * n + j] = a * q * q * (1.0 + q) / 3.0 * e;
-        }
-    }
-    // Cholesky of K + σ_n² diag(w), lower triangle, row-major.
-    let mut c = k.clone();
-    for i in 0..n {
-        c[i * n + i] += hp.noise_variance * weights[i];
-        for j in 0..=i {
-            let mut sum = c[i * n + j];
-            for m in 0..j {
-                sum -= c[i * n + m] * c[j * n + m];
-            }
-            c[i * n + j] = if i == j {
-                sum.sqrt()
-            } else {
-                sum / c[j * n + j]
-            };
-        }
-    }
-    // α = K_y⁻¹ (y − m) and L⁻¹ by forward substitution.
-    let mut z = centred.to_vec();
-    for i in 0..n {
-        for m in 0..i {
-            z[i] -= c[i * n + m] * z[m];
-        }
-        z[i] /= c[i * n + i];
-    }
-    let mut alpha = z;
-    for i in (0..n).rev() {
-        for m in i + 1..n {
-            alpha[i] -= c[m * n + i] * alpha[m];
-        }
-        alpha[i] /= c[i * n + i];
-    }
-    let mut inv = vec![0.0; n * n];
-    for j in 0..n {
-        inv[j * n + j] = 1.0 / c[j * n + j];
-        for i in j + 1..n {
-            let mut sum = 0.0;
-            for m in j..i {
-                sum -= c[i * n + m] * inv[m * n + j];
-            }
-            inv[i * n + j] = sum / c[i * n + i];
-        }
-    }
-    let (mut g_a, mut g_l, mut g_n) = (0.0, 0.0, 0.0);
-    for i in 0..n {
-        for j in 0..=i {
-            // (K_y⁻¹)ᵢⱼ = Σ_{m ≥ i} (L⁻¹)ₘᵢ (L⁻¹)ₘⱼ.
-            let kinv: f64 = (i..n).map(|m| inv[m * n + i] * inv[m * n + j]).sum();
-            let w = alpha[i] * alpha[j] - kinv;
-            let twice = if i == j { 1.0 } else { 2.0 };
-            g_a += twice * w * k[i * n + j];
-            g_l += twice * w * dk[i * n + j];
-            if i == j {
-                g_n += w * hp.noise_variance * weights[i];
-            }
-        }
-    }
-    let fit: f64 = centred.iter().zip(&alpha).map(|(y, a)| y * a).sum();
-    let log_det: f64 = (0..n).map(|i| c[i * n + i].ln()).sum();
-    let lml = -0.5 * fit - log_det - 0.5 * n as f64 * (2.0 * std::f64::consts::PI).ln();
-    (lml, [0.5 * g_a, 0.5 * g_l, 0.5 * g_n])
-}
-
 /// Sub-steps of the N = 5 iteration, through the public API, for the profile in BENCHMARKS.md:
-/// the hyperparameter searches of the 20th `observe` (all five sources, then source 0 under other
-/// `FitOptions`), one likelihood evaluation with and without gradient, and the predictions of
-/// the acquisition.
+/// the likelihood evaluations each source's refit made in the 20th `observe`, one likelihood
+/// evaluation with and without gradient, and the predictions of the acquisition.
 fn bench_substeps(c: &mut Criterion) {
     let sources = 5;
     let mut all = observations(sources);
     let last = all.pop().expect("20 observations");
-    let before = Estimator::replay(config(), sources, &all).expect("replay");
-    let mut after = before.clone();
+    let mut after = Estimator::replay(config(), sources, &all).expect("replay");
     after.observe(last).expect("20th observation");
-    let problems: Vec<SourceProblem> = (0..sources).map(|n| source_problem(&after, n)).collect();
-    let options: Vec<FitOptions> = (0..sources).map(|n| warm_options(&before, n)).collect();
-    for n in 0..sources {
-        let reproduced = fit(&problems[n], &options[n]).hyperparameters;
-        if Some(reproduced) != after.hyperparameters(n) {
-            eprintln!(
-                "warning: source {n}: the copy of fit_source no longer matches the estimator \
-                 ({reproduced:?} vs {:?})",
-                after.hyperparameters(n)
-            );
-        }
-    }
-    let p = &problems[0];
-    let warm = options[0];
-    let variants = [
-        ("fit_warm_16c_2s (as observe)", warm),
-        (
-            "fit_warm_1c_1s",
-            FitOptions {
-                candidates: 1,
-                starts: 1,
-                ..warm
-            },
-        ),
-        (
-            "fit_warm_1c_1s_10ev",
-            FitOptions {
-                candidates: 1,
-                starts: 1,
-                evaluations_per_run: 10,
-                ..warm
-            },
-        ),
-        (
-            "fit_full_64c_3s (FitOptions::default)",
-            FitOptions {
-                seed: warm.seed,
-                ..FitOptions::default()
-            },
-        ),
-    ];
-    // How far each source's previous optimum is from the new one: ∇ ln p at the previous
-    // hyperparameters with the 20th sample added, and ln p after warm runs of a few evaluations.
-    for n in 0..sources {
-        let q = &problems[n];
-        let previous = before.hyperparameters(n).expect("fitted");
-        let at_previous = GaussianProcess::with_noise_weights(
-            Kernel::Matern52,
-            previous,
-            q.mean,
-            &q.inputs,
-            &q.outputs,
-            &q.weights,
-        )
-        .expect("gp");
-        let lml = |evaluations: usize| {
-            fit(
-                q,
-                &FitOptions {
-                    candidates: 1,
-                    starts: 1,
-                    evaluations_per_run: evaluations,
-                    ..options[n]
-                },
-            )
-            .log_marginal_likelihood
-        };
-        eprintln!(
-            "source {n}: at the previous optimum ln p = {:.4}, d ln p/d ln θ = {:.3?}; \
-             one warm run of 5/10/30 evaluations: {:.4}/{:.4}/{:.4}; as observe: {:.4} \
-             ({} evaluations)",
-            at_previous.log_marginal_likelihood(),
-            at_previous.log_marginal_likelihood_gradient(),
-            lml(5),
-            lml(10),
-            lml(30),
-            fit(q, &options[n]).log_marginal_likelihood,
-            fit(q, &options[n]).evaluations
-        );
-    }
-    for (name, options) in &variants {
-        let f = fit(p, options);
-        eprintln!(
-            "source 0, {name}: ln p = {:.6} after {} evaluations, {:?}",
-            f.log_marginal_likelihood, f.evaluations, f.hyperparameters
-        );
-    }
-    let hp = after.hyperparameters(0).expect("fitted");
-    let build = || {
+    eprintln!(
+        "likelihood evaluations per source in the 20th observe: {:?}",
+        after.fit_evaluations()
+    );
+    let gp = after.gaussian_process(0).expect("fitted").clone();
+    let rebuild = || {
         GaussianProcess::with_noise_weights(
-            Kernel::Matern52,
-            black_box(hp),
-            p.mean,
-            &p.inputs,
-            &p.outputs,
-            &p.weights,
+            gp.kernel(),
+            black_box(*gp.hyperparameters()),
+            gp.prior_mean(),
+            gp.inputs(),
+            gp.outputs(),
+            gp.noise_weights(),
         )
         .expect("gp")
     };
-    let gp = build();
-    let centred: Vec<f64> = p.outputs.iter().map(|y| y - p.mean).collect();
-    let (lml, gradient) = prototype_lml_gradient(&hp, &p.inputs, &p.weights, &centred);
-    let (lml_gp, gradient_gp) = (
-        gp.log_marginal_likelihood(),
-        gp.log_marginal_likelihood_gradient(),
-    );
-    assert!(
-        (lml - lml_gp).abs() <= 1e-9 * lml_gp.abs().max(1.0),
-        "{lml} vs {lml_gp}"
-    );
-    for (x, y) in gradient.iter().zip(gradient_gp) {
-        assert!(
-            (x - y).abs() <= 1e-7 * (1.0 + y.abs()),
-            "{gradient:?} vs {gradient_gp:?}"
-        );
-    }
     let (u0, u1) = after.config().band;
     let points = after.config().grid_points;
     let grid: Vec<f64> = (0..points)
@@ -430,28 +180,11 @@ fn bench_substeps(c: &mut Criterion) {
         .sample_size(30)
         .warm_up_time(Duration::from_millis(500))
         .measurement_time(Duration::from_secs(3));
-    group.bench_function("fit all 5 sources (as observe)", |b| {
-        b.iter(|| {
-            for (p, o) in problems.iter().zip(&options) {
-                black_box(fit(p, black_box(o)));
-            }
-        })
-    });
-    for (name, options) in &variants {
-        group.bench_function(format!("source 0 {name}"), |b| {
-            b.iter(|| fit(p, black_box(options)))
-        });
-    }
-    group.bench_function("lml (GP build: factorise + solve)", |b| {
-        b.iter(|| build().log_marginal_likelihood())
-    });
+    group.bench_function("GP build (factorise + solve)", |b| b.iter(rebuild));
+    group.bench_function("lml", |b| b.iter(|| gp.log_marginal_likelihood()));
     group.bench_function("lml + gradient", |b| {
-        b.iter(|| build().log_marginal_likelihood_gradient())
+        b.iter(|| gp.log_marginal_likelihood_gradient())
     });
-    group.bench_function(
-        "prototype lml + gradient (not used by the estimator)",
-        |b| b.iter(|| prototype_lml_gradient(black_box(&hp), &p.inputs, &p.weights, &centred)),
-    );
     group.bench_function("predict (1 point)", |b| {
         b.iter(|| gp.predict(black_box(3.7)))
     });

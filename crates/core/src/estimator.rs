@@ -27,8 +27,11 @@ const WARM_CANDIDATES: usize = 8;
 const WARM_STARTS: usize = 2;
 /// Likelihood evaluations per run of a warm refit (it starts next to its optimum).
 const WARM_EVALUATIONS: usize = 20;
+/// A warm refit climbs its second start only when that start is within this many nats of the
+/// first run's optimum.
+const WARM_CLIMB_MARGIN: f64 = 5.0;
 /// A warm run stops once an iteration gains less than this in ln p.
-const WARM_COST_TOLERANCE: f64 = 1e-6;
+const WARM_COST_TOLERANCE: f64 = 1e-3;
 
 /// The GP's input coordinate u(ω).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -107,7 +110,7 @@ impl Default for EstimatorConfig {
             duration: DurationPolicy::default(),
             amplitude: 1.0,
             fit: FitOptions::default(),
-            grid_points: 256,
+            grid_points: 128,
             seed: 0,
         }
     }
@@ -158,6 +161,13 @@ pub struct SourceEstimate {
     pub sigma: f64,
 }
 
+/// A source's refit: its GP and the runner-up optimum in another basin.
+struct SourceFit {
+    gp: GaussianProcess,
+    alternative: Option<Hyperparameters>,
+    evaluations: usize,
+}
+
 /// One source's posterior evaluated on the grid over W.
 struct SourceGrid {
     /// (u*, μ(u*)), u* = argmax_W μ.
@@ -177,6 +187,10 @@ pub struct Estimator {
     gps: Vec<Option<GaussianProcess>>,
     /// Per source: (u*, μ(u*)), the maximum of the posterior mean over W.
     maxima: Vec<(f64, f64)>,
+    /// Per source: the last fit's best optimum in another basin, the next refit's second start.
+    alternatives: Vec<Option<Hyperparameters>>,
+    /// Per source: likelihood evaluations of the last refit.
+    evaluations: Vec<usize>,
     /// Per iteration, per source: max over W of the posterior mean.
     history: Vec<Vec<f64>>,
     next_omega: f64,
@@ -200,6 +214,8 @@ impl Estimator {
             samples: vec![Vec::new(); source_count],
             gps: vec![None; source_count],
             maxima: vec![(f64::NAN, f64::NAN); source_count],
+            alternatives: vec![None; source_count],
+            evaluations: vec![0; source_count],
             history: Vec::new(),
             next_omega,
         })
@@ -298,17 +314,17 @@ impl Estimator {
         let grid = self.grid();
         // Sources are independent: fit them, and evaluate each posterior on the grid once, in
         // parallel (the result does not depend on the threads).
-        let fits: Vec<Result<(GaussianProcess, SourceGrid), GpError>> = (0..self.source_count)
+        let fits: Vec<Result<(SourceFit, SourceGrid), GpError>> = (0..self.source_count)
             .into_par_iter()
             .map(|n| {
-                let gp = self.fit_source(n, count)?;
-                let grid_values = self.source_grid(n, &gp, &grid);
-                Ok((gp, grid_values))
+                let fit = self.fit_source(n, count)?;
+                let grid_values = self.source_grid(n, &fit.gp, &grid);
+                Ok((fit, grid_values))
             })
             .collect();
         let mut acquisition = vec![(0.0f64, 0usize); grid.len()];
         for (n, fit) in fits.into_iter().enumerate() {
-            let (gp, source_grid) = fit.map_err(|error| EstimatorError::Gp {
+            let (fit, source_grid) = fit.map_err(|error| EstimatorError::Gp {
                 source_index: n,
                 error,
             })?;
@@ -320,7 +336,9 @@ impl Estimator {
                     *slot = (ei, n);
                 }
             }
-            self.gps[n] = Some(gp);
+            self.gps[n] = Some(fit.gp);
+            self.alternatives[n] = fit.alternative;
+            self.evaluations[n] = fit.evaluations;
             self.maxima[n] = source_grid.maximum;
         }
         self.observations.push(observation);
@@ -336,7 +354,7 @@ impl Estimator {
     /// Fits source n's GP to its samples: prior mean the sample mean; noise variance c·sᵢ² on
     /// sample i, sᵢ its delta-method standard deviation, with c fitted within a decade of 1;
     /// amplitude within 10⁻³…10³ of the sample scale; length scale from 2 % of W to 10 × W (in u).
-    fn fit_source(&self, n: usize, count: usize) -> Result<GaussianProcess, GpError> {
+    fn fit_source(&self, n: usize, count: usize) -> Result<SourceFit, GpError> {
         let data = &self.samples[n];
         let inputs: Vec<f64> = data.iter().map(|s| s.0).collect();
         let outputs: Vec<f64> = data.iter().map(|s| s.1).collect();
@@ -371,6 +389,12 @@ impl Estimator {
                 self.config.fit.starts
             },
             warm_start: if warm { previous } else { None },
+            alternative_start: if warm { self.alternatives[n] } else { None },
+            climb_margin: if warm {
+                WARM_CLIMB_MARGIN
+            } else {
+                self.config.fit.climb_margin
+            },
             evaluations_per_run: if warm {
                 WARM_EVALUATIONS
             } else {
@@ -402,14 +426,19 @@ impl Estimator {
             &bounds,
             &options,
         )?;
-        GaussianProcess::with_noise_weights(
+        let gp = GaussianProcess::with_noise_weights(
             self.config.kernel,
             fit.hyperparameters,
             mean,
             &inputs,
             &outputs,
             &weights,
-        )
+        )?;
+        Ok(SourceFit {
+            gp,
+            alternative: fit.alternative,
+            evaluations: fit.evaluations,
+        })
     }
 
     fn band_u(&self) -> (f64, f64) {
@@ -504,6 +533,16 @@ impl Estimator {
     /// The fitted hyperparameters of source n.
     pub fn hyperparameters(&self, n: usize) -> Option<Hyperparameters> {
         self.gps[n].as_ref().map(|g| *g.hyperparameters())
+    }
+
+    /// Source n's Gaussian process over u (see `config().transform`).
+    pub fn gaussian_process(&self, n: usize) -> Option<&GaussianProcess> {
+        self.gps[n].as_ref()
+    }
+
+    /// Likelihood evaluations of each source's last refit.
+    pub fn fit_evaluations(&self) -> &[usize] {
+        &self.evaluations
     }
 }
 

@@ -47,6 +47,12 @@ pub struct FitOptions {
     pub seed: u64,
     /// A previous optimum (e.g. from one sample fewer): screened, and always one of the runs' starts.
     pub warm_start: Option<Hyperparameters>,
+    /// A previous runner-up (`Fit::alternative`): screened with the candidates, so that it starts
+    /// the second run unless a new point screens better.
+    pub alternative_start: Option<Hyperparameters>,
+    /// A run after the first is made only when its start's ln p is within this margin of the best
+    /// point so far (∞: always).
+    pub climb_margin: f64,
     /// Likelihood evaluations allowed per L-BFGS run (a stalled line search is cut off).
     pub evaluations_per_run: usize,
     /// L-BFGS stops when −ln p changes by less than this between iterations…
@@ -63,6 +69,8 @@ impl Default for FitOptions {
             max_iterations: 60,
             seed: 0,
             warm_start: None,
+            alternative_start: None,
+            climb_margin: f64::INFINITY,
             evaluations_per_run: 150,
             cost_tolerance: 1e-12,
             gradient_tolerance: 1.5e-8,
@@ -77,6 +85,9 @@ pub struct Fit {
     pub log_marginal_likelihood: f64,
     /// Likelihood evaluations the search made (screening and climbs).
     pub evaluations: usize,
+    /// The best end of a run in another basin (a quarter of the log-box away from the optimum),
+    /// if any: the next refit's `alternative_start`.
+    pub alternative: Option<Hyperparameters>,
 }
 
 /// A point z with ln p and its gradient there.
@@ -89,6 +100,8 @@ struct Problem<'a> {
     best: RefCell<Option<Fit>>,
     /// Evaluations left in the current run: a line search that stalls is cut off.
     budget: std::cell::Cell<usize>,
+    /// The best point of the current run.
+    run_best: RefCell<Option<(Hyperparameters, f64)>>,
     /// Likelihood evaluations so far.
     evaluations: std::cell::Cell<usize>,
     /// The last point evaluated, with ln p and its gradient.
@@ -138,7 +151,12 @@ impl Problem<'_> {
                 hyperparameters: hp,
                 log_marginal_likelihood: lml,
                 evaluations: 0,
+                alternative: None,
             });
+        }
+        let mut run_best = self.run_best.borrow_mut();
+        if lml.is_finite() && run_best.is_none_or(|b| lml > b.1) {
+            *run_best = Some((hp, lml));
         }
     }
 
@@ -262,6 +280,7 @@ pub fn fit_hyperparameters_weighted(
         ranges: bounds.log_ranges(),
         best: RefCell::new(None),
         budget: std::cell::Cell::new(0),
+        run_best: RefCell::new(None),
         evaluations: std::cell::Cell::new(0),
         last: RefCell::new(None),
     };
@@ -290,6 +309,10 @@ pub fn fit_hyperparameters_weighted(
             }
         }));
     }
+    if let Some(alternative) = options.alternative_start {
+        let theta = alternative.to_log();
+        candidates.push([0, 1, 2].map(|k| theta[k].clamp(ranges[k].0, ranges[k].1)));
+    }
     let mut screened: Vec<(f64, [f64; 3])> = candidates
         .into_iter()
         .filter_map(|theta| {
@@ -313,23 +336,36 @@ pub fn fit_hyperparameters_weighted(
             .sum::<f64>()
             .sqrt()
     };
-    let mut chosen: Vec<[f64; 3]> = Vec::new();
+    let mut chosen: Vec<(f64, [f64; 3])> = Vec::new();
     if let Some(warm) = options.warm_start {
         let theta = warm.to_log();
         let theta = [0, 1, 2].map(|k| theta[k].clamp(ranges[k].0, ranges[k].1));
-        problem.likelihood(theta);
-        chosen.push(theta);
+        chosen.push((
+            problem.likelihood(theta).unwrap_or(f64::NEG_INFINITY),
+            theta,
+        ));
     }
-    for (_, theta) in &screened {
+    for &(lml, theta) in &screened {
         if chosen.len() >= options.starts.max(1) {
             break;
         }
-        if chosen.iter().all(|c| spread(c, theta) > 0.25) {
-            chosen.push(*theta);
+        if chosen.iter().all(|(_, c)| spread(c, &theta) > 0.25) {
+            chosen.push((lml, theta));
         }
     }
-    for start in chosen {
+    let mut ends = Vec::new();
+    for (index, &(lml, start)) in chosen.iter().enumerate() {
+        let best = problem
+            .best
+            .borrow()
+            .map_or(f64::NEG_INFINITY, |b| b.log_marginal_likelihood);
+        if index > 0 && lml < best - options.climb_margin {
+            // Not competitive now: kept, unclimbed, as a candidate for the next refit.
+            ends.push((Hyperparameters::from_log(start), lml));
+            continue;
+        }
         problem.budget.set(options.evaluations_per_run);
+        *problem.run_best.borrow_mut() = None;
         let z0 = problem.z_of(start);
         let solver = LBFGS::new(MoreThuenteLineSearch::new(), 5);
         let solver = match solver
@@ -343,12 +379,25 @@ pub fn fit_hyperparameters_weighted(
         let _ = Executor::new(Objective(&problem), solver)
             .configure(|state| state.param(z0).max_iters(options.max_iterations))
             .run();
+        ends.extend(problem.run_best.borrow_mut().take());
     }
     let evaluations = problem.evaluations.get();
     problem
         .best
         .into_inner()
-        .map(|fit| Fit { evaluations, ..fit })
+        .map(|fit| {
+            let optimum = fit.hyperparameters.to_log();
+            let alternative = ends
+                .iter()
+                .filter(|(hp, _)| spread(&hp.to_log(), &optimum) > 0.25)
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .map(|(hp, _)| *hp);
+            Fit {
+                evaluations,
+                alternative,
+                ..fit
+            }
+        })
         .ok_or(GpError::NotPositiveDefinite { jitter: f64::NAN })
 }
 

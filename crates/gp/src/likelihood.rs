@@ -110,12 +110,12 @@ impl<'a> Likelihood<'a> {
             return Ok((lml, None));
         }
         self.invert_factor();
-        let inv = &self.inverse_factor;
+        let t = &self.inverse_factor;
         let (mut g_a, mut g_l, mut g_n) = (0.0, 0.0, 0.0);
         for i in 0..n {
             for j in 0..=i {
-                // (K_y⁻¹)ᵢⱼ = Σ_{m ≥ i} (L⁻¹)ₘᵢ (L⁻¹)ₘⱼ for j ≤ i.
-                let k_inverse: f64 = (i..n).map(|m| inv[m * n + i] * inv[m * n + j]).sum();
+                // (K_y⁻¹)ᵢⱼ = Σ_{m ≥ i} (L⁻¹)ₘᵢ (L⁻¹)ₘⱼ for j ≤ i; row i of `t` is column i of L⁻¹.
+                let k_inverse = dot(&t[i * n + i..(i + 1) * n], &t[j * n + i..(j + 1) * n]);
                 let w = self.alpha[i] * self.alpha[j] - k_inverse;
                 let weight = if i == j { w } else { 2.0 * w };
                 g_a += weight * self.covariance[i * n + j];
@@ -128,30 +128,24 @@ impl<'a> Likelihood<'a> {
         Ok((lml, Some([0.5 * g_a, 0.5 * g_l, 0.5 * g_n])))
     }
 
-    /// Cholesky factor of K + σ_n² diag(w) + jitter·I into `factor`; false when a pivot is not
-    /// clearly positive.
+    /// Cholesky factor L of K + σ_n² diag(w) + jitter·I into `factor` (row-major, lower);
+    /// false when a pivot is not clearly positive.
     fn factorise(&mut self, hp: &Hyperparameters, jitter: f64) -> bool {
         let n = self.inputs.len();
         let c = &mut self.factor;
         let min_pivot = MIN_RELATIVE_PIVOT * hp.amplitude;
         for i in 0..n {
-            for j in 0..=i {
-                let mut sum = self.covariance[i * n + j];
-                if i == j {
-                    sum += hp.noise_variance * self.noise_weights[i] + jitter;
-                }
-                for m in 0..j {
-                    sum -= c[i * n + m] * c[j * n + m];
-                }
-                if i == j {
-                    if sum.is_nan() || sum <= min_pivot {
-                        return false;
-                    }
-                    c[i * n + i] = sum.sqrt();
-                } else {
-                    c[i * n + j] = sum / c[j * n + j];
-                }
+            for j in 0..i {
+                let s =
+                    self.covariance[i * n + j] - dot(&c[i * n..i * n + j], &c[j * n..j * n + j]);
+                c[i * n + j] = s / c[j * n + j];
             }
+            let s = self.covariance[i * n + i] + hp.noise_variance * self.noise_weights[i] + jitter
+                - dot(&c[i * n..i * n + i], &c[i * n..i * n + i]);
+            if s.is_nan() || s <= min_pivot {
+                return false;
+            }
+            c[i * n + i] = s.sqrt();
         }
         true
     }
@@ -160,34 +154,34 @@ impl<'a> Likelihood<'a> {
     fn solve_alpha(&mut self) {
         let n = self.inputs.len();
         let (c, z) = (&self.factor, &mut self.alpha);
-        z.copy_from_slice(self.centred);
         for i in 0..n {
-            for m in 0..i {
-                z[i] -= c[i * n + m] * z[m];
-            }
-            z[i] /= c[i * n + i];
+            z[i] = (self.centred[i] - dot(&c[i * n..i * n + i], &z[..i])) / c[i * n + i];
         }
+        // Lᵀ α = z, by columns of Lᵀ (rows of L), so that every access is contiguous.
         for i in (0..n).rev() {
-            for m in i + 1..n {
-                z[i] -= c[m * n + i] * z[m];
-            }
             z[i] /= c[i * n + i];
+            let zi = z[i];
+            for (zm, l) in z[..i].iter_mut().zip(&c[i * n..i * n + i]) {
+                *zm -= l * zi;
+            }
         }
     }
 
-    /// L⁻¹ (lower triangular) by forward substitution, column by column.
+    /// (L⁻¹)ᵀ into `inverse_factor`: its row j is column j of L⁻¹, from L x = e_j.
     fn invert_factor(&mut self) {
         let n = self.inputs.len();
-        let (c, inv) = (&self.factor, &mut self.inverse_factor);
+        let (c, t) = (&self.factor, &mut self.inverse_factor);
         for j in 0..n {
-            inv[j * n + j] = 1.0 / c[j * n + j];
+            let row = &mut t[j * n..(j + 1) * n];
+            row[j] = 1.0 / c[j * n + j];
             for i in j + 1..n {
-                let mut sum = 0.0;
-                for m in j..i {
-                    sum -= c[i * n + m] * inv[m * n + j];
-                }
-                inv[i * n + j] = sum / c[i * n + i];
+                row[i] = -dot(&c[i * n + j..i * n + i], &row[j..i]) / c[i * n + i];
             }
         }
     }
+}
+
+/// aᵀb over the shorter of the two.
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }

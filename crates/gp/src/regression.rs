@@ -4,7 +4,7 @@
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 
 use crate::kernel::{matern52_terms, SplitExponential, SQRT5};
-use crate::likelihood::{next_jitter, Likelihood, MIN_RELATIVE_PIVOT};
+use crate::likelihood::{dot, next_jitter, Likelihood, MIN_RELATIVE_PIVOT};
 use crate::{GpError, Hyperparameters, Kernel};
 
 /// A Gaussian process conditioned on data.
@@ -16,9 +16,10 @@ pub struct GaussianProcess {
     inputs: Vec<f64>,
     outputs: Vec<f64>,
     noise_weights: Vec<f64>,
-    cholesky: Cholesky<f64, Dyn>,
-    /// (K + σ_n² I + jitter I)⁻¹ (y − m).
-    alpha: DVector<f64>,
+    /// The Cholesky factor L of K + σ_n² diag(w) + jitter·I, row-major (lower triangle).
+    factor_rows: Vec<f64>,
+    /// (K + σ_n² diag(w) + jitter·I)⁻¹ (y − m).
+    alpha: Vec<f64>,
     jitter: f64,
 }
 
@@ -63,7 +64,11 @@ impl GaussianProcess {
         let n = inputs.len();
         let (cholesky, jitter) = factorise(kernel, &hyperparameters, inputs, noise_weights)?;
         let centred = DVector::from_iterator(n, outputs.iter().map(|y| y - mean));
-        let alpha = cholesky.solve(&centred);
+        let alpha = cholesky.solve(&centred).as_slice().to_vec();
+        let l = cholesky.l_dirty();
+        let factor_rows = (0..n)
+            .flat_map(|i| (0..n).map(move |j| if j <= i { l[(i, j)] } else { 0.0 }))
+            .collect();
         Ok(Self {
             kernel,
             hyperparameters,
@@ -71,7 +76,7 @@ impl GaussianProcess {
             inputs: inputs.to_vec(),
             outputs: outputs.to_vec(),
             noise_weights: noise_weights.to_vec(),
-            cholesky,
+            factor_rows,
             alpha,
             jitter,
         })
@@ -98,6 +103,11 @@ impl GaussianProcess {
         &self.outputs
     }
 
+    /// wᵢ: sample i has noise variance σ_n² wᵢ.
+    pub fn noise_weights(&self) -> &[f64] {
+        &self.noise_weights
+    }
+
     /// Jitter that had to be added to the diagonal (0 when none).
     pub fn jitter(&self) -> f64 {
         self.jitter
@@ -105,26 +115,18 @@ impl GaussianProcess {
 
     /// Posterior mean and latent variance (without the observation noise) at u.
     pub fn predict(&self, u: f64) -> (f64, f64) {
-        let k_star = DVector::from_iterator(
-            self.inputs.len(),
-            self.inputs
-                .iter()
-                .map(|&x| self.kernel.covariance(&self.hyperparameters, u, x)),
-        );
-        let mean = self.mean + k_star.dot(&self.alpha);
-        // `solve_lower_triangular` reads only the lower triangle, so the factor need not be copied.
-        let v = self
-            .cholesky
-            .l_dirty()
-            .solve_lower_triangular(&k_star)
-            .expect("the Cholesky factor is non-singular");
-        let variance = (self.hyperparameters.amplitude - v.norm_squared()).max(0.0);
-        (mean, variance)
+        let mut k: Vec<f64> = self
+            .inputs
+            .iter()
+            .map(|&x| self.kernel.covariance(&self.hyperparameters, u, x))
+            .collect();
+        self.posterior_from_covariances(&mut k)
     }
 
-    /// `predict` at many points at once (one triangular solve with all right-hand sides).
+    /// `predict` at many points: k* for all points at once (Matérn 5/2: exponentials from
+    /// per-point factors), then L⁻¹k* row by row of L, each step a pass over all points.
     pub fn predict_many(&self, points: &[f64]) -> Vec<(f64, f64)> {
-        let n = self.inputs.len();
+        let (n, m) = (self.inputs.len(), points.len());
         let hp = &self.hyperparameters;
         let rate = SQRT5 / hp.length_scale;
         let origin = self.inputs[0];
@@ -133,26 +135,60 @@ impl GaussianProcess {
                 .zip(SplitExponential::new(rate, points, origin)),
             Kernel::SquaredExponential => None,
         };
-        let k_star = DMatrix::from_fn(n, points.len(), |i, j| match &split {
-            Some((inputs, points_split)) => {
-                let q = rate * (self.inputs[i] - points[j]).abs();
-                matern52_terms(hp.amplitude, q, inputs.between(i, points_split, j)).0
+        // v (n × m, row-major): k(xᵢ, u_j), overwritten by L⁻¹k*.
+        let mut v = vec![0.0; n * m];
+        for (i, &x) in self.inputs.iter().enumerate() {
+            let row = &mut v[i * m..(i + 1) * m];
+            for (j, (vij, &u)) in row.iter_mut().zip(points).enumerate() {
+                *vij = match &split {
+                    Some((inputs, points_split)) => {
+                        let q = rate * (x - u).abs();
+                        matern52_terms(hp.amplitude, q, inputs.between(i, points_split, j)).0
+                    }
+                    None => self.kernel.covariance(hp, u, x),
+                };
             }
-            None => self.kernel.covariance(hp, points[j], self.inputs[i]),
-        });
-        let means = k_star.transpose() * &self.alpha;
-        let v = self
-            .cholesky
-            .l_dirty()
-            .solve_lower_triangular(&k_star)
-            .expect("the Cholesky factor is non-singular");
-        (0..points.len())
-            .map(|j| {
-                let variance =
-                    (self.hyperparameters.amplitude - v.column(j).norm_squared()).max(0.0);
-                (self.mean + means[j], variance)
-            })
+        }
+        let mut means = vec![self.mean; m];
+        for (i, &alpha) in self.alpha.iter().enumerate() {
+            for (mean, k) in means.iter_mut().zip(&v[i * m..(i + 1) * m]) {
+                *mean += alpha * k;
+            }
+        }
+        let l = &self.factor_rows;
+        let mut variances = vec![hp.amplitude; m];
+        for i in 0..n {
+            let (solved, rest) = v.split_at_mut(i * m);
+            let row = &mut rest[..m];
+            for (r, &lir) in l[i * n..i * n + i].iter().enumerate() {
+                for (x, y) in row.iter_mut().zip(&solved[r * m..(r + 1) * m]) {
+                    *x -= lir * y;
+                }
+            }
+            let pivot = l[i * n + i];
+            for (x, variance) in row.iter_mut().zip(variances.iter_mut()) {
+                *x /= pivot;
+                *variance -= *x * *x;
+            }
+        }
+        means
+            .into_iter()
+            .zip(variances)
+            .map(|(mean, variance)| (mean, variance.max(0.0)))
             .collect()
+    }
+
+    /// (μ, σ²) from k* = (k(u, xᵢ))ᵢ: μ = m + k*ᵀα, σ² = a − ‖L⁻¹k*‖² (k* is overwritten by L⁻¹k*).
+    fn posterior_from_covariances(&self, k: &mut [f64]) -> (f64, f64) {
+        let n = k.len();
+        let mean = self.mean + dot(k, &self.alpha);
+        let l = &self.factor_rows;
+        for i in 0..n {
+            let s = dot(&l[i * n..i * n + i], &k[..i]);
+            k[i] = (k[i] - s) / l[i * n + i];
+        }
+        let variance = (self.hyperparameters.amplitude - dot(k, k)).max(0.0);
+        (mean, variance)
     }
 
     /// ln p(y | u, θ) = −½ (y − m)ᵀ α − ½ ln |K_y| − (n/2) ln 2π.

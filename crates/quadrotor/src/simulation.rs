@@ -200,37 +200,11 @@ impl Quadrotor {
     /// Refuses a reference outside the envelope (or malformed); amplitude is half the peak-to-peak
     /// excursion, speed and acceleration are finite differences of the samples.
     pub fn check_reference(&self, reference: &Reference3) -> Result<(), FlightError> {
-        let robot = &self.spec.name;
-        let invalid = |message: String| FlightError::InvalidReference {
-            robot: robot.clone(),
-            message,
-        };
+        self.check_form(reference)?;
         let dt = reference.sample_period_s;
-        let n = reference.len();
-        if n < 2 || reference.axes.iter().any(|a| a.len() != n) {
-            return Err(invalid(format!(
-                "give at least 2 samples on every axis, all of the same length (got {}, {}, {})",
-                reference.axes[0].len(),
-                reference.axes[1].len(),
-                reference.axes[2].len()
-            )));
-        }
-        let steps = dt * self.spec.physics_rate_hz;
-        if !(dt.is_finite() && dt > 0.0 && steps >= 0.5 && (steps - steps.round()).abs() < 1e-6) {
-            return Err(invalid(format!(
-                "sample period {dt} s must be a positive multiple of the physics step {} s",
-                1.0 / self.spec.physics_rate_hz
-            )));
-        }
         let env = &self.spec.envelope;
         for axis in Axis::ALL {
             let r = &reference.axes[axis.index()];
-            if let Some(k) = r.iter().position(|v| !v.is_finite()) {
-                return Err(invalid(format!(
-                    "sample {k} on {} is not finite",
-                    axis.name()
-                )));
-            }
             let (lo, hi) = r
                 .iter()
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
@@ -258,7 +232,7 @@ impl Quadrotor {
             ] {
                 if value > limit {
                     return Err(FlightError::Envelope {
-                        robot: robot.clone(),
+                        robot: self.spec.name.clone(),
                         axis: axis.name(),
                         quantity,
                         unit,
@@ -271,9 +245,55 @@ impl Quadrotor {
         Ok(())
     }
 
-    /// Flies `reference` from hover at its first point and returns y_a at the same instants.
+    /// Refuses a malformed reference: fewer than 2 samples, axes of unequal length, a sample period
+    /// that is not a multiple of the physics step, a non-finite sample.
+    fn check_form(&self, reference: &Reference3) -> Result<(), FlightError> {
+        let invalid = |message: String| FlightError::InvalidReference {
+            robot: self.spec.name.clone(),
+            message,
+        };
+        let dt = reference.sample_period_s;
+        let n = reference.len();
+        if n < 2 || reference.axes.iter().any(|a| a.len() != n) {
+            return Err(invalid(format!(
+                "give at least 2 samples on every axis, all of the same length (got {}, {}, {})",
+                reference.axes[0].len(),
+                reference.axes[1].len(),
+                reference.axes[2].len()
+            )));
+        }
+        let steps = dt * self.spec.physics_rate_hz;
+        if !(dt.is_finite() && dt > 0.0 && steps >= 0.5 && (steps - steps.round()).abs() < 1e-6) {
+            return Err(invalid(format!(
+                "sample period {dt} s must be a positive multiple of the physics step {} s",
+                1.0 / self.spec.physics_rate_hz
+            )));
+        }
+        for axis in Axis::ALL {
+            if let Some(k) = reference.axes[axis.index()]
+                .iter()
+                .position(|v| !v.is_finite())
+            {
+                return Err(invalid(format!(
+                    "sample {k} on {} is not finite",
+                    axis.name()
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// Flies `reference` from hover at its first point and returns y_a at the same instants; a
+    /// reference outside the envelope is refused.
     pub fn fly(&mut self, reference: &Reference3) -> Result<Flight3, FlightError> {
         self.check_reference(reference)?;
+        self.fly_unchecked(reference)
+    }
+
+    /// `fly` without the envelope check (a malformed reference is still refused), for step responses
+    /// and for finding where the linear behaviour breaks; divergence is still an error.
+    pub fn fly_unchecked(&mut self, reference: &Reference3) -> Result<Flight3, FlightError> {
+        self.check_form(reference)?;
         let spec = &self.spec;
         let airframe = &spec.airframe;
         let rate = spec.physics_rate_hz;

@@ -151,6 +151,41 @@ fn every_robot_tracks_a_step_on_every_axis() {
     }
 }
 
+/// A literal 0.25 m step (25 m/s between two samples: outside the envelope, so flown unchecked),
+/// at 1 s of 12 s: no divergence, bounded overshoot, settled within 1 cm after 10 s.
+#[test]
+fn every_robot_tracks_a_literal_step_flown_unchecked() {
+    for spec in fleet::fleet() {
+        for axis in Axis::ALL {
+            let mut q = Quadrotor::new(spec.clone(), 4).unwrap();
+            let r: Vec<f64> = (0..1200)
+                .map(|k| if k < 100 { 0.0 } else { 0.25 })
+                .collect();
+            let reference = Reference3::single_axis(axis, r, 0.01, [0.0; 3]);
+            assert!(q.check_reference(&reference).is_err());
+            let f = q.fly_unchecked(&reference).unwrap();
+            let y = &f.output[axis.index()];
+            let peak = y.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+            let settled = y[1100..]
+                .iter()
+                .map(|v| (v - 0.25).abs())
+                .fold(0.0, f64::max);
+            assert!(
+                peak < 0.25 * 1.5,
+                "{} {}: overshoot to {peak}",
+                spec.name,
+                axis.name()
+            );
+            assert!(
+                settled < 0.01,
+                "{} {}: {settled} from 0.25 after 10 s",
+                spec.name,
+                axis.name()
+            );
+        }
+    }
+}
+
 #[test]
 fn every_robot_tracks_sinusoids_up_to_2_rad_s() {
     for spec in fleet::fleet() {

@@ -30,6 +30,12 @@ enum Command {
     Fly(commands::fly::FlyArgs),
     /// Measure the simulated fleet's per-axis frequency responses and |E_t,s| between them.
     Fleet(commands::fleet::FleetArgs),
+    /// Train a robot's inverse module (one MLP per axis) on its baseline flight; write the module file.
+    Train(commands::train::TrainArgs),
+    /// Pre-cascade a module file to a robot's baseline and fly a trajectory with and without it.
+    Transfer(commands::transfer::TransferArgs),
+    /// The paper end to end: six modules, Algorithm 1, Tables I and II, the asymmetry, Example 1.
+    Reproduce(commands::reproduce::ReproduceArgs),
 }
 
 fn main() {
@@ -39,6 +45,9 @@ fn main() {
         Command::Certify(args) => commands::certify::run(&args),
         Command::Fly(args) => commands::fly::run(&args),
         Command::Fleet(args) => commands::fleet::run(&args),
+        Command::Train(args) => commands::train::run(&args),
+        Command::Transfer(args) => commands::transfer::run(&args),
+        Command::Reproduce(args) => commands::reproduce::run(&args),
     };
     if let Err(error) = result {
         eprintln!("error: {}", error.message());

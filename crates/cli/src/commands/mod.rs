@@ -4,3 +4,6 @@ pub mod analyze;
 pub mod certify;
 pub mod fleet;
 pub mod fly;
+pub mod reproduce;
+pub mod train;
+pub mod transfer;

@@ -1,3 +1,4 @@
-//! Presentation: SVG plots.
+//! Presentation: SVG plots, `reproduce`'s Markdown report.
 
+pub mod markdown;
 pub mod plots;

@@ -1,0 +1,750 @@
+//! `shareguard reproduce`: the paper's Sec. V in simulation. Six learned inverse modules, Algorithm 1
+//! per axis for the target against the five sources (Table I), the five test trajectories flown with
+//! every source's module against the bound and the baseline (Table II), the asymmetry experiment
+//! (Fig. 3) and Example 1; `report.md`, CSV and JSON in DIR.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Context;
+use rayon::prelude::*;
+use serde_json::{json, Map, Value};
+use shareguard::bound::combined_bound;
+use shareguard::certify::run_algorithm1;
+use shareguard::estimator::{ConvergenceOptions, Estimator, EstimatorConfig, SourceEstimate};
+use shareguard::example1::example1;
+use shareguard::experiment::DurationPolicy;
+use shareguard::robot::Robot;
+use shareguard::{Certificate, Verdict};
+use shareguard_inverse::transfer::{
+    paper_trajectory, relative_change, track, Tracking, PAPER_TRAJECTORIES,
+};
+use shareguard_inverse::{train_robot, InverseModule, TrainingPlan};
+use shareguard_lti::signal::two_norm;
+use shareguard_quadrotor::{fleet, Axis, AxisRobot, Quadrotor, Reference3, RobotSpec};
+
+use crate::commands::train::inverse_error;
+use crate::error::{CliError, CliResult};
+use crate::format::significant;
+use crate::report::markdown;
+use crate::report::plots::{write_svg, Chart, Scale, Series};
+
+/// Algorithm 1's band W, rad/s: the test trajectories' frequencies reach 2 rad/s, "the maximal range
+/// for the target quadrotor to track" (paper, Sec. V-B). Below 0.3 rad/s every pair's |E| is
+/// within a few per cent of 0 (unit DC gains), and a sinusoid experiment there costs over 30 s.
+pub const BAND: (f64, f64) = (0.3, 2.0);
+/// Amplitude of the sinusoid experiments, m (the test trajectories' amplitude).
+pub const AMPLITUDE_M: f64 = 0.25;
+/// Test-trajectory length and sample period, s.
+pub const TRAJECTORY_S: f64 = 30.0;
+pub const SAMPLE_PERIOD_S: f64 = 0.01;
+/// The trajectory of the asymmetry experiment (0-based) and its axis.
+pub const ASYMMETRY_TRAJECTORY: usize = 0;
+
+/// The paper's numbers (Tables I and II, Sec. V-C, V-D).
+pub mod paper {
+    /// Table I: Ê* per axis (x, y, z) and source s1 … s5.
+    pub const TABLE1: [[f64; 5]; 3] = [
+        [0.22, 0.25, 2.70, 2.19, 3.03],
+        [0.23, 0.28, 3.20, 2.23, 3.25],
+        [0.22, 0.24, 0.56, 1.55, 0.98],
+    ];
+    /// Table II: per trajectory, (e_{t,sn}, e*_{t,sn}) for s1 … s5, then e_{t,b}.
+    pub const TABLE2: [([(f64, f64); 5], f64); 5] = [
+        (
+            [
+                (0.144, 0.358),
+                (0.161, 0.335),
+                (0.775, 2.401),
+                (0.542, 2.440),
+                (0.610, 3.263),
+            ],
+            0.562,
+        ),
+        (
+            [
+                (0.174, 0.419),
+                (0.162, 0.399),
+                (0.834, 2.990),
+                (0.557, 2.871),
+                (0.822, 3.962),
+            ],
+            0.665,
+        ),
+        (
+            [
+                (0.224, 0.358),
+                (0.210, 0.335),
+                (0.926, 2.396),
+                (1.041, 2.441),
+                (0.923, 3.264),
+            ],
+            0.817,
+        ),
+        (
+            [
+                (0.215, 0.354),
+                (0.215, 0.331),
+                (0.890, 2.382),
+                (1.076, 2.418),
+                (0.903, 3.244),
+            ],
+            0.867,
+        ),
+        (
+            [
+                (0.252, 0.357),
+                (0.258, 0.334),
+                (0.945, 2.389),
+                (1.110, 2.434),
+                (1.081, 3.252),
+            ],
+            0.972,
+        ),
+    ];
+    /// Asymmetry, y axis: R_s5's module on R_t +13 %, R_t's module on R_s5 −9 %.
+    pub const ASYMMETRY: (f64, f64) = (0.13, -0.09);
+    /// Seconds of target data for Table I and the iterations per axis.
+    pub const TARGET_SECONDS: f64 = 209.0;
+    pub const ITERATIONS: [usize; 3] = [6, 6, 5];
+    /// Improvement of the target with the modules of s1 and s2 (average), and a module's
+    /// improvement of its own robot in the prior work.
+    pub const SIMILAR_IMPROVEMENT: f64 = 0.74;
+    pub const SELF_IMPROVEMENT: f64 = 0.43;
+}
+
+#[derive(clap::Args)]
+pub struct ReproduceArgs {
+    /// Directory for report.md, the tables (CSV, JSON) and the plots.
+    #[arg(long, value_name = "DIR", default_value = "reproduction")]
+    pub out: PathBuf,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// A reduced run (120 s of training data, smaller networks, at most 6 iterations per axis).
+    #[arg(long)]
+    pub quick: bool,
+    /// Seed of every random draw (excitations, noise, initial weights, batches, Algorithm 1).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}
+
+/// A seed for one job from the run's seed (splitmix64).
+fn mix(seed: u64, tag: u64) -> u64 {
+    let mut z = seed ^ tag.wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+fn bar(len: u64, label: &str) -> indicatif::ProgressBar {
+    let pb = indicatif::ProgressBar::new(len);
+    pb.set_style(
+        indicatif::ProgressStyle::with_template(&format!("{label:<22} {{bar:30}} {{pos}}/{{len}}"))
+            .expect("template"),
+    );
+    pb
+}
+
+/// Algorithm 1 on one axis.
+struct AxisEstimate {
+    iterations: usize,
+    converged: bool,
+    target_seconds: f64,
+    estimates: Vec<SourceEstimate>,
+}
+
+/// One flight of Table II (or the self-improvement table).
+struct Pair {
+    tracking: Tracking,
+    certificate: Option<Certificate>,
+}
+
+struct TrajectoryRow {
+    desired_norms: [f64; 3],
+    baseline: Tracking,
+    /// s1 … s5 on t.
+    sources: Vec<Pair>,
+}
+
+fn estimator_config(quick: bool, seed: u64) -> EstimatorConfig {
+    let mut convergence = ConvergenceOptions::default();
+    if quick {
+        convergence.min_iterations = 3;
+        convergence.max_iterations = 6;
+        convergence.consecutive = 2;
+    }
+    EstimatorConfig {
+        band: BAND,
+        amplitude: AMPLITUDE_M,
+        convergence,
+        // Half a period (at least 2 s) to settle, one period fitted (at least 4 s): the fleet's
+        // measurement noise is 0.5 mm on a 0.25 m response.
+        duration: DurationPolicy {
+            min_settle_s: 2.0,
+            settle_periods: 0.5,
+            periods: 1.0,
+            min_window_s: 4.0,
+            sample_period_s: SAMPLE_PERIOD_S,
+        },
+        seed,
+        ..EstimatorConfig::default()
+    }
+}
+
+fn algorithm1(
+    specs: &[RobotSpec],
+    axis: Axis,
+    quick: bool,
+    seed: u64,
+    progress: &indicatif::ProgressBar,
+) -> CliResult<AxisEstimate> {
+    let a = axis.index() as u64;
+    let robot = |i: usize| {
+        AxisRobot::new(specs[i].clone(), axis, mix(seed, 100 + 10 * a + i as u64))
+            .map_err(|e| CliError::Runtime(e.to_string()))
+    };
+    let mut target = robot(0)?;
+    let mut sources: Vec<AxisRobot> = (1..specs.len()).map(robot).collect::<CliResult<_>>()?;
+    let mut refs: Vec<&mut dyn Robot> = sources.iter_mut().map(|s| s as &mut dyn Robot).collect();
+    let mut estimator = Estimator::new(estimator_config(quick, mix(seed, 200 + a)), refs.len())
+        .map_err(|e| CliError::Runtime(e.to_string()))?;
+    run_algorithm1(&mut estimator, &mut target, &mut refs, &mut |_| {
+        progress.inc(1)
+    })
+    .map_err(|e| CliError::Runtime(format!("Algorithm 1 on {}: {e}", axis.name())))?;
+    let estimates = estimator
+        .estimates()
+        .into_iter()
+        .map(|e| e.ok_or_else(|| CliError::Runtime(format!("no estimate on {}", axis.name()))))
+        .collect::<CliResult<_>>()?;
+    Ok(AxisEstimate {
+        iterations: estimator.iterations(),
+        converged: estimator.converged(),
+        target_seconds: target.seconds_flown(),
+        estimates,
+    })
+}
+
+fn fly(
+    spec: &RobotSpec,
+    module: Option<&InverseModule>,
+    desired: &Reference3,
+    seed: u64,
+) -> CliResult<Tracking> {
+    let mut q = Quadrotor::new(spec.clone(), seed).map_err(|e| CliError::Runtime(e.to_string()))?;
+    track(&mut q, module, desired).map_err(|e| {
+        CliError::Runtime(format!(
+            "{} flying {}: {e}",
+            spec.name,
+            module.map_or("its baseline".to_string(), |m| format!(
+                "the module of {}",
+                m.header.robot
+            ))
+        ))
+    })
+}
+
+fn mean(v: impl Iterator<Item = f64>) -> f64 {
+    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+    s / n.max(1) as f64
+}
+
+fn write(path: &Path, text: &str) -> CliResult<()> {
+    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(())
+}
+
+fn pretty(v: &Value) -> String {
+    serde_json::to_string_pretty(v).expect("JSON") + "\n"
+}
+
+pub fn run(args: &ReproduceArgs) -> CliResult<()> {
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create the output directory {}", args.out.display()))?;
+    let wall = Instant::now();
+    let mut stages: Vec<(&str, f64)> = Vec::new();
+    let specs = fleet::fleet();
+    let names: Vec<&str> = specs.iter().map(|s| s.name.as_str()).collect();
+    let plan = if args.quick {
+        TrainingPlan::quick()
+    } else {
+        TrainingPlan::default()
+    };
+
+    // 1. Six modules.
+    let t0 = Instant::now();
+    let pb = bar(3 * specs.len() as u64, "train 6 modules");
+    let modules: Vec<InverseModule> = specs
+        .par_iter()
+        .enumerate()
+        .map(|(i, spec)| {
+            train_robot(spec, &plan, mix(args.seed, i as u64), &|_| pb.inc(1))
+                .map_err(inverse_error)
+        })
+        .collect::<CliResult<_>>()?;
+    pb.finish_and_clear();
+    for m in &modules {
+        crate::commands::train::write_module(
+            &args
+                .out
+                .join("modules")
+                .join(format!("{}.safetensors", m.header.robot)),
+            m,
+        )?;
+    }
+    stages.push(("train six modules", t0.elapsed().as_secs_f64()));
+
+    // 2. Algorithm 1 per axis.
+    let t0 = Instant::now();
+    let max_iter = estimator_config(args.quick, 0).convergence.max_iterations;
+    let pb = bar(3 * max_iter as u64, "Algorithm 1 (x, y, z)");
+    let axes: Vec<AxisEstimate> = Axis::ALL
+        .par_iter()
+        .map(|&axis| algorithm1(&specs, axis, args.quick, args.seed, &pb))
+        .collect::<CliResult<_>>()?;
+    pb.finish_and_clear();
+    let target_seconds: f64 = axes.iter().map(|a| a.target_seconds).sum();
+    stages.push(("Algorithm 1", t0.elapsed().as_secs_f64()));
+
+    // 3. Table II: the five test trajectories with every source's module on the target.
+    let t0 = Instant::now();
+    let pb = bar(5, "Table II flights");
+    let rows: Vec<TrajectoryRow> = (0..5)
+        .into_par_iter()
+        .map(|k| -> CliResult<TrajectoryRow> {
+            let desired = paper_trajectory(k, TRAJECTORY_S, SAMPLE_PERIOD_S);
+            let desired_norms = [0, 1, 2].map(|i| two_norm(&desired.axes[i], SAMPLE_PERIOD_S));
+            let tag = |j: u64| mix(args.seed, 1000 + 10 * k as u64 + j);
+            let baseline = fly(&specs[0], None, &desired, tag(0))?;
+            let sources = (1..specs.len())
+                .map(|s| -> CliResult<Pair> {
+                    let tracking = fly(&specs[0], Some(&modules[s]), &desired, tag(s as u64))?;
+                    let per_axis: Vec<(f64, f64)> = (0..3)
+                        .map(|i| (axes[i].estimates[s - 1].e_hat, desired_norms[i]))
+                        .collect();
+                    let certificate = Certificate::new(combined_bound(&per_axis), baseline.error);
+                    Ok(Pair {
+                        tracking,
+                        certificate: Some(certificate),
+                    })
+                })
+                .collect::<CliResult<Vec<_>>>()?;
+            pb.inc(1);
+            Ok(TrajectoryRow {
+                desired_norms,
+                baseline,
+                sources,
+            })
+        })
+        .collect::<CliResult<_>>()?;
+    pb.finish_and_clear();
+    stages.push(("Table II flights", t0.elapsed().as_secs_f64()));
+
+    // 4. Each module on its own robot, and the asymmetry: t's module on s5 (y axis).
+    let t0 = Instant::now();
+    let pb = bar(5 * specs.len() as u64, "own robot + asymmetry");
+    let own: Vec<Vec<(Tracking, Tracking)>> = (0..specs.len())
+        .into_par_iter()
+        .map(|r| -> CliResult<Vec<(Tracking, Tracking)>> {
+            (0..5)
+                .map(|k| -> CliResult<(Tracking, Tracking)> {
+                    let desired = paper_trajectory(k, TRAJECTORY_S, SAMPLE_PERIOD_S);
+                    let tag = |j: u64| mix(args.seed, 5000 + 100 * r as u64 + 10 * k as u64 + j);
+                    let base = fly(&specs[r], None, &desired, tag(0))?;
+                    let with = fly(&specs[r], Some(&modules[r]), &desired, tag(1))?;
+                    pb.inc(1);
+                    Ok((base, with))
+                })
+                .collect::<CliResult<Vec<_>>>()
+        })
+        .collect::<CliResult<_>>()?;
+    let t_on_s5: Vec<(Tracking, Tracking)> = (0..5)
+        .into_par_iter()
+        .map(|k| -> CliResult<(Tracking, Tracking)> {
+            let desired = paper_trajectory(k, TRAJECTORY_S, SAMPLE_PERIOD_S);
+            let tag = |j: u64| mix(args.seed, 9000 + 10 * k as u64 + j);
+            Ok((
+                fly(&specs[5], None, &desired, tag(0))?,
+                fly(&specs[5], Some(&modules[0]), &desired, tag(1))?,
+            ))
+        })
+        .collect::<CliResult<_>>()?;
+    pb.finish_and_clear();
+    stages.push((
+        "own-robot and asymmetry flights",
+        t0.elapsed().as_secs_f64(),
+    ));
+
+    // 5. Example 1.
+    let t0 = Instant::now();
+    let yd: Vec<f64> = (0..10_000)
+        .map(|k| {
+            let t = k as f64 * 0.001;
+            0.25 * (4.0 * t).sin() + 0.1 * (7.0 * t).sin()
+        })
+        .collect();
+    let ex_forward =
+        example1(0.5, 0.2, &yd, 0.001).map_err(|e| CliError::Runtime(e.to_string()))?;
+    let ex_reverse =
+        example1(0.2, 0.5, &yd, 0.001).map_err(|e| CliError::Runtime(e.to_string()))?;
+    stages.push(("Example 1", t0.elapsed().as_secs_f64()));
+
+    // Assemble.
+    let y = Axis::Y.index();
+    let asym: Vec<(f64, f64)> = (0..5)
+        .map(|k| {
+            let s5_on_t = &rows[k].sources[4].tracking;
+            let (s5_base, t_on) = &t_on_s5[k];
+            (
+                relative_change(s5_on_t.axis_errors[y], rows[k].baseline.axis_errors[y]),
+                relative_change(t_on.axis_errors[y], s5_base.axis_errors[y]),
+            )
+        })
+        .collect();
+
+    let axis_names = ["x", "y", "z"];
+    let mut table1 = Map::new();
+    for (s, name) in names.iter().enumerate().skip(1) {
+        let mut per_axis = Map::new();
+        for (i, a) in axes.iter().enumerate() {
+            let e = &a.estimates[s - 1];
+            per_axis.insert(
+                axis_names[i].into(),
+                json!({"e_hat": e.e_hat, "omega_star_rad_s": e.omega_star_rad_s, "mean": e.mean, "sigma": e.sigma, "paper": paper::TABLE1[i][s - 1]}),
+            );
+        }
+        table1.insert(name.to_string(), Value::Object(per_axis));
+    }
+    // The bound with the module's own residual (see `residual_bound`).
+    let residual: Vec<Vec<Certificate>> = rows
+        .iter()
+        .enumerate()
+        .map(|(k, row)| {
+            (1..specs.len())
+                .map(|s| {
+                    let e_hat = [0, 1, 2].map(|i| axes[i].estimates[s - 1].e_hat);
+                    let bound =
+                        residual_bound(&e_hat, &row.desired_norms, &own[s][k].1.axis_errors);
+                    Certificate::new(bound, row.baseline.error)
+                })
+                .collect()
+        })
+        .collect();
+    let table2: Vec<Value> = rows
+        .iter()
+        .enumerate()
+        .map(|(k, row)| {
+            let mut sources = Map::new();
+            for (j, p) in row.sources.iter().enumerate() {
+                let c = p.certificate.expect("certificate");
+                let cr = residual[k][j];
+                sources.insert(
+                    names[j + 1].into(),
+                    json!({
+                        "actual": p.tracking.error,
+                        "bound": c.bound,
+                        "baseline": row.baseline.error,
+                        "guaranteed": c.verdict == Verdict::GuaranteedPositive,
+                        "bound_holds": p.tracking.error <= c.bound,
+                        "source_residual": own[j + 1][k].1.error,
+                        "bound_with_residual": cr.bound,
+                        "bound_with_residual_holds": p.tracking.error <= cr.bound,
+                        "guaranteed_with_residual": cr.verdict == Verdict::GuaranteedPositive,
+                        "change": relative_change(p.tracking.error, row.baseline.error),
+                        "axes": {"x": p.tracking.axis_errors[0], "y": p.tracking.axis_errors[1], "z": p.tracking.axis_errors[2]},
+                        "paper": {"actual": paper::TABLE2[k].0[j].0, "bound": paper::TABLE2[k].0[j].1},
+                    }),
+                );
+            }
+            json!({
+                "trajectory": format!("paper-{}", k + 1),
+                "omega_rad_s": PAPER_TRAJECTORIES[k],
+                "desired_norm": {"x": row.desired_norms[0], "y": row.desired_norms[1], "z": row.desired_norms[2]},
+                "baseline": row.baseline.error,
+                "baseline_axes": {"x": row.baseline.axis_errors[0], "y": row.baseline.axis_errors[1], "z": row.baseline.axis_errors[2]},
+                "paper_baseline": paper::TABLE2[k].1,
+                "sources": sources,
+            })
+        })
+        .collect();
+    let own_json: Map<String, Value> = own
+        .iter()
+        .enumerate()
+        .map(|(r, flights)| {
+            let changes: Vec<f64> = flights
+                .iter()
+                .map(|(b, w)| relative_change(w.error, b.error))
+                .collect();
+            (
+                names[r].to_string(),
+                json!({
+                    "baseline": flights.iter().map(|(b, _)| b.error).collect::<Vec<_>>(),
+                    "with_module": flights.iter().map(|(_, w)| w.error).collect::<Vec<_>>(),
+                    "change": changes,
+                    "mean_change": mean(changes.iter().copied()),
+                }),
+            )
+        })
+        .collect();
+    let (asym_st, asym_ts) = asym[ASYMMETRY_TRAJECTORY];
+    let asymmetry = json!({
+        "trajectory": format!("paper-{}", ASYMMETRY_TRAJECTORY + 1),
+        "axis": "y",
+        "source_on_target_change": asym_st,
+        "target_on_source_change": asym_ts,
+        "all_trajectories": asym.iter().enumerate().map(|(k, (a, b))| json!({"trajectory": format!("paper-{}", k + 1), "source_on_target_change": a, "target_on_source_change": b})).collect::<Vec<_>>(),
+        "paper": {"source_on_target_change": paper::ASYMMETRY.0, "target_on_source_change": paper::ASYMMETRY.1},
+    });
+    let iterations: Map<String, Value> = axes
+        .iter()
+        .enumerate()
+        .map(|(i, a)| (axis_names[i].to_string(), json!(a.iterations)))
+        .collect();
+    let checks = markdown::Checks::new(
+        &rows_summary(&rows),
+        &residual,
+        &own_json,
+        asym_st,
+        asym_ts,
+        target_seconds,
+    );
+    let module_seconds = modules[0].header.training_seconds;
+    let result = json!({
+        "seed": args.seed,
+        "quick": args.quick,
+        "band_rad_s": [BAND.0, BAND.1],
+        "amplitude_m": AMPLITUDE_M,
+        "trajectory_duration_s": TRAJECTORY_S,
+        "training_seconds_per_module": module_seconds,
+        "target_seconds": target_seconds,
+        "target_seconds_per_axis": {"x": axes[0].target_seconds, "y": axes[1].target_seconds, "z": axes[2].target_seconds},
+        "iterations": iterations,
+        "converged": {"x": axes[0].converged, "y": axes[1].converged, "z": axes[2].converged},
+        "modules": modules.iter().map(crate::commands::train::module_json).collect::<Vec<_>>(),
+        "table1": table1,
+        "table2": table2,
+        "own_robot": own_json,
+        "asymmetry": asymmetry,
+        "example1": {"t_0.5_s_0.2": ex_forward, "t_0.2_s_0.5": ex_reverse},
+        "checks": checks.to_json(),
+    });
+
+    // Files.
+    let t0 = Instant::now();
+    write(&args.out.join("reproduce.json"), &pretty(&result))?;
+    write(&args.out.join("table1.json"), &pretty(&result["table1"]))?;
+    write(&args.out.join("table2.json"), &pretty(&result["table2"]))?;
+    write(
+        &args.out.join("asymmetry.json"),
+        &pretty(&result["asymmetry"]),
+    )?;
+    write(
+        &args.out.join("own_robot.json"),
+        &pretty(&result["own_robot"]),
+    )?;
+    write(&args.out.join("table1.csv"), &markdown::table1_csv(&result))?;
+    write(&args.out.join("table2.csv"), &markdown::table2_csv(&result))?;
+    write(
+        &args.out.join("asymmetry.csv"),
+        &markdown::asymmetry_csv(&result),
+    )?;
+    write(&args.out.join("own_robot.csv"), &markdown::own_csv(&result))?;
+    // Fig. 3: y axis of the asymmetry trajectory on R_t, with and without R_s5's module.
+    let k = ASYMMETRY_TRAJECTORY;
+    let series = |v: &[f64]| {
+        v.iter()
+            .enumerate()
+            .map(|(i, y)| (i as f64 * SAMPLE_PERIOD_S, *y))
+            .collect()
+    };
+    let desired = paper_trajectory(k, TRAJECTORY_S, SAMPLE_PERIOD_S);
+    let with = &rows[k].sources[4].tracking.flight;
+    let title = format!(
+        "Fig. 3: R_s5's module on R_t, y axis, paper-{} (‖e‖₂ {:+.0} %)",
+        k + 1,
+        100.0 * asym_st
+    );
+    write_svg(
+        &args.out.join("fig3_asymmetry.svg"),
+        &Chart {
+            title: &title,
+            x_label: "t (s)",
+            y_label: "y (m)",
+            x_scale: Scale::Linear,
+            y_scale: Scale::Linear,
+            series: vec![
+                Series::line("y_d", series(&desired.axes[y])),
+                Series::line("y_r from R_s5's module", series(&with.reference[y])),
+                Series::line(
+                    "y_a without module",
+                    series(&rows[k].baseline.flight.output[y]),
+                ),
+                Series::line("y_a with R_s5's module", series(&with.output[y])),
+            ],
+        },
+    )?;
+    stages.push(("report files", t0.elapsed().as_secs_f64()));
+    let total = wall.elapsed().as_secs_f64();
+    let timings: Vec<(String, f64)> = stages
+        .iter()
+        .map(|(n, s)| (n.to_string(), *s))
+        .chain([("total".to_string(), total)])
+        .collect();
+    write(
+        &args.out.join("timings.json"),
+        &pretty(&Value::Object(
+            timings.iter().map(|(n, s)| (n.clone(), json!(s))).collect(),
+        )),
+    )?;
+    write(
+        &args.out.join("report.md"),
+        &markdown::report(&result, &checks, &timings, args),
+    )?;
+
+    if args.json {
+        println!("{}", pretty(&result).trim_end());
+        return Ok(());
+    }
+    print!("{}", summary(&result, &checks, &timings, &args.out));
+    Ok(())
+}
+
+/// Theorem 1 for a module that is not an exact inverse. Write the module of R_s as
+/// Ĝ_s⁻¹ = G_s⁻¹(1 + Δ_s), so that on its own robot it leaves e_s,s = Δ_s y_d. On the target,
+/// e_t,s = G_t Ĝ_s⁻¹ y_d − y_d = E y_d + (1 + E) e_s,s, hence per axis
+/// ‖e_t,s‖₂ ≤ ‖E‖∞ ‖y_d‖₂ + (1 + ‖E‖∞) ‖e_s,s‖₂, and over the axes the 2-norm of those terms.
+/// e_s,s is flown on the source with its own module (the source's lab knows it), so this bound
+/// too is known before the module is flown on the target; it reduces to the paper's for Δ_s = 0.
+pub fn residual_bound(e_hat: &[f64; 3], desired_norms: &[f64; 3], residual: &[f64; 3]) -> f64 {
+    (0..3)
+        .map(|i| (e_hat[i] * desired_norms[i] + (1.0 + e_hat[i]) * residual[i]).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// Per trajectory, per source: (actual, bound, baseline).
+fn rows_summary(rows: &[TrajectoryRow]) -> Vec<Vec<(f64, f64, f64)>> {
+    rows.iter()
+        .map(|r| {
+            r.sources
+                .iter()
+                .map(|p| {
+                    (
+                        p.tracking.error,
+                        p.certificate.expect("certificate").bound,
+                        r.baseline.error,
+                    )
+                })
+                .collect()
+        })
+        .collect()
+}
+
+fn summary(
+    result: &Value,
+    checks: &markdown::Checks,
+    timings: &[(String, f64)],
+    out: &Path,
+) -> String {
+    let mut text = String::new();
+    let f = |v: &Value| significant(v.as_f64().unwrap_or(f64::NAN), 3);
+    let _ = writeln!(
+        text,
+        "shareguard reproduce (seed {}{}): the paper's Sec. V on the simulated fleet",
+        result["seed"],
+        if result["quick"].as_bool() == Some(true) {
+            ", quick"
+        } else {
+            ""
+        }
+    );
+    let _ = writeln!(
+        text,
+        "Algorithm 1: {} / {} / {} iterations (x / y / z), {} s of target data (a module of its own: {} s)",
+        result["iterations"]["x"],
+        result["iterations"]["y"],
+        result["iterations"]["z"],
+        significant(result["target_seconds"].as_f64().unwrap_or(0.0), 4),
+        result["training_seconds_per_module"]
+    );
+    let _ = writeln!(text, "Table I, Ê* (x / y / z):");
+    for s in ["s1", "s2", "s3", "s4", "s5"] {
+        let t = &result["table1"][s];
+        let _ = writeln!(
+            text,
+            "  {s}: {} / {} / {}",
+            f(&t["x"]["e_hat"]),
+            f(&t["y"]["e_hat"]),
+            f(&t["z"]["e_hat"])
+        );
+    }
+    let _ = writeln!(
+        text,
+        "Table II, actual e_t,s / bound e*_t,s per source, baseline e_t,b (m·s^½; * = positive transfer guaranteed):"
+    );
+    for row in result["table2"].as_array().into_iter().flatten() {
+        let mut line = format!("  {}:", row["trajectory"].as_str().unwrap_or(""));
+        for s in ["s1", "s2", "s3", "s4", "s5"] {
+            let c = &row["sources"][s];
+            let _ = write!(
+                line,
+                " {}/{}{}",
+                f(&c["actual"]),
+                f(&c["bound"]),
+                if c["guaranteed"].as_bool() == Some(true) {
+                    "*"
+                } else {
+                    ""
+                }
+            );
+        }
+        let _ = writeln!(text, "{line}  | {}", f(&row["baseline"]));
+    }
+    let _ = writeln!(
+        text,
+        "asymmetry (y, {}): R_s5's module on R_t {:+.1} %, R_t's module on R_s5 {:+.1} %",
+        result["asymmetry"]["trajectory"].as_str().unwrap_or(""),
+        100.0
+            * result["asymmetry"]["source_on_target_change"]
+                .as_f64()
+                .unwrap_or(f64::NAN),
+        100.0
+            * result["asymmetry"]["target_on_source_change"]
+                .as_f64()
+                .unwrap_or(f64::NAN)
+    );
+    let own: Vec<String> = ["t", "s1", "s2", "s3", "s4", "s5"]
+        .iter()
+        .map(|r| {
+            format!(
+                "{r} {:+.0} %",
+                100.0
+                    * result["own_robot"][*r]["mean_change"]
+                        .as_f64()
+                        .unwrap_or(f64::NAN)
+            )
+        })
+        .collect();
+    let _ = writeln!(
+        text,
+        "each module on its own robot (mean change): {}",
+        own.join(", ")
+    );
+    let _ = writeln!(text, "checks:");
+    for c in &checks.items {
+        let _ = writeln!(text, "  [{}] {}", if c.pass { "ok" } else { "NO" }, c.text);
+    }
+    let times: Vec<String> = timings
+        .iter()
+        .map(|(n, s)| format!("{n} {} s", significant(*s, 3)))
+        .collect();
+    let _ = writeln!(text, "wall time: {}", times.join(", "));
+    let _ = writeln!(
+        text,
+        "wrote {}/report.md (tables as CSV and JSON, fig3_asymmetry.svg, modules/)",
+        out.display()
+    );
+    text
+}

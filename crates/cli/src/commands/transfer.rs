@@ -1,0 +1,192 @@
+//! `shareguard transfer`: a module file pre-cascaded to a robot's baseline on a trajectory; the
+//! tracking error per axis and in 3-D with and without it.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use serde_json::json;
+use shareguard_inverse::transfer::{relative_change, track};
+use shareguard_inverse::{module_file, InverseModule};
+use shareguard_quadrotor::{Axis, Quadrotor};
+
+use crate::commands::fly::{flight_error, parse_trajectory, robot_spec, sample};
+use crate::commands::train::inverse_error;
+use crate::error::{input, CliError, CliResult};
+use crate::format::significant;
+use crate::report::plots::{write_svg, Chart, Scale, Series};
+
+#[derive(clap::Args)]
+pub struct TransferArgs {
+    /// The module file (from `shareguard train`).
+    #[arg(long, value_name = "FILE")]
+    pub module: PathBuf,
+    /// The robot that flies it: t, s1 … s5.
+    #[arg(long)]
+    pub robot: String,
+    /// `paper-1` … `paper-5`, or per-axis sums of sinusoids, `x=0.25*sin(1.1*t); z=0.1*sin(0.5*t)`.
+    #[arg(long)]
+    pub trajectory: String,
+    /// Flight time, s.
+    #[arg(long, default_value_t = 30.0)]
+    pub duration: f64,
+    /// Seed of the measurement noise.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Write SVG plots (y_d, y_r, y_a with and without the module) per axis into DIR.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Reads a module file; a missing or malformed file is the user's error, naming it.
+pub fn read_module(path: &Path) -> CliResult<InverseModule> {
+    let bytes = std::fs::read(path).map_err(|e| {
+        CliError::Input(format!(
+            "cannot read the module file {}: {e} (train one with `shareguard train ROBOT --out {}`)",
+            path.display(),
+            path.display()
+        ))
+    })?;
+    module_file::from_bytes(&bytes).map_err(|e| {
+        CliError::Input(format!(
+            "module file {}: {e} (write it with `shareguard train`)",
+            path.display()
+        ))
+    })
+}
+
+pub fn run(args: &TransferArgs) -> CliResult<()> {
+    let module = read_module(&args.module)?;
+    let spec = robot_spec(&args.robot)?;
+    if !(args.duration.is_finite() && args.duration >= 1.0 && args.duration <= 3600.0) {
+        return input(format!(
+            "--duration {}: give a flight time between 1 and 3600 s",
+            args.duration
+        ));
+    }
+    let trajectory = parse_trajectory(&args.trajectory, args.duration)?;
+    let desired = sample(&trajectory, args.duration);
+    let mut quadrotor = Quadrotor::new(spec.clone(), args.seed).map_err(flight_error)?;
+    let base = track(&mut quadrotor, None, &desired).map_err(inverse_error)?;
+    let with = track(&mut quadrotor, Some(&module), &desired).map_err(|e| match e {
+        shareguard_inverse::InverseError::Flight(f) => CliError::Input(format!(
+            "the reference from module {} (robot {}) is refused by robot {}: {f}",
+            args.module.display(),
+            module.header.robot,
+            spec.name
+        )),
+        other => inverse_error(other),
+    })?;
+    let dt = desired.sample_period_s;
+
+    if let Some(dir) = &args.plot {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("cannot create the plot directory {}", dir.display()))?;
+        for axis in Axis::ALL {
+            let i = axis.index();
+            let series = |v: &[f64]| {
+                v.iter()
+                    .enumerate()
+                    .map(|(k, y)| (k as f64 * dt, *y))
+                    .collect()
+            };
+            let title = format!(
+                "module of {} on {}: {}",
+                module.header.robot,
+                spec.name,
+                axis.name()
+            );
+            let y_label = format!("{} (m)", axis.name());
+            let chart = Chart {
+                title: &title,
+                x_label: "t (s)",
+                y_label: &y_label,
+                x_scale: Scale::Linear,
+                y_scale: Scale::Linear,
+                series: vec![
+                    Series::line("y_d", series(&desired.axes[i])),
+                    Series::line(
+                        format!("y_r from {}'s module", module.header.robot),
+                        series(&with.flight.reference[i]),
+                    ),
+                    Series::line("y_a without module", series(&base.flight.output[i])),
+                    Series::line("y_a with module", series(&with.flight.output[i])),
+                ],
+            };
+            write_svg(
+                &dir.join(format!(
+                    "transfer_{}_on_{}_{}.svg",
+                    module.header.robot,
+                    spec.name,
+                    axis.name()
+                )),
+                &chart,
+            )?;
+        }
+    }
+    let change = relative_change(with.error, base.error);
+    if args.json {
+        let axes: serde_json::Map<String, serde_json::Value> = Axis::ALL
+            .iter()
+            .map(|a| {
+                let i = a.index();
+                (
+                    a.name().to_string(),
+                    json!({
+                        "without": base.axis_errors[i],
+                        "with": with.axis_errors[i],
+                        "change": relative_change(with.axis_errors[i], base.axis_errors[i]),
+                    }),
+                )
+            })
+            .collect();
+        let out = json!({
+            "module": args.module.display().to_string(),
+            "module_robot": module.header.robot,
+            "robot": spec.name,
+            "trajectory": args.trajectory,
+            "duration_s": args.duration,
+            "seed": args.seed,
+            "axes": axes,
+            "without": base.error,
+            "with": with.error,
+            "change": change,
+        });
+        println!("{}", serde_json::to_string_pretty(&out).context("JSON")?);
+        return Ok(());
+    }
+    let mut text = format!(
+        "module of {} ({}) on robot {} ({}), trajectory {}, {} s, seed {}\n  ‖e‖₂ in m·s^½ without → with the module (change; negative = better)\n",
+        module.header.robot,
+        module.header.description,
+        spec.name,
+        spec.description,
+        args.trajectory,
+        args.duration,
+        args.seed
+    );
+    for a in Axis::ALL {
+        let i = a.index();
+        let _ = writeln!(
+            text,
+            "  {}: {} → {} ({:+.1} %)",
+            a.name(),
+            significant(base.axis_errors[i], 4),
+            significant(with.axis_errors[i], 4),
+            100.0 * relative_change(with.axis_errors[i], base.axis_errors[i])
+        );
+    }
+    let _ = writeln!(
+        text,
+        "  3-D: {} → {} ({:+.1} %): {} transfer",
+        significant(base.error, 4),
+        significant(with.error, 4),
+        100.0 * change,
+        if change < 0.0 { "positive" } else { "negative" }
+    );
+    print!("{text}");
+    Ok(())
+}

@@ -1,0 +1,481 @@
+//! `reproduce`'s report: the acceptance checks, CSV tables and `report.md` (ours beside the paper's).
+
+use std::fmt::Write as _;
+
+use serde_json::{json, Map, Value};
+
+use crate::commands::reproduce::{paper, ReproduceArgs, BAND, TRAJECTORY_S};
+use crate::format::significant;
+
+const SOURCES: [&str; 5] = ["s1", "s2", "s3", "s4", "s5"];
+const ROBOTS: [&str; 6] = ["t", "s1", "s2", "s3", "s4", "s5"];
+const AXES: [&str; 3] = ["x", "y", "z"];
+
+/// One claim of the paper checked on our run.
+pub struct Check {
+    pub key: &'static str,
+    pub pass: bool,
+    pub text: String,
+}
+
+/// Every claim the reproduction checks.
+pub struct Checks {
+    pub items: Vec<Check>,
+}
+
+impl Checks {
+    /// `rows[k][s]` = (actual, bound, baseline) of trajectory k and source s1 … s5.
+    pub fn new(
+        rows: &[Vec<(f64, f64, f64)>],
+        residual: &[Vec<shareguard::Certificate>],
+        own: &Map<String, Value>,
+        s5_on_t: f64,
+        t_on_s5: f64,
+        target_seconds: f64,
+    ) -> Self {
+        let pairs = rows.len() * SOURCES.len();
+        let holds = rows.iter().flatten().filter(|(a, b, _)| a <= b).count();
+        let holds_residual = rows
+            .iter()
+            .zip(residual)
+            .flat_map(|(r, c)| r.iter().zip(c))
+            .filter(|((a, _, _), c)| *a <= c.bound)
+            .count();
+        let guaranteed_residual = |s: usize| {
+            residual
+                .iter()
+                .filter(|c| c[s].verdict == shareguard::Verdict::GuaranteedPositive)
+                .count()
+        };
+        let guaranteed = |s: usize| rows.iter().filter(|r| r[s].1 < r[s].2).count();
+        let similar = [guaranteed(0), guaranteed(1)];
+        let dissimilar: usize = (2..5).map(guaranteed).sum();
+        let improvement = 1.0
+            - rows
+                .iter()
+                .flat_map(|r| [r[0].0 / r[0].2, r[1].0 / r[1].2])
+                .sum::<f64>()
+                / (2 * rows.len()) as f64;
+        let negative = rows
+            .iter()
+            .flat_map(|r| r[2..5].iter())
+            .filter(|(a, _, b)| a > b)
+            .count();
+        let own_changes: Vec<(String, f64)> = ROBOTS
+            .iter()
+            .map(|r| {
+                (
+                    r.to_string(),
+                    own.get(*r)
+                        .and_then(|v| v["mean_change"].as_f64())
+                        .unwrap_or(f64::NAN),
+                )
+            })
+            .collect();
+        let own_ok = own_changes.iter().all(|(_, c)| *c <= -0.40);
+        let own_text: Vec<String> = own_changes
+            .iter()
+            .map(|(r, c)| format!("{r} {:+.0} %", 100.0 * c))
+            .collect();
+        let items = vec![
+            Check {
+                key: "own_robot_improvement",
+                pass: own_ok,
+                text: format!(
+                    "each module reduces its own robot's error by ≥ 40 % on average over the five trajectories: {}",
+                    own_text.join(", ")
+                ),
+            },
+            Check {
+                key: "bound_holds",
+                pass: holds == pairs,
+                text: format!("the bound holds on {holds} of {pairs} trajectory–source pairs"),
+            },
+            Check {
+                key: "bound_with_residual_holds",
+                pass: holds_residual == pairs,
+                text: format!(
+                    "the bound with the module's own residual, Ê*‖y_d‖₂ + (1 + Ê*)‖e_s,s‖₂ per axis, holds on {holds_residual} of {pairs} pairs; with it positive transfer is guaranteed for R_s1 on {}, R_s2 on {} and R_s3–R_s5 on {} of {} pairs",
+                    guaranteed_residual(0),
+                    guaranteed_residual(1),
+                    (2..5).map(guaranteed_residual).sum::<usize>(),
+                    3 * rows.len()
+                ),
+            },
+            Check {
+                key: "similar_guaranteed",
+                pass: similar == [rows.len(), rows.len()],
+                text: format!(
+                    "positive transfer guaranteed for R_s1 on {} and R_s2 on {} of {} trajectories",
+                    similar[0],
+                    similar[1],
+                    rows.len()
+                ),
+            },
+            Check {
+                key: "dissimilar_not_guaranteed",
+                pass: dissimilar == 0,
+                text: format!("positive transfer guaranteed for R_s3–R_s5 on {dissimilar} of {} pairs", 3 * rows.len()),
+            },
+            Check {
+                key: "similar_improvement",
+                pass: improvement >= 0.5,
+                text: format!(
+                    "R_s1/R_s2 modules improve the target by {:.0} % on average (≥ 50 %; paper {:.0} %)",
+                    100.0 * improvement,
+                    100.0 * paper::SIMILAR_IMPROVEMENT
+                ),
+            },
+            Check {
+                key: "dissimilar_negative",
+                pass: 2 * negative > 3 * rows.len(),
+                text: format!(
+                    "R_s3–R_s5 modules give negative transfer on {negative} of {} pairs (most)",
+                    3 * rows.len()
+                ),
+            },
+            Check {
+                key: "asymmetry_sign",
+                pass: s5_on_t > 0.0 && t_on_s5 < 0.0,
+                text: format!(
+                    "asymmetry: R_s5's module on R_t {:+.1} % (paper +13 %), R_t's module on R_s5 {:+.1} % (paper −9 %)",
+                    100.0 * s5_on_t,
+                    100.0 * t_on_s5
+                ),
+            },
+            Check {
+                key: "target_seconds",
+                pass: target_seconds < 400.0,
+                text: format!(
+                    "target data for the estimate {} s < 400 s (paper {} s)",
+                    significant(target_seconds, 4),
+                    paper::TARGET_SECONDS
+                ),
+            },
+        ];
+        Self { items }
+    }
+
+    pub fn to_json(&self) -> Value {
+        Value::Object(
+            self.items
+                .iter()
+                .map(|c| (c.key.to_string(), json!({"pass": c.pass, "text": c.text})))
+                .collect(),
+        )
+    }
+}
+
+fn num(v: &Value) -> f64 {
+    v.as_f64().unwrap_or(f64::NAN)
+}
+
+fn s3(v: &Value) -> String {
+    significant(num(v), 3)
+}
+
+pub fn table1_csv(r: &Value) -> String {
+    let mut out = String::from("source,axis,e_hat,omega_star_rad_s,mean,sigma,paper_e_hat\n");
+    for s in SOURCES {
+        for a in AXES {
+            let e = &r["table1"][s][a];
+            let _ = writeln!(
+                out,
+                "{s},{a},{},{},{},{},{}",
+                num(&e["e_hat"]),
+                num(&e["omega_star_rad_s"]),
+                num(&e["mean"]),
+                num(&e["sigma"]),
+                num(&e["paper"])
+            );
+        }
+    }
+    out
+}
+
+pub fn table2_csv(r: &Value) -> String {
+    let mut out = String::from(
+        "trajectory,source,actual,bound,baseline,guaranteed,bound_holds,source_residual,bound_with_residual,bound_with_residual_holds,paper_actual,paper_bound,paper_baseline\n",
+    );
+    for row in r["table2"].as_array().into_iter().flatten() {
+        for s in SOURCES {
+            let c = &row["sources"][s];
+            let _ = writeln!(
+                out,
+                "{},{s},{},{},{},{},{},{},{},{},{},{},{}",
+                row["trajectory"].as_str().unwrap_or(""),
+                num(&c["actual"]),
+                num(&c["bound"]),
+                num(&c["baseline"]),
+                c["guaranteed"],
+                c["bound_holds"],
+                num(&c["source_residual"]),
+                num(&c["bound_with_residual"]),
+                c["bound_with_residual_holds"],
+                num(&c["paper"]["actual"]),
+                num(&c["paper"]["bound"]),
+                num(&row["paper_baseline"])
+            );
+        }
+    }
+    out
+}
+
+pub fn asymmetry_csv(r: &Value) -> String {
+    let mut out = String::from("trajectory,s5_module_on_t_change_y,t_module_on_s5_change_y\n");
+    for a in r["asymmetry"]["all_trajectories"]
+        .as_array()
+        .into_iter()
+        .flatten()
+    {
+        let _ = writeln!(
+            out,
+            "{},{},{}",
+            a["trajectory"].as_str().unwrap_or(""),
+            num(&a["source_on_target_change"]),
+            num(&a["target_on_source_change"])
+        );
+    }
+    out
+}
+
+pub fn own_csv(r: &Value) -> String {
+    let mut out = String::from("robot,trajectory,baseline,with_module,change\n");
+    for robot in ROBOTS {
+        let o = &r["own_robot"][robot];
+        for k in 0..5 {
+            let _ = writeln!(
+                out,
+                "{robot},paper-{},{},{},{}",
+                k + 1,
+                num(&o["baseline"][k]),
+                num(&o["with_module"][k]),
+                num(&o["change"][k])
+            );
+        }
+    }
+    out
+}
+
+/// The whole report.
+pub fn report(
+    r: &Value,
+    checks: &Checks,
+    timings: &[(String, f64)],
+    args: &ReproduceArgs,
+) -> String {
+    let mut m = String::new();
+    let _ = writeln!(
+        m,
+        "# shareguard reproduce: the paper's Sec. V in simulation\n"
+    );
+    let _ = writeln!(
+        m,
+        "Command: `shareguard reproduce --out {}{} --seed {}`. Target R_t = Crazyflie 2.0, sources R_s1 … R_s5 of the simulated fleet (`shareguard-quadrotor`). Every number below was computed by this run; the paper's (Sorocky, Zhou, Schoellig) stand beside ours.\n",
+        args.out.display(),
+        if args.quick { " --quick" } else { "" },
+        args.seed
+    );
+    let _ = writeln!(m, "## Checks\n");
+    for c in &checks.items {
+        let _ = writeln!(m, "- [{}] {}", if c.pass { "x" } else { " " }, c.text);
+    }
+    let _ = writeln!(m, "\n## The modules\n");
+    let _ = writeln!(
+        m,
+        "One feed-forward MLP per robot and axis (window of y_d: 1 s past, 0.5 s preview at 20 Hz; output y_r − y_d), trained with Adam on {} s of baseline flight under a random multisine (0.05–3 rad/s), validation split and early stopping. Validation RMS error of y_r − y_d (mm):\n",
+        r["training_seconds_per_module"]
+    );
+    let _ = writeln!(m, "| robot | x | y | z |\n|---|---|---|---|");
+    for module in r["modules"].as_array().into_iter().flatten() {
+        let _ = writeln!(
+            m,
+            "| {} | {} | {} | {} |",
+            module["robot"].as_str().unwrap_or(""),
+            significant(1e3 * num(&module["axes"]["x"]["validation_rmse_m"]), 3),
+            significant(1e3 * num(&module["axes"]["y"]["validation_rmse_m"]), 3),
+            significant(1e3 * num(&module["axes"]["z"]["validation_rmse_m"]), 3)
+        );
+    }
+    let _ = writeln!(
+        m,
+        "\nEach module on its own robot, ‖e‖₂ (m·s^½) without → with, five test trajectories of {TRAJECTORY_S} s (prior work: −{:.0} % on hand-drawn trajectories):\n",
+        100.0 * paper::SELF_IMPROVEMENT
+    );
+    let _ = writeln!(m, "| robot | paper-1 | paper-2 | paper-3 | paper-4 | paper-5 | mean change |\n|---|---|---|---|---|---|---|");
+    for robot in ROBOTS {
+        let o = &r["own_robot"][robot];
+        let cells: Vec<String> = (0..5)
+            .map(|k| format!("{} → {}", s3(&o["baseline"][k]), s3(&o["with_module"][k])))
+            .collect();
+        let _ = writeln!(
+            m,
+            "| {robot} | {} | {:+.0} % |",
+            cells.join(" | "),
+            100.0 * num(&o["mean_change"])
+        );
+    }
+    let _ = writeln!(m, "\n## Algorithm 1 and Table I\n");
+    let _ = writeln!(
+        m,
+        "Per axis, band W = [{}, {}] rad/s, sinusoids of 0.25 m on the baselines of R_t and R_s1 … R_s5. Iterations x / y / z: {} / {} / {} (paper {} / {} / {}); target data {} s (paper {} s; a module of its own needs {} s).\n",
+        BAND.0,
+        BAND.1,
+        r["iterations"]["x"],
+        r["iterations"]["y"],
+        r["iterations"]["z"],
+        paper::ITERATIONS[0],
+        paper::ITERATIONS[1],
+        paper::ITERATIONS[2],
+        significant(num(&r["target_seconds"]), 4),
+        paper::TARGET_SECONDS,
+        r["training_seconds_per_module"]
+    );
+    let _ = writeln!(
+        m,
+        "| direction | {} |\n|---|---|---|---|---|---|",
+        SOURCES.map(|s| format!("Ê*_t,{s} (paper)")).join(" | ")
+    );
+    for (i, a) in AXES.iter().enumerate() {
+        let cells: Vec<String> = SOURCES
+            .iter()
+            .enumerate()
+            .map(|(j, s)| {
+                format!(
+                    "{} ({})",
+                    s3(&r["table1"][s][a]["e_hat"]),
+                    paper::TABLE1[i][j]
+                )
+            })
+            .collect();
+        let _ = writeln!(m, "| {a} | {} |", cells.join(" | "));
+    }
+    let _ = writeln!(m, "\n## Table II\n");
+    let _ = writeln!(
+        m,
+        "Actual 3-D error e_t,sn with R_sn's module on R_t / bound e*_t,sn = (Σ (Ê*_axis ‖y_d,axis‖₂)²)^½; **bold** = positive transfer guaranteed (e* < e_t,b); the paper's values in parentheses. m·s^½.\n"
+    );
+    let _ = writeln!(
+        m,
+        "| traj. | {} | e_t,b |\n|---|---|---|---|---|---|---|",
+        SOURCES.map(|s| format!("R_{s}: e / e*")).join(" | ")
+    );
+    for (k, row) in r["table2"].as_array().into_iter().flatten().enumerate() {
+        let cells: Vec<String> = SOURCES
+            .iter()
+            .enumerate()
+            .map(|(j, s)| {
+                let c = &row["sources"][s];
+                let (pa, pb) = paper::TABLE2[k].0[j];
+                let cell = format!("{} / {}", s3(&c["actual"]), s3(&c["bound"]));
+                let cell = if c["guaranteed"].as_bool() == Some(true) {
+                    format!("**{cell}**")
+                } else {
+                    cell
+                };
+                let warn = if c["bound_holds"].as_bool() == Some(true) {
+                    ""
+                } else {
+                    " ⚠"
+                };
+                format!("{cell}{warn} ({pa} / {pb})")
+            })
+            .collect();
+        let _ = writeln!(
+            m,
+            "| {} | {} | {} ({}) |",
+            row["trajectory"].as_str().unwrap_or(""),
+            cells.join(" | "),
+            s3(&row["baseline"]),
+            paper::TABLE2[k].1
+        );
+    }
+    let _ = writeln!(m, "\n⚠ = the actual error exceeds the bound.\n");
+    let _ = writeln!(
+        m,
+        "The same flights against the bound that also counts the module's own residual e_s,s (R_sn's module flown on R_sn, same y_d): per axis Ê*‖y_d‖₂ + (1 + Ê*)‖e_s,s‖₂ (derivation in `residual_bound`, `commands/reproduce.rs`). Actual / bound with residual; **bold** = guaranteed with it.\n"
+    );
+    let _ = writeln!(
+        m,
+        "| traj. | {} | e_t,b |\n|---|---|---|---|---|---|---|",
+        SOURCES.map(|s| format!("R_{s}")).join(" | ")
+    );
+    for row in r["table2"].as_array().into_iter().flatten() {
+        let cells: Vec<String> = SOURCES
+            .iter()
+            .map(|s| {
+                let c = &row["sources"][s];
+                let cell = format!("{} / {}", s3(&c["actual"]), s3(&c["bound_with_residual"]));
+                let cell = if c["guaranteed_with_residual"].as_bool() == Some(true) {
+                    format!("**{cell}**")
+                } else {
+                    cell
+                };
+                let warn = if c["bound_with_residual_holds"].as_bool() == Some(true) {
+                    ""
+                } else {
+                    " ⚠"
+                };
+                format!("{cell}{warn}")
+            })
+            .collect();
+        let _ = writeln!(
+            m,
+            "| {} | {} | {} |",
+            row["trajectory"].as_str().unwrap_or(""),
+            cells.join(" | "),
+            s3(&row["baseline"])
+        );
+    }
+    let _ = writeln!(m);
+    let _ = writeln!(m, "## Asymmetry (y axis) and Fig. 3\n");
+    let _ = writeln!(
+        m,
+        "Relative change of ‖e_y‖₂ (positive = worse). Paper (one trajectory): R_s5's module on R_t +13 %, R_t's module on R_s5 −9 %.\n"
+    );
+    let _ = writeln!(
+        m,
+        "| trajectory | R_s5's module on R_t | R_t's module on R_s5 |\n|---|---|---|"
+    );
+    for a in r["asymmetry"]["all_trajectories"]
+        .as_array()
+        .into_iter()
+        .flatten()
+    {
+        let _ = writeln!(
+            m,
+            "| {} | {:+.1} % | {:+.1} % |",
+            a["trajectory"].as_str().unwrap_or(""),
+            100.0 * num(&a["source_on_target_change"]),
+            100.0 * num(&a["target_on_source_change"])
+        );
+    }
+    let _ = writeln!(
+        m,
+        "\n![Fig. 3: y_d, the reference from R_s5's module, y_a with and without it](fig3_asymmetry.svg)\n"
+    );
+    let _ = writeln!(m, "## Example 1\n");
+    for key in ["t_0.5_s_0.2", "t_0.2_s_0.5"] {
+        let e = &r["example1"][key];
+        let _ = writeln!(
+            m,
+            "- τ_t = {} s, τ_s = {} s: ‖e_t,s‖₂/‖e_t,b‖₂ closed form {} , simulated {}; positive transfer (τ_s < 2τ_t): {}",
+            e["tau_target_s"], e["tau_source_s"], s3(&e["closed_form_ratio"]), significant(num(&e["simulated_ratio"]), 6), e["closed_form_positive"]
+        );
+    }
+    let _ = writeln!(m, "\n## Where and why we differ from the paper\n");
+    m.push_str(DIFFERENCES);
+    let _ = writeln!(m, "\n## Wall time\n");
+    let _ = writeln!(m, "| stage | s |\n|---|---|");
+    for (n, s) in timings {
+        let _ = writeln!(m, "| {n} | {} |", significant(*s, 3));
+    }
+    let _ = writeln!(
+        m,
+        "\nFiles: `table1.csv/json`, `table2.csv/json`, `asymmetry.csv/json`, `own_robot.csv/json`, `reproduce.json` (everything), `timings.json`, `fig3_asymmetry.svg`, `modules/*.safetensors`."
+    );
+    m
+}
+
+/// The physics behind the differences (measured on the default run; see README).
+const DIFFERENCES: &str = include_str!("differences.md");

@@ -1,0 +1,153 @@
+//! `shareguard transfer`: a module on its own robot and on another, plots, and bad input.
+
+mod common;
+
+use common::{shareguard, temp_dir};
+
+fn module(dir: &std::path::Path, robot: &str) -> std::path::PathBuf {
+    let file = dir.join(format!("{robot}.safetensors"));
+    let out = shareguard()
+        .args(["train", robot, "--seconds", "120", "--quick", "--out"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    file
+}
+
+#[test]
+fn a_module_improves_its_own_robot_and_plots() {
+    let dir = temp_dir("transfer");
+    let file = module(&dir, "t");
+    let plots = dir.join("plots");
+    let out = shareguard()
+        .args([
+            "transfer",
+            "--robot",
+            "t",
+            "--trajectory",
+            "paper-3",
+            "--json",
+            "--module",
+        ])
+        .arg(&file)
+        .arg("--plot")
+        .arg(&plots)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (with, without) = (v["with"].as_f64().unwrap(), v["without"].as_f64().unwrap());
+    // The baseline lags a 1.3–1.7 rad/s trajectory by about a metre·s^½; its own module removes
+    // most of that.
+    assert!(without > 0.5, "{without}");
+    assert!(with < 0.5 * without, "{with} vs {without}");
+    assert!((v["change"].as_f64().unwrap() - (with - without) / without).abs() < 1e-12);
+    for axis in ["x", "y", "z"] {
+        assert!(plots.join(format!("transfer_t_on_t_{axis}.svg")).exists());
+    }
+    // Text output.
+    let out = shareguard()
+        .args([
+            "transfer",
+            "--robot",
+            "s5",
+            "--trajectory",
+            "y=0.25*sin(1.5*t)",
+            "--module",
+        ])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("module of t") && text.contains("3-D:"),
+        "{text}"
+    );
+}
+
+#[test]
+fn bad_input_exits_with_2() {
+    let dir = temp_dir("transfer-bad");
+    let missing = dir.join("none.safetensors");
+    let out = shareguard()
+        .args([
+            "transfer",
+            "--robot",
+            "t",
+            "--trajectory",
+            "paper-1",
+            "--module",
+        ])
+        .arg(&missing)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("none.safetensors") && err.contains("shareguard train"),
+        "{err}"
+    );
+
+    let junk = dir.join("junk.safetensors");
+    std::fs::write(&junk, b"\x10\x00\x00\x00\x00\x00\x00\x00{not json}      ").unwrap();
+    let out = shareguard()
+        .args([
+            "transfer",
+            "--robot",
+            "t",
+            "--trajectory",
+            "paper-1",
+            "--module",
+        ])
+        .arg(&junk)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("junk.safetensors") && err.contains("JSON header"),
+        "{err}"
+    );
+
+    let file = module(&dir, "s2");
+    for (args, needle) in [
+        (
+            vec!["--robot", "s7", "--trajectory", "paper-1"],
+            "unknown robot",
+        ),
+        (
+            vec!["--robot", "t", "--trajectory", "paper-9"],
+            "paper-1 … paper-5",
+        ),
+        (
+            vec!["--robot", "t", "--trajectory", "x=0.25*sin(1.1*"],
+            "--trajectory",
+        ),
+    ] {
+        let out = shareguard()
+            .arg("transfer")
+            .args(&args)
+            .arg("--module")
+            .arg(&file)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}

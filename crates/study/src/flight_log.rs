@@ -1,0 +1,328 @@
+//! Flight logs in: a CSV with a header row and columns for the time (s), the reference flown and the
+//! measured output (the axis' unit), at any steady rate. The log is checked against the plan it
+//! claims to be, resampled onto the plan's grid (linear interpolation) and fitted.
+
+use shareguard::experiment::{fit_response, ExperimentPlan, FrequencyResponseSample};
+
+/// Which CSV columns hold the time, the reference and the output (header names).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Columns {
+    pub time: String,
+    pub reference: String,
+    pub output: String,
+}
+
+impl Default for Columns {
+    fn default() -> Self {
+        Self {
+            time: "t".into(),
+            reference: "reference".into(),
+            output: "output".into(),
+        }
+    }
+}
+
+/// The largest relative error of the logged reference's fitted sinusoid against the planned one
+/// (amplitude and phase together, |r̂/r − 1|) for the log to count as that plan.
+pub const MAX_REFERENCE_ERROR: f64 = 0.02;
+/// The largest harmonic content (2ω, 3ω relative to the fundamental) of the output accepted as a
+/// linear response.
+pub const MAX_HARMONIC_RATIO: f64 = 0.05;
+/// Time stamps may deviate from a steady rate by this fraction of the median step.
+const MAX_STEP_JITTER: f64 = 0.5;
+
+/// Why a log was rejected; `line` is the 1-based line of the CSV file.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum LogError {
+    #[error("the log is empty: give a header row with columns {0}")]
+    Empty(String),
+    #[error(
+        "column `{missing}` is missing (header has: {header}); name it with the column options"
+    )]
+    MissingColumn { missing: String, header: String },
+    #[error("line {line}: expected {expected} fields, found {found}")]
+    FieldCount {
+        line: usize,
+        expected: usize,
+        found: usize,
+    },
+    #[error("line {line}, column `{column}`: `{value}` is not a finite number")]
+    NotANumber {
+        line: usize,
+        column: String,
+        value: String,
+    },
+    #[error("line {line}: time {time} s does not increase (previous {previous} s)")]
+    NotMonotonic {
+        line: usize,
+        time: f64,
+        previous: f64,
+    },
+    #[error("line {line}: the time step {step} s is far from the log's median step {median} s (a gap or a stall in logging)")]
+    Gap { line: usize, step: f64, median: f64 },
+    #[error("the log lasts {got:.3} s but the plan needs {needed:.3} s (settle {settle:.3} s plus {periods} periods); fly the whole plan")]
+    TooShort {
+        got: f64,
+        needed: f64,
+        settle: f64,
+        periods: f64,
+    },
+    #[error("the logged reference is not the planned {amplitude} sin({omega} t): its fitted sinusoid is off by {error:.1} % (was the plan flown from t = 0?)")]
+    WrongReference {
+        omega: f64,
+        amplitude: f64,
+        error: f64,
+    },
+    #[error("the output is not a sinusoid at {omega} rad/s: harmonic content {ratio:.1} % (clipped or nonlinear; fly a smaller amplitude)")]
+    Nonlinear { omega: f64, ratio: f64 },
+    #[error("fitting the response: {0}")]
+    Fit(String),
+}
+
+/// A parsed log: time, reference and output samples in file order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FlightLog {
+    pub time_s: Vec<f64>,
+    pub reference: Vec<f64>,
+    pub output: Vec<f64>,
+}
+
+impl FlightLog {
+    /// Reads a CSV (comma-separated, header row first, blank lines ignored).
+    pub fn parse(text: &str, columns: &Columns) -> Result<Self, LogError> {
+        let wanted = [&columns.time, &columns.reference, &columns.output];
+        let mut lines = text
+            .lines()
+            .enumerate()
+            .map(|(i, l)| (i + 1, l.trim()))
+            .filter(|(_, l)| !l.is_empty());
+        let names = || wanted.map(|w| format!("`{w}`")).join(", ");
+        let (_, header) = lines.next().ok_or_else(|| LogError::Empty(names()))?;
+        let header: Vec<&str> = header.split(',').map(str::trim).collect();
+        let mut index = [0usize; 3];
+        for (slot, name) in index.iter_mut().zip(wanted) {
+            *slot =
+                header
+                    .iter()
+                    .position(|h| h == name)
+                    .ok_or_else(|| LogError::MissingColumn {
+                        missing: name.clone(),
+                        header: header.join(", "),
+                    })?;
+        }
+        let mut log = Self {
+            time_s: Vec::new(),
+            reference: Vec::new(),
+            output: Vec::new(),
+        };
+        for (line, row) in lines {
+            let fields: Vec<&str> = row.split(',').map(str::trim).collect();
+            if fields.len() != header.len() {
+                return Err(LogError::FieldCount {
+                    line,
+                    expected: header.len(),
+                    found: fields.len(),
+                });
+            }
+            let mut values = [0.0; 3];
+            for ((value, &i), name) in values.iter_mut().zip(&index).zip(wanted) {
+                *value = fields[i]
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| LogError::NotANumber {
+                        line,
+                        column: name.clone(),
+                        value: fields[i].into(),
+                    })?;
+            }
+            if let Some(&previous) = log.time_s.last() {
+                if values[0] <= previous {
+                    return Err(LogError::NotMonotonic {
+                        line,
+                        time: values[0],
+                        previous,
+                    });
+                }
+            }
+            log.time_s.push(values[0]);
+            log.reference.push(values[1]);
+            log.output.push(values[2]);
+        }
+        if log.time_s.len() < 2 {
+            return Err(LogError::Empty(names()));
+        }
+        log.check_steady_rate(text)?;
+        Ok(log)
+    }
+
+    /// Every time step within `MAX_STEP_JITTER` of the median step.
+    fn check_steady_rate(&self, text: &str) -> Result<(), LogError> {
+        let steps: Vec<f64> = self.time_s.windows(2).map(|w| w[1] - w[0]).collect();
+        let mut sorted = steps.clone();
+        sorted.sort_by(f64::total_cmp);
+        let median = sorted[sorted.len() / 2];
+        // Data lines in file order, to name the offending one.
+        let data_lines: Vec<usize> = text
+            .lines()
+            .enumerate()
+            .filter(|(_, l)| !l.trim().is_empty())
+            .map(|(i, _)| i + 1)
+            .skip(1)
+            .collect();
+        match steps
+            .iter()
+            .position(|s| (s - median).abs() > MAX_STEP_JITTER * median)
+        {
+            Some(k) => Err(LogError::Gap {
+                line: data_lines[k + 1],
+                step: steps[k],
+                median,
+            }),
+            None => Ok(()),
+        }
+    }
+
+    /// `samples` linear interpolations at t = k·Δt from the log's start, k = 0, 1, …
+    fn resample(&self, values: &[f64], dt: f64, samples: usize) -> Vec<f64> {
+        let t0 = self.time_s[0];
+        let mut j = 0;
+        (0..samples)
+            .map(|k| {
+                let t = t0 + k as f64 * dt;
+                while j + 2 < self.time_s.len() && self.time_s[j + 1] < t {
+                    j += 1;
+                }
+                let (ta, tb) = (self.time_s[j], self.time_s[j + 1]);
+                let s = ((t - ta) / (tb - ta)).clamp(0.0, 1.0);
+                values[j] + s * (values[j + 1] - values[j])
+            })
+            .collect()
+    }
+
+    /// Checks the log against `plan` (long enough, the planned reference, a linear response) and
+    /// fits the response on the plan's grid.
+    pub fn fit(&self, plan: &ExperimentPlan) -> Result<FrequencyResponseSample, LogError> {
+        let needed = plan.duration_s();
+        let got = self.time_s[self.time_s.len() - 1] - self.time_s[0];
+        // The plan's last sample is at (count − 1)·Δt.
+        if got + 0.5 * plan.sample_period_s < needed - plan.sample_period_s {
+            return Err(LogError::TooShort {
+                got,
+                needed,
+                settle: plan.settle_s,
+                periods: plan.periods,
+            });
+        }
+        let count = plan.sample_count();
+        let dt = plan.sample_period_s;
+        let reference = self.resample(&self.reference, dt, count);
+        let fitted = fit_response(plan, &reference).map_err(|e| LogError::Fit(e.to_string()))?;
+        let error = (fitted.response() - 1.0).norm();
+        if error > MAX_REFERENCE_ERROR {
+            return Err(LogError::WrongReference {
+                omega: plan.omega_rad_s,
+                amplitude: plan.amplitude,
+                error: 100.0 * error,
+            });
+        }
+        let output = self.resample(&self.output, dt, count);
+        let sample = fit_response(plan, &output).map_err(|e| LogError::Fit(e.to_string()))?;
+        if sample.harmonic_ratio > MAX_HARMONIC_RATIO {
+            return Err(LogError::Nonlinear {
+                omega: plan.omega_rad_s,
+                ratio: 100.0 * sample.harmonic_ratio,
+            });
+        }
+        Ok(sample)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use shareguard::experiment::DurationPolicy;
+
+    fn plan() -> ExperimentPlan {
+        DurationPolicy::default().plan(2.0, 0.25)
+    }
+
+    /// A log of `plan` flown on G = gain·e^{−jφ} (steady state from t = 0), at `dt`.
+    fn log(plan: &ExperimentPlan, dt: f64, gain: f64, phase: f64, clip: f64) -> String {
+        let mut text = String::from("t,reference,output,extra\n");
+        let n = (plan.duration_s() / dt).ceil() as usize + 1;
+        for k in 0..n {
+            let t = k as f64 * dt;
+            let r = plan.amplitude * (plan.omega_rad_s * t).sin();
+            let y =
+                (gain * plan.amplitude * (plan.omega_rad_s * t - phase).sin()).clamp(-clip, clip);
+            text.push_str(&format!("{t},{r},{y},0\n"));
+        }
+        text
+    }
+
+    #[test]
+    fn fits_a_log_at_another_rate() {
+        let p = plan();
+        let text = log(&p, 0.004, 0.8, 0.3, f64::INFINITY);
+        let sample = FlightLog::parse(&text, &Columns::default())
+            .unwrap()
+            .fit(&p)
+            .unwrap();
+        let [re, im] = sample.response;
+        assert!(
+            (re - 0.8 * 0.3f64.cos()).abs() < 1e-3 && (im + 0.8 * 0.3f64.sin()).abs() < 1e-3,
+            "{sample:?}"
+        );
+    }
+
+    #[test]
+    fn bad_logs_name_what_is_wrong() {
+        let p = plan();
+        let good = log(&p, 0.01, 0.8, 0.3, f64::INFINITY);
+        let columns = Columns::default();
+        let parse = |text: &str| FlightLog::parse(text, &columns);
+        assert!(matches!(parse(""), Err(LogError::Empty(_))));
+        let renamed = good.replacen("output", "y", 1);
+        assert!(matches!(
+            parse(&renamed),
+            Err(LogError::MissingColumn { .. })
+        ));
+        let mut lines: Vec<&str> = good.lines().collect();
+        lines[5] = "0.04,0.1,NaN,0";
+        match parse(&lines.join("\n")) {
+            Err(LogError::NotANumber {
+                line: 6, column, ..
+            }) => assert_eq!(column, "output"),
+            other => panic!("{other:?}"),
+        }
+        let mut lines: Vec<&str> = good.lines().collect();
+        lines.swap(3, 4);
+        assert!(matches!(
+            parse(&lines.join("\n")),
+            Err(LogError::NotMonotonic { line: 5, .. })
+        ));
+        let mut lines: Vec<&str> = good.lines().collect();
+        lines.remove(10);
+        lines.remove(10);
+        assert!(matches!(
+            parse(&lines.join("\n")),
+            Err(LogError::Gap { line: 11, .. })
+        ));
+        let short: Vec<&str> = good.lines().take(200).collect();
+        assert!(matches!(
+            parse(&short.join("\n")).unwrap().fit(&p),
+            Err(LogError::TooShort { .. })
+        ));
+        let other = DurationPolicy::default().plan(2.5, 0.25);
+        assert!(matches!(
+            parse(&good).unwrap().fit(&other),
+            Err(LogError::WrongReference { .. })
+        ));
+        let clipped = log(&p, 0.01, 0.8, 0.3, 0.1);
+        assert!(matches!(
+            parse(&clipped).unwrap().fit(&p),
+            Err(LogError::Nonlinear { .. })
+        ));
+    }
+}

@@ -1,0 +1,12 @@
+//! Algorithm 1 on real robots, over hours or days: a study plans each experiment inside the robot's
+//! safety envelope, a person flies it on any stack and hands back the log, and the study keeps every
+//! log and fitted sample in SQLite. The estimator is never stored: every command rebuilds it from the
+//! stored observations (`Estimator::replay`), so the store is the only state.
+
+pub mod envelope;
+pub mod flight_log;
+pub mod store;
+
+pub use envelope::{Envelope, EnvelopeError};
+pub use flight_log::{Columns, FlightLog, LogError};
+pub use store::{Ingested, Store, StoreError, StoredPlan};

@@ -190,7 +190,8 @@ impl FlightLog {
         (0..samples)
             .map(|k| {
                 let t = t0 + k as f64 * dt;
-                while j + 2 < self.time_s.len() && self.time_s[j + 1] < t {
+                // t in [t_j, t_{j+1}), so that a log on the plan's own grid is read back exactly.
+                while j + 2 < self.time_s.len() && self.time_s[j + 1] <= t {
                     j += 1;
                 }
                 let (ta, tb) = (self.time_s[j], self.time_s[j + 1]);

@@ -6,7 +6,9 @@
 pub mod envelope;
 pub mod flight_log;
 pub mod store;
+pub mod study;
 
 pub use envelope::{Envelope, EnvelopeError};
 pub use flight_log::{Columns, FlightLog, LogError};
 pub use store::{Ingested, Store, StoreError, StoredPlan};
+pub use study::{AxisStatus, NextExperiment, Status, Study, StudyConfig, StudyError};

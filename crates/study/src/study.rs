@@ -1,0 +1,407 @@
+//! A study: its configuration, its store, and Algorithm 1 per axis rebuilt from the stored samples.
+//!
+//! Iteration k of an axis is complete when the target and every source have a sample for their
+//! plan `AXIS-k-ROBOT`; the complete iterations, in order, are the estimator's observations, and its
+//! suggestion after them is iteration k's frequency. Samples of an incomplete iteration are kept and
+//! wait for the others.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use shareguard::estimator::{
+    ConvergenceOptions, Estimator, EstimatorConfig, EstimatorError, Observation, SourceEstimate,
+};
+use shareguard::experiment::{DurationPolicy, FrequencyResponseSample};
+
+use crate::envelope::{Envelope, EnvelopeError};
+use crate::flight_log::{Columns, FlightLog, LogError};
+use crate::store::{Ingested, Store, StoreError, StoredPlan};
+
+/// The study's TOML configuration.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyConfig {
+    pub target: String,
+    pub sources: Vec<String>,
+    /// The axes studied, each with its own estimator (names such as x, y, z).
+    pub axes: Vec<String>,
+    /// W = [ω_min, ω_max], rad/s.
+    pub band: (f64, f64),
+    /// The excitation amplitude asked for; each robot flies less where its envelope requires.
+    pub amplitude: f64,
+    /// The smallest amplitude worth flying (a plan the envelope would shrink below it is refused).
+    pub min_amplitude: f64,
+    #[serde(default)]
+    pub seed: u64,
+    #[serde(default)]
+    pub convergence: Option<ConvergenceOptions>,
+    #[serde(default)]
+    pub duration: Option<DurationPolicy>,
+    /// Per robot, per axis.
+    pub envelope: BTreeMap<String, BTreeMap<String, Envelope>>,
+}
+
+/// Everything that can go wrong with a study, naming the file, key or line.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    #[error("{0}")]
+    Config(String),
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    #[error("{path}: {error}")]
+    Log { path: String, error: LogError },
+    #[error("robot `{robot}`, axis {axis}: {error}")]
+    Envelope {
+        robot: String,
+        axis: String,
+        error: EnvelopeError,
+    },
+    #[error("axis {axis}: {error}")]
+    Estimator { axis: String, error: EstimatorError },
+    #[error("{0}")]
+    Usage(String),
+}
+
+impl StudyConfig {
+    /// Parses and checks `text` (named `file` in messages: `FILE:LINE:COLUMN` for syntax errors).
+    pub fn parse(file: &str, text: &str) -> Result<Self, StudyError> {
+        let config: Self = toml::from_str(text).map_err(|e| {
+            let location = e
+                .span()
+                .map(|span| {
+                    let before = &text[..span.start.min(text.len())];
+                    let line = before.matches('\n').count() + 1;
+                    let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+                    format!(":{line}:{column}")
+                })
+                .unwrap_or_default();
+            StudyError::Config(format!(
+                "{file}{location}: {}",
+                e.message().replace('\n', " ")
+            ))
+        })?;
+        let bad = |message: String| Err(StudyError::Config(format!("{file}: {message}")));
+        let (low, high) = config.band;
+        if !(low.is_finite() && high.is_finite() && low > 0.0 && low < high) {
+            return bad(format!(
+                "band = [{low}, {high}]: need 0 < ω_min < ω_max, rad/s"
+            ));
+        }
+        if config.sources.is_empty() {
+            return bad("sources: give at least one source robot".into());
+        }
+        if config.axes.is_empty() {
+            return bad("axes: give at least one axis, e.g. [\"x\"]".into());
+        }
+        if !(config.amplitude.is_finite() && config.amplitude > 0.0) {
+            return bad(format!("amplitude = {}: must be > 0", config.amplitude));
+        }
+        if !(config.min_amplitude.is_finite()
+            && config.min_amplitude > 0.0
+            && config.min_amplitude <= config.amplitude)
+        {
+            return bad(format!(
+                "min_amplitude = {}: must be > 0 and at most amplitude",
+                config.min_amplitude
+            ));
+        }
+        let mut names = vec![&config.target];
+        names.extend(&config.sources);
+        for (i, name) in names.iter().enumerate() {
+            if names[..i].contains(name) {
+                return bad(format!("robot `{name}` is named twice"));
+            }
+            for axis in &config.axes {
+                let envelope = config
+                    .envelope
+                    .get(*name)
+                    .and_then(|axes| axes.get(axis))
+                    .ok_or_else(|| {
+                        StudyError::Config(format!(
+                            "{file}: no envelope for robot `{name}` on axis {axis}: add [envelope.{name}.{axis}] \
+                             with max_amplitude, max_velocity, max_acceleration, max_duration_s"
+                        ))
+                    })?;
+                envelope.validate().map_err(|error| {
+                    StudyError::Config(format!("{file}: [envelope.{name}.{axis}]: {error}"))
+                })?;
+                // Every frequency of W must be flyable, or a study could stall on a plan no robot
+                // may fly: the amplitude limits bind at ω_max, the duration at ω_min.
+                let policy = config.duration.unwrap_or_default();
+                for k in 0..=64 {
+                    let omega = low * (high / low).powf(k as f64 / 64.0);
+                    envelope
+                        .plan(&policy, omega, config.amplitude, config.min_amplitude)
+                        .map_err(|error| {
+                            StudyError::Config(format!(
+                                "{file}: [envelope.{name}.{axis}] does not allow the whole band: {error}"
+                            ))
+                        })?;
+                }
+            }
+        }
+        Ok(config)
+    }
+
+    /// The target first, then the sources.
+    pub fn robots(&self) -> Vec<&str> {
+        std::iter::once(self.target.as_str())
+            .chain(self.sources.iter().map(String::as_str))
+            .collect()
+    }
+
+    fn estimator_config(&self, axis_index: usize) -> EstimatorConfig {
+        let defaults = EstimatorConfig::default();
+        EstimatorConfig {
+            band: self.band,
+            amplitude: self.amplitude,
+            convergence: self.convergence.unwrap_or(defaults.convergence),
+            duration: self.duration.unwrap_or(defaults.duration),
+            seed: self.seed.wrapping_add(axis_index as u64),
+            ..defaults
+        }
+    }
+}
+
+/// An experiment a robot should fly next.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct NextExperiment {
+    pub plan_id: String,
+    pub robot: String,
+    pub axis: String,
+    pub iteration: usize,
+    pub omega_rad_s: f64,
+    pub amplitude: f64,
+    pub settle_s: f64,
+    pub periods: f64,
+    pub duration_s: f64,
+    pub sample_period_s: f64,
+}
+
+/// One axis' state.
+#[derive(Clone, Debug, Serialize)]
+pub struct AxisStatus {
+    pub axis: String,
+    pub iterations: usize,
+    pub converged: bool,
+    /// True when the estimator stopped (converged or at its iteration limit).
+    pub finished: bool,
+    /// Per source, in the configuration's order.
+    pub estimates: Vec<Option<SourceEstimate>>,
+}
+
+/// The whole study's state.
+#[derive(Clone, Debug, Serialize)]
+pub struct Status {
+    pub axes: Vec<AxisStatus>,
+    /// Seconds flown per robot: samples × Δt of the plans with a stored sample (as `Robot`s count).
+    pub robot_seconds: BTreeMap<String, f64>,
+    pub samples: usize,
+}
+
+pub struct Study {
+    pub config: StudyConfig,
+    store: Store,
+    file: String,
+}
+
+impl Study {
+    /// A new study at `path` from the configuration `text` (read from `config_file`).
+    pub fn create(path: &Path, config_file: &str, text: &str) -> Result<Self, StudyError> {
+        let config = StudyConfig::parse(config_file, text)?;
+        let store = Store::create(path, text)?;
+        Ok(Self {
+            config,
+            store,
+            file: path.display().to_string(),
+        })
+    }
+
+    pub fn open(path: &Path) -> Result<Self, StudyError> {
+        let store = Store::open(path)?;
+        let file = path.display().to_string();
+        let config =
+            StudyConfig::parse(&format!("{file} (stored configuration)"), &store.config()?)?;
+        Ok(Self {
+            config,
+            store,
+            file,
+        })
+    }
+
+    pub fn store(&self) -> &Store {
+        &self.store
+    }
+
+    fn plan_id(axis: &str, iteration: usize, robot: &str) -> String {
+        format!("{axis}-{iteration}-{robot}")
+    }
+
+    /// Axis `axis_index`'s estimator rebuilt from its complete iterations, and the samples of the
+    /// iteration after them (by robot).
+    fn replay(
+        &self,
+        axis_index: usize,
+        samples: &BTreeMap<String, FrequencyResponseSample>,
+    ) -> Result<(Estimator, Vec<Option<FrequencyResponseSample>>), StudyError> {
+        let axis = &self.config.axes[axis_index];
+        let estimator_error = |error| StudyError::Estimator {
+            axis: axis.clone(),
+            error,
+        };
+        let mut estimator = Estimator::new(
+            self.config.estimator_config(axis_index),
+            self.config.sources.len(),
+        )
+        .map_err(estimator_error)?;
+        let robots = self.config.robots();
+        for iteration in 0.. {
+            let found: Vec<Option<FrequencyResponseSample>> = robots
+                .iter()
+                .map(|r| samples.get(&Self::plan_id(axis, iteration, r)).copied())
+                .collect();
+            if found.iter().any(Option::is_none) || estimator.suggest().is_none() {
+                return Ok((estimator, found));
+            }
+            let target_plan = self
+                .store
+                .plan(&Self::plan_id(axis, iteration, &self.config.target))?
+                .expect("a stored sample has its plan")
+                .plan;
+            let mut found = found.into_iter().map(|s| s.expect("all present"));
+            estimator
+                .observe(Observation {
+                    plan: target_plan,
+                    target: found.next().expect("the target"),
+                    sources: found.collect(),
+                })
+                .map_err(estimator_error)?;
+        }
+        unreachable!("the loop returns")
+    }
+
+    fn stored_samples(&self) -> Result<BTreeMap<String, FrequencyResponseSample>, StudyError> {
+        Ok(self
+            .store
+            .samples()?
+            .into_iter()
+            .map(|(plan, sample)| (plan.id, sample))
+            .collect())
+    }
+
+    /// The experiments still to fly in the current iteration of every unfinished axis (their plans
+    /// are stored, so that a log can be ingested against them).
+    pub fn next(&self) -> Result<Vec<NextExperiment>, StudyError> {
+        let samples = self.stored_samples()?;
+        let mut next = Vec::new();
+        for (a, axis) in self.config.axes.iter().enumerate() {
+            let (estimator, pending) = self.replay(a, &samples)?;
+            let Some(suggestion) = estimator.suggest() else {
+                continue;
+            };
+            let iteration = estimator.iterations();
+            for (robot, sample) in self.config.robots().into_iter().zip(pending) {
+                if sample.is_some() {
+                    continue;
+                }
+                let envelope = &self.config.envelope[robot][axis];
+                let plan = envelope
+                    .plan(
+                        &estimator.config().duration,
+                        suggestion.omega_rad_s,
+                        self.config.amplitude,
+                        self.config.min_amplitude,
+                    )
+                    .map_err(|error| StudyError::Envelope {
+                        robot: robot.into(),
+                        axis: axis.clone(),
+                        error,
+                    })?;
+                let stored = StoredPlan {
+                    id: Self::plan_id(axis, iteration, robot),
+                    axis: axis.clone(),
+                    iteration,
+                    robot: robot.into(),
+                    plan,
+                };
+                self.store.ensure_plan(&stored)?;
+                next.push(NextExperiment {
+                    plan_id: stored.id,
+                    robot: robot.into(),
+                    axis: axis.clone(),
+                    iteration,
+                    omega_rad_s: plan.omega_rad_s,
+                    amplitude: plan.amplitude,
+                    settle_s: plan.settle_s,
+                    periods: plan.periods,
+                    duration_s: plan.duration_s(),
+                    sample_period_s: plan.sample_period_s,
+                });
+            }
+        }
+        Ok(next)
+    }
+
+    /// Checks the log `log_file` (its text `content`) against plan `plan_id` of `robot`, fits it and
+    /// stores log and sample together. The store is unchanged when anything is wrong.
+    pub fn ingest(
+        &mut self,
+        robot: &str,
+        plan_id: &str,
+        log_file: &str,
+        content: &str,
+        columns: &Columns,
+    ) -> Result<Ingested, StudyError> {
+        let stored = self.store.plan(plan_id)?.ok_or_else(|| {
+            StudyError::Usage(format!(
+                "{}: no plan `{plan_id}`; `shareguard study next` lists the planned experiments",
+                self.file
+            ))
+        })?;
+        if stored.robot != robot {
+            return Err(StudyError::Usage(format!(
+                "{}: plan `{plan_id}` is for robot `{}`, not `{robot}`",
+                self.file, stored.robot
+            )));
+        }
+        let log_error = |error| StudyError::Log {
+            path: log_file.into(),
+            error,
+        };
+        let sample = FlightLog::parse(content, columns)
+            .and_then(|log| log.fit(&stored.plan))
+            .map_err(log_error)?;
+        Ok(self.store.ingest(plan_id, content.as_bytes(), &sample)?)
+    }
+
+    pub fn status(&self) -> Result<Status, StudyError> {
+        let samples = self.stored_samples()?;
+        let mut axes = Vec::new();
+        for (a, axis) in self.config.axes.iter().enumerate() {
+            let (estimator, _) = self.replay(a, &samples)?;
+            axes.push(AxisStatus {
+                axis: axis.clone(),
+                iterations: estimator.iterations(),
+                converged: estimator.converged(),
+                finished: estimator.suggest().is_none(),
+                estimates: estimator.estimates(),
+            });
+        }
+        let mut robot_seconds: BTreeMap<String, f64> = self
+            .config
+            .robots()
+            .into_iter()
+            .map(|r| (r.to_string(), 0.0))
+            .collect();
+        for (plan, _) in self.store.samples()? {
+            *robot_seconds.entry(plan.robot).or_default() +=
+                plan.plan.sample_count() as f64 * plan.plan.sample_period_s;
+        }
+        Ok(Status {
+            axes,
+            robot_seconds,
+            samples: samples.len(),
+        })
+    }
+}

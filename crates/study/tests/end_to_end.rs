@@ -1,0 +1,185 @@
+//! A whole study driven through its API with logs of simulated robots, against `run_algorithm1` on
+//! the same robots and seeds: the same samples, so the same estimates.
+
+use std::path::PathBuf;
+
+use shareguard::certify::run_algorithm1;
+use shareguard::estimator::{Estimator, EstimatorConfig};
+use shareguard::robot::{LtiRobot, Robot};
+use shareguard_lti::TransferFunction;
+use shareguard_study::{Columns, Ingested, Study};
+
+const CONFIG: &str = r#"
+target = "t"
+sources = ["a", "b"]
+axes = ["x"]
+band = [0.1, 20.0]
+amplitude = 1.0
+min_amplitude = 0.1
+seed = 3
+
+[envelope.t.x]
+max_amplitude = 2.0
+max_velocity = 50.0
+max_acceleration = 500.0
+max_duration_s = 300.0
+
+[envelope.a.x]
+max_amplitude = 2.0
+max_velocity = 50.0
+max_acceleration = 500.0
+max_duration_s = 300.0
+
+[envelope.b.x]
+max_amplitude = 2.0
+max_velocity = 50.0
+max_acceleration = 500.0
+max_duration_s = 300.0
+"#;
+
+fn systems() -> Vec<(&'static str, TransferFunction)> {
+    vec![
+        (
+            "t",
+            TransferFunction::new(&[1.0], &[0.3, 1.0], 0.0).unwrap(),
+        ),
+        (
+            "a",
+            TransferFunction::new(&[1.0], &[0.25, 1.0], 0.0).unwrap(),
+        ),
+        (
+            "b",
+            TransferFunction::new(&[1.0], &[1.0, 1.0], 0.02).unwrap(),
+        ),
+    ]
+}
+
+fn fleet() -> Vec<LtiRobot> {
+    systems()
+        .into_iter()
+        .enumerate()
+        .map(|(i, (name, g))| LtiRobot::new(name, g, 0.01, 100 + i as u64).unwrap())
+        .collect()
+}
+
+fn temporary(name: &str) -> PathBuf {
+    let path = std::env::temp_dir().join(format!("shareguard-{name}-{}.db", std::process::id()));
+    for suffix in ["", "-wal", "-shm"] {
+        let _ = std::fs::remove_file(format!("{}{suffix}", path.display()));
+    }
+    path
+}
+
+#[test]
+fn a_study_reaches_the_estimates_of_algorithm_1() {
+    let path = temporary("study-e2e");
+    drop(Study::create(&path, "study.toml", CONFIG).unwrap());
+    let mut robots = fleet();
+    let mut rounds = 0;
+    let mut study;
+    loop {
+        // Reopened every round, as separate commands would.
+        study = Study::open(&path).unwrap();
+        let next = study.next().unwrap();
+        if next.is_empty() {
+            break;
+        }
+        rounds += 1;
+        for experiment in next {
+            let robot = robots
+                .iter_mut()
+                .find(|r| r.name() == experiment.robot)
+                .unwrap();
+            let plan = study
+                .store()
+                .plan(&experiment.plan_id)
+                .unwrap()
+                .unwrap()
+                .plan;
+            let reference = plan.reference();
+            let output = robot.run(&reference, plan.sample_period_s).unwrap();
+            let mut log = String::from("t,reference,output\n");
+            for (k, (r, y)) in reference.iter().zip(&output).enumerate() {
+                log.push_str(&format!("{},{r},{y}\n", k as f64 * plan.sample_period_s));
+            }
+            let ingested = study
+                .ingest(
+                    &experiment.robot,
+                    &experiment.plan_id,
+                    "log.csv",
+                    &log,
+                    &Columns::default(),
+                )
+                .unwrap();
+            assert_eq!(ingested, Ingested::Stored);
+            // Again: idempotent.
+            let again = study
+                .ingest(
+                    &experiment.robot,
+                    &experiment.plan_id,
+                    "log.csv",
+                    &log,
+                    &Columns::default(),
+                )
+                .unwrap();
+            assert_eq!(again, Ingested::AlreadyStored);
+        }
+    }
+    let status = study.status().unwrap();
+    assert_eq!(status.axes[0].iterations, rounds);
+    assert!(status.axes[0].finished);
+
+    let config = EstimatorConfig {
+        band: (0.1, 20.0),
+        seed: 3,
+        ..EstimatorConfig::default()
+    };
+    let mut reference_robots = fleet();
+    let (target, sources) = reference_robots.split_first_mut().unwrap();
+    let mut sources: Vec<&mut dyn Robot> =
+        sources.iter_mut().map(|r| r as &mut dyn Robot).collect();
+    let mut estimator = Estimator::new(config, 2).unwrap();
+    run_algorithm1(&mut estimator, target, &mut sources, &mut |_| {}).unwrap();
+    assert_eq!(estimator.iterations(), rounds);
+    assert_eq!(status.axes[0].estimates, estimator.estimates());
+    assert_eq!(status.axes[0].converged, estimator.converged());
+    let target_seconds = status.robot_seconds["t"];
+    assert!((target_seconds - target.seconds_flown()).abs() < 1e-6 * target_seconds);
+    study.store().integrity_check().unwrap();
+}
+
+#[test]
+fn bad_configurations_and_logs_are_refused_and_change_nothing() {
+    let error = |text: &str| match shareguard_study::StudyConfig::parse("s.toml", text) {
+        Err(e) => e.to_string(),
+        Ok(_) => panic!("accepted"),
+    };
+    assert!(error(&CONFIG.replace("[envelope.b.x]", "[envelope.c.x]")).contains("envelope.b.x"));
+    assert!(error(&CONFIG.replace("band = [0.1, 20.0]", "band = [2.0, 1.0]")).contains("band"));
+    assert!(error(&CONFIG.replace("seed = 3", "seed = 3\nsede = 4")).starts_with("s.toml:"));
+    let e = error(&CONFIG.replacen("max_duration_s = 300.0", "max_duration_s = 200.0", 1));
+    assert!(
+        e.contains("[envelope.t.x] does not allow the whole band"),
+        "{e}"
+    );
+    let path = temporary("study-bad-log");
+    let mut study = Study::create(&path, "study.toml", CONFIG).unwrap();
+    let next = study.next().unwrap();
+    let first = &next[0];
+    let bad = "t,reference,output\n0,0,0\n0.01,0.1,NaN\n";
+    let e = study
+        .ingest(
+            &first.robot,
+            &first.plan_id,
+            "bad.csv",
+            bad,
+            &Columns::default(),
+        )
+        .unwrap_err();
+    assert!(e.to_string().starts_with("bad.csv: line 3"), "{e}");
+    let e = study
+        .ingest("b", &first.plan_id, "bad.csv", bad, &Columns::default())
+        .unwrap_err();
+    assert!(e.to_string().contains("is for robot"), "{e}");
+    assert_eq!(study.status().unwrap().samples, 0);
+}

@@ -36,6 +36,8 @@ enum Command {
     Transfer(commands::transfer::TransferArgs),
     /// The paper end to end: six modules, Algorithm 1, Tables I and II, the asymmetry, Example 1.
     Reproduce(commands::reproduce::ReproduceArgs),
+    /// Algorithm 1 on real robots: a persistent study (plan, fly on your stack, ingest the log).
+    Study(commands::study::StudyArgs),
 }
 
 fn main() {
@@ -48,6 +50,7 @@ fn main() {
         Command::Train(args) => commands::train::run(&args),
         Command::Transfer(args) => commands::transfer::run(&args),
         Command::Reproduce(args) => commands::reproduce::run(&args),
+        Command::Study(args) => commands::study::run(&args),
     };
     if let Err(error) = result {
         eprintln!("error: {}", error.message());

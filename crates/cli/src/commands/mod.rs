@@ -5,5 +5,6 @@ pub mod certify;
 pub mod fleet;
 pub mod fly;
 pub mod reproduce;
+pub mod study;
 pub mod train;
 pub mod transfer;

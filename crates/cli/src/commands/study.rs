@@ -1,0 +1,295 @@
+//! `shareguard study`: Algorithm 1 on real robots, one SQLite file per study. `new` stores the
+//! configuration, `next` plans the experiments to fly (and writes their references as CSV),
+//! `ingest` takes a flight log back, `status` shows the estimates. Every command rebuilds the
+//! estimator from the stored samples.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use serde_json::json;
+use shareguard_study::{Columns, Ingested, Study, StudyError};
+
+use crate::error::{CliError, CliResult};
+use crate::format::significant;
+
+#[derive(clap::Args)]
+pub struct StudyArgs {
+    #[command(subcommand)]
+    pub command: StudyCommand,
+}
+
+#[derive(clap::Subcommand)]
+pub enum StudyCommand {
+    /// Create STUDY.db from a configuration (target, sources, axes, band, envelopes).
+    New {
+        study: PathBuf,
+        #[arg(long, value_name = "CONFIG.toml")]
+        config: PathBuf,
+    },
+    /// The next experiment of every robot that needs one; `--out DIR` writes each reference as CSV.
+    Next {
+        study: PathBuf,
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Sample rate of the written references, Hz (default: the plan's own).
+        #[arg(long, value_name = "HZ")]
+        rate: Option<f64>,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Fit a flight log of plan ID flown by ROBOT and store it (with the raw log).
+    Ingest {
+        study: PathBuf,
+        #[arg(long)]
+        robot: String,
+        #[arg(long, value_name = "ID")]
+        plan: String,
+        log: PathBuf,
+        /// Column of the time, s.
+        #[arg(long, default_value = "t")]
+        time_column: String,
+        /// Column of the reference flown.
+        #[arg(long, default_value = "reference")]
+        reference_column: String,
+        /// Column of the measured output.
+        #[arg(long, default_value = "output")]
+        output_column: String,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Samples, estimates, convergence and robot seconds so far.
+    Status {
+        study: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn study_error(error: StudyError) -> CliError {
+    match error {
+        StudyError::Estimator { .. } => CliError::Runtime(error.to_string()),
+        _ => CliError::Input(error.to_string()),
+    }
+}
+
+fn read(path: &Path) -> CliResult<String> {
+    std::fs::read_to_string(path).map_err(|e| {
+        CliError::Input(format!(
+            "{}: cannot read the file ({e}); check the path",
+            path.display()
+        ))
+    })
+}
+
+pub fn run(args: &StudyArgs) -> CliResult<()> {
+    match &args.command {
+        StudyCommand::New { study, config } => {
+            let text = read(config)?;
+            let created =
+                Study::create(study, &config.display().to_string(), &text).map_err(study_error)?;
+            println!(
+                "created {}: target `{}`, {} source(s), axes {}, W = [{}, {}] rad/s",
+                study.display(),
+                created.config.target,
+                created.config.sources.len(),
+                created.config.axes.join(", "),
+                created.config.band.0,
+                created.config.band.1
+            );
+            Ok(())
+        }
+        StudyCommand::Next {
+            study,
+            out,
+            rate,
+            json,
+        } => next(study, out.as_ref(), *rate, *json),
+        StudyCommand::Ingest {
+            study,
+            robot,
+            plan,
+            log,
+            time_column,
+            reference_column,
+            output_column,
+            json,
+        } => {
+            let content = read(log)?;
+            let mut opened = Study::open(study).map_err(study_error)?;
+            let columns = Columns {
+                time: time_column.clone(),
+                reference: reference_column.clone(),
+                output: output_column.clone(),
+            };
+            let outcome = opened
+                .ingest(robot, plan, &log.display().to_string(), &content, &columns)
+                .map_err(study_error)?;
+            let stored = matches!(outcome, Ingested::Stored);
+            if *json {
+                println!(
+                    "{}",
+                    json!({ "plan": plan, "robot": robot, "stored": stored })
+                );
+            } else if stored {
+                println!("{}: stored plan `{plan}` of `{robot}`", study.display());
+            } else {
+                println!(
+                    "{}: plan `{plan}` of `{robot}` already holds this log; nothing changed",
+                    study.display()
+                );
+            }
+            Ok(())
+        }
+        StudyCommand::Status { study, json } => status(study, *json),
+    }
+}
+
+fn next(study: &Path, out: Option<&PathBuf>, rate: Option<f64>, json: bool) -> CliResult<()> {
+    if let Some(rate) = rate {
+        if !(rate.is_finite() && rate > 0.0) {
+            return Err(CliError::Input(format!(
+                "--rate {rate}: give a positive sample rate in Hz"
+            )));
+        }
+    }
+    let opened = Study::open(study).map_err(study_error)?;
+    let experiments = opened.next().map_err(study_error)?;
+    let mut files = Vec::new();
+    if let Some(dir) = out {
+        std::fs::create_dir_all(dir).map_err(|e| {
+            CliError::Runtime(format!(
+                "{}: cannot create the directory ({e})",
+                dir.display()
+            ))
+        })?;
+        for e in &experiments {
+            let dt = rate.map_or(e.sample_period_s, |r| 1.0 / r);
+            let count = (e.duration_s / dt).ceil() as usize + 1;
+            let mut csv = String::from("t,reference\n");
+            for k in 0..count {
+                let t = k as f64 * dt;
+                let _ = writeln!(csv, "{t},{}", e.amplitude * (e.omega_rad_s * t).sin());
+            }
+            let path = dir.join(format!("{}.csv", e.plan_id));
+            std::fs::write(&path, csv).map_err(|err| {
+                CliError::Runtime(format!("{}: cannot write ({err})", path.display()))
+            })?;
+            files.push(path.display().to_string());
+        }
+    }
+    if json {
+        let list: Vec<serde_json::Value> = experiments
+            .iter()
+            .enumerate()
+            .map(|(i, e)| {
+                let mut v = serde_json::to_value(e).expect("serialisable");
+                if let Some(file) = files.get(i) {
+                    v["reference_csv"] = json!(file);
+                }
+                v
+            })
+            .collect();
+        println!(
+            "{}",
+            json!({ "experiments": list, "done": experiments.is_empty() })
+        );
+        return Ok(());
+    }
+    if experiments.is_empty() {
+        println!(
+            "{}: nothing to fly: every axis has finished (see `shareguard study status`)",
+            study.display()
+        );
+        return Ok(());
+    }
+    println!(
+        "plan id          robot  axis  ω [rad/s]  amplitude  settle [s]  periods  duration [s]"
+    );
+    for e in &experiments {
+        println!(
+            "{:<16} {:<6} {:<5} {:<10} {:<10} {:<11} {:<8} {}",
+            e.plan_id,
+            e.robot,
+            e.axis,
+            significant(e.omega_rad_s, 5),
+            significant(e.amplitude, 4),
+            significant(e.settle_s, 4),
+            e.periods,
+            significant(e.duration_s, 4)
+        );
+    }
+    println!(
+        "fly each reference A sin(ωt) from t = 0 (sampled every {} s){}, then `shareguard study ingest`",
+        experiments[0].sample_period_s,
+        if out.is_some() { ", written as PLAN_ID.csv" } else { "" }
+    );
+    Ok(())
+}
+
+fn status(study: &Path, json: bool) -> CliResult<()> {
+    let opened = Study::open(study).map_err(study_error)?;
+    let status = opened.status().map_err(study_error)?;
+    if json {
+        let axes: Vec<serde_json::Value> = status
+            .axes
+            .iter()
+            .map(|a| {
+                let sources: Vec<serde_json::Value> = opened
+                    .config
+                    .sources
+                    .iter()
+                    .zip(&a.estimates)
+                    .map(|(name, e)| json!({ "name": name, "estimate": e }))
+                    .collect();
+                json!({
+                    "axis": a.axis,
+                    "iterations": a.iterations,
+                    "converged": a.converged,
+                    "finished": a.finished,
+                    "sources": sources,
+                })
+            })
+            .collect();
+        println!(
+            "{}",
+            json!({
+                "axes": axes,
+                "robot_seconds": status.robot_seconds,
+                "samples": status.samples,
+            })
+        );
+        return Ok(());
+    }
+    println!("{}: {} stored sample(s)", study.display(), status.samples);
+    for a in &status.axes {
+        println!(
+            "axis {}: {} complete iteration(s), {}",
+            a.axis,
+            a.iterations,
+            match (a.converged, a.finished) {
+                (true, _) => "converged",
+                (false, true) => "stopped, NOT converged",
+                (false, false) => "running",
+            }
+        );
+        for (name, e) in opened.config.sources.iter().zip(&a.estimates) {
+            match e {
+                Some(e) => println!(
+                    "  {name:<12} Ê* = {}  at ω* = {} rad/s  (μ {}, σ {})",
+                    significant(e.e_hat, 5),
+                    significant(e.omega_star_rad_s, 5),
+                    significant(e.mean, 5),
+                    significant(e.sigma, 3)
+                ),
+                None => println!("  {name:<12} no estimate yet"),
+            }
+        }
+    }
+    let seconds: Vec<String> = status
+        .robot_seconds
+        .iter()
+        .map(|(r, s)| format!("{r} {} s", significant(*s, 4)))
+        .collect();
+    println!("robot seconds: {}", seconds.join(", "));
+    Ok(())
+}

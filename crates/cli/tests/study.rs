@@ -1,0 +1,223 @@
+//! `shareguard study` end to end: a whole study driven through the CLI with logs written by
+//! `shareguard fly`, checked against Algorithm 1 run in-process on the same flights.
+
+mod common;
+
+use common::{shareguard, temp_dir};
+use serde_json::Value;
+use shareguard::estimator::{Estimator, EstimatorConfig, Observation};
+use shareguard::experiment::{fit_response, ExperimentPlan};
+use shareguard_quadrotor::{fleet, Axis, Quadrotor, Reference3};
+
+const CONFIG: &str = r#"
+target = "t"
+sources = ["s1"]
+axes = ["x"]
+band = [0.3, 3.0]
+amplitude = 0.25
+min_amplitude = 0.05
+seed = 5
+
+[envelope.t.x]
+max_amplitude = 1.0
+max_velocity = 2.0
+max_acceleration = 8.0
+max_duration_s = 120.0
+
+[envelope.s1.x]
+max_amplitude = 1.0
+max_velocity = 2.0
+max_acceleration = 8.0
+max_duration_s = 120.0
+"#;
+
+fn json_of(args: &[&str]) -> Value {
+    let output = shareguard().args(args).output().unwrap();
+    assert!(
+        output.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    serde_json::from_slice(&output.stdout).unwrap()
+}
+
+/// The seed `fly` is given for an experiment (any fixed rule will do).
+fn seed_of(iteration: u64, robot: &str) -> u64 {
+    1000 * iteration + u64::from(robot == "s1")
+}
+
+#[test]
+fn a_study_of_fly_logs_reaches_algorithm_1_on_the_same_flights() {
+    let dir = temp_dir("study");
+    let config = dir.join("study.toml");
+    std::fs::write(&config, CONFIG).unwrap();
+    let db = dir.join("study.db");
+    let db_arg = db.to_str().unwrap();
+    shareguard()
+        .args(["study", "new", db_arg, "--config", config.to_str().unwrap()])
+        .assert()
+        .success();
+    let mut flown: Vec<(u64, String, ExperimentPlan)> = Vec::new();
+    loop {
+        let next = json_of(&["study", "next", db_arg, "--json"]);
+        let experiments = next["experiments"].as_array().unwrap().clone();
+        if experiments.is_empty() {
+            assert_eq!(next["done"], true);
+            break;
+        }
+        for e in experiments {
+            let robot = e["robot"].as_str().unwrap().to_string();
+            let iteration = e["iteration"].as_u64().unwrap();
+            let plan = ExperimentPlan {
+                omega_rad_s: e["omega_rad_s"].as_f64().unwrap(),
+                amplitude: e["amplitude"].as_f64().unwrap(),
+                settle_s: e["settle_s"].as_f64().unwrap(),
+                periods: e["periods"].as_f64().unwrap(),
+                sample_period_s: e["sample_period_s"].as_f64().unwrap(),
+            };
+            let log = dir.join(format!("{}.csv", e["plan_id"].as_str().unwrap()));
+            let trajectory = format!("x={}*sin({}*t)", plan.amplitude, plan.omega_rad_s);
+            let duration = format!("{}", plan.sample_count() as f64 * plan.sample_period_s);
+            let seed = seed_of(iteration, &robot).to_string();
+            shareguard()
+                .args([
+                    "fly",
+                    &robot,
+                    "--trajectory",
+                    &trajectory,
+                    "--duration",
+                    &duration,
+                ])
+                .args(["--seed", &seed, "--out", log.to_str().unwrap()])
+                .assert()
+                .success();
+            let ingest = |extra: &[&str]| {
+                shareguard()
+                    .args(["study", "ingest", db_arg, "--robot", &robot])
+                    .args([
+                        "--plan",
+                        e["plan_id"].as_str().unwrap(),
+                        log.to_str().unwrap(),
+                    ])
+                    .args(["--reference-column", "x_r", "--output-column", "x_a"])
+                    .args(extra)
+                    .output()
+                    .unwrap()
+            };
+            let first = ingest(&["--json"]);
+            assert!(
+                first.status.success(),
+                "{}",
+                String::from_utf8_lossy(&first.stderr)
+            );
+            let stored: Value = serde_json::from_slice(&first.stdout).unwrap();
+            assert_eq!(stored["stored"], true);
+            // Idempotent: the same log again changes nothing.
+            let again: Value = serde_json::from_slice(&ingest(&["--json"]).stdout).unwrap();
+            assert_eq!(again["stored"], false);
+            flown.push((iteration, robot, plan));
+        }
+    }
+    let status = json_of(&["study", "status", db_arg, "--json"]);
+    let axis = &status["axes"][0];
+
+    // Algorithm 1 in-process on the same flights (same robots, seeds and references).
+    let mut estimator = Estimator::new(
+        EstimatorConfig {
+            band: (0.3, 3.0),
+            amplitude: 0.25,
+            seed: 5,
+            ..EstimatorConfig::default()
+        },
+        1,
+    )
+    .unwrap();
+    let fly = |robot: &str, iteration: u64, plan: &ExperimentPlan| {
+        let spec = fleet::robot(robot).unwrap();
+        let reference = Reference3::single_axis(Axis::X, plan.reference(), 0.01, [0.0; 3]);
+        let flight = Quadrotor::new(spec, seed_of(iteration, robot))
+            .unwrap()
+            .fly(&reference)
+            .unwrap();
+        fit_response(plan, &flight.output[0]).unwrap()
+    };
+    for pair in flown.chunks(2) {
+        let (iteration, _, plan) = &pair[0];
+        assert!(pair.iter().all(|(k, _, _)| k == iteration));
+        estimator
+            .observe(Observation {
+                plan: *plan,
+                target: fly("t", *iteration, &pair[0].2),
+                sources: vec![fly("s1", *iteration, &pair[1].2)],
+            })
+            .unwrap();
+    }
+    assert_eq!(
+        axis["iterations"].as_u64().unwrap() as usize,
+        estimator.iterations()
+    );
+    assert_eq!(axis["converged"].as_bool().unwrap(), estimator.converged());
+    let expected = estimator.estimates()[0].unwrap();
+    let got = &axis["sources"][0]["estimate"];
+    // `fly` logs positions to 1 µm (6 decimals): the study fits rounded outputs, the in-process
+    // run exact ones. A rounding of ±0.5 µm on 0.25 m sinusoids moves each fitted response by
+    // ~1e-6 relative; the flat maximum's location and σ move more.
+    for (key, value, tolerance) in [
+        ("e_hat", expected.e_hat, 1e-4),
+        ("mean", expected.mean, 1e-4),
+        ("omega_star_rad_s", expected.omega_star_rad_s, 1e-2),
+        ("sigma", expected.sigma, 1e-2),
+    ] {
+        let stored = got[key].as_f64().unwrap();
+        assert!(
+            (stored - value).abs() <= tolerance * value.abs(),
+            "{key}: {stored} vs {value}"
+        );
+    }
+    assert!(status["robot_seconds"]["t"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn bad_study_input_exits_with_2_and_names_it() {
+    let dir = temp_dir("study-bad");
+    let config = dir.join("study.toml");
+    std::fs::write(
+        &config,
+        CONFIG.replace("[envelope.s1.x]", "[envelope.s2.x]"),
+    )
+    .unwrap();
+    let db = dir.join("study.db");
+    let db_arg = db.to_str().unwrap();
+    let assert = shareguard()
+        .args(["study", "new", db_arg, "--config", config.to_str().unwrap()])
+        .assert()
+        .code(2);
+    let stderr = String::from_utf8_lossy(&assert.get_output().stderr).to_string();
+    assert!(stderr.contains("envelope.s1.x"), "{stderr}");
+    assert!(!db.exists());
+    shareguard()
+        .args(["study", "status", dir.join("missing.db").to_str().unwrap()])
+        .assert()
+        .code(2);
+    std::fs::write(&config, CONFIG).unwrap();
+    shareguard()
+        .args(["study", "new", db_arg, "--config", config.to_str().unwrap()])
+        .assert()
+        .success();
+    let next = json_of(&["study", "next", db_arg, "--json"]);
+    let plan = next["experiments"][0]["plan_id"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let log = dir.join("bad.csv");
+    std::fs::write(&log, "t,reference,output\n0,0,0\n0.01,0.001,oops\n").unwrap();
+    let assert = shareguard()
+        .args(["study", "ingest", db_arg, "--robot", "t", "--plan", &plan])
+        .arg(log.to_str().unwrap())
+        .assert()
+        .code(2);
+    let stderr = String::from_utf8_lossy(&assert.get_output().stderr).to_string();
+    assert!(stderr.contains("bad.csv: line 3"), "{stderr}");
+    let status = json_of(&["study", "status", db_arg, "--json"]);
+    assert_eq!(status["samples"], 0);
+}

@@ -175,6 +175,68 @@ fn a_study_of_fly_logs_reaches_algorithm_1_on_the_same_flights() {
         );
     }
     assert!(status["robot_seconds"]["t"].as_f64().unwrap() > 0.0);
+
+    // The certificate from a baseline log of the target, against the same numbers in-process.
+    let trajectory = "x=0.25*sin(1.087*t)";
+    let base = dir.join("baseline.csv");
+    shareguard()
+        .args([
+            "fly",
+            "t",
+            "--trajectory",
+            trajectory,
+            "--duration",
+            "20",
+            "--seed",
+            "9",
+        ])
+        .args(["--out", base.to_str().unwrap()])
+        .assert()
+        .success();
+    let certified = json_of(&[
+        "study",
+        "certify",
+        db_arg,
+        "--trajectory",
+        trajectory,
+        "--duration",
+        "20",
+        "--baseline-log",
+        base.to_str().unwrap(),
+        "--json",
+    ]);
+    let desired: Vec<f64> = (0..2000)
+        .map(|k| 0.25 * (1.087 * k as f64 * 0.01).sin())
+        .collect();
+    let flight = Quadrotor::new(fleet::target(), 9)
+        .unwrap()
+        .fly(&Reference3::single_axis(
+            Axis::X,
+            desired.clone(),
+            0.01,
+            [0.0; 3],
+        ))
+        .unwrap();
+    let norm = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() * 0.01).sqrt();
+    let error: Vec<f64> = flight.output[0]
+        .iter()
+        .zip(&desired)
+        .map(|(a, d)| a - d)
+        .collect();
+    let baseline = certified["baseline_error"].as_f64().unwrap();
+    assert!(
+        (baseline - norm(&error)).abs() < 1e-4 * norm(&error),
+        "{baseline}"
+    );
+    let c = &certified["certificates"][0];
+    let bound = expected.e_hat * norm(&desired);
+    assert!((c["bound"].as_f64().unwrap() - bound).abs() < 1e-4 * bound);
+    let verdict = if bound < baseline {
+        "guaranteed_positive"
+    } else {
+        "not_guaranteed"
+    };
+    assert_eq!(c["certificate"]["verdict"], verdict);
 }
 
 #[test]

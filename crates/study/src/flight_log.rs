@@ -87,100 +87,128 @@ pub struct FlightLog {
     pub output: Vec<f64>,
 }
 
+/// Reads the columns `names` (the first one the time, s) of a CSV with a header row: every value a
+/// finite number, time increasing at a steady rate. Blank lines are ignored; lines are 1-based.
+pub fn read_columns(text: &str, names: &[&str]) -> Result<Vec<Vec<f64>>, LogError> {
+    let quoted = || {
+        names
+            .iter()
+            .map(|w| format!("`{w}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim()))
+        .filter(|(_, l)| !l.is_empty());
+    let (_, header) = lines.next().ok_or_else(|| LogError::Empty(quoted()))?;
+    let header: Vec<&str> = header.split(',').map(str::trim).collect();
+    let index: Vec<usize> = names
+        .iter()
+        .map(|name| {
+            header
+                .iter()
+                .position(|h| h == name)
+                .ok_or_else(|| LogError::MissingColumn {
+                    missing: name.to_string(),
+                    header: header.join(", "),
+                })
+        })
+        .collect::<Result<_, _>>()?;
+    let mut columns = vec![Vec::new(); names.len()];
+    let mut line_numbers = Vec::new();
+    for (line, row) in lines {
+        let fields: Vec<&str> = row.split(',').map(str::trim).collect();
+        if fields.len() != header.len() {
+            return Err(LogError::FieldCount {
+                line,
+                expected: header.len(),
+                found: fields.len(),
+            });
+        }
+        for ((column, &i), name) in columns.iter_mut().zip(&index).zip(names) {
+            let value = fields[i]
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| LogError::NotANumber {
+                    line,
+                    column: name.to_string(),
+                    value: fields[i].into(),
+                })?;
+            column.push(value);
+        }
+        let time = &columns[0];
+        if time.len() >= 2 && time[time.len() - 1] <= time[time.len() - 2] {
+            return Err(LogError::NotMonotonic {
+                line,
+                time: time[time.len() - 1],
+                previous: time[time.len() - 2],
+            });
+        }
+        line_numbers.push(line);
+    }
+    if columns[0].len() < 2 {
+        return Err(LogError::Empty(quoted()));
+    }
+    let steps: Vec<f64> = columns[0].windows(2).map(|w| w[1] - w[0]).collect();
+    let median = median_step(&columns[0]);
+    if let Some(k) = steps
+        .iter()
+        .position(|s| (s - median).abs() > MAX_STEP_JITTER * median)
+    {
+        return Err(LogError::Gap {
+            line: line_numbers[k + 1],
+            step: steps[k],
+            median,
+        });
+    }
+    Ok(columns)
+}
+
+fn median_step(time: &[f64]) -> f64 {
+    let mut steps: Vec<f64> = time.windows(2).map(|w| w[1] - w[0]).collect();
+    steps.sort_by(f64::total_cmp);
+    steps[steps.len() / 2]
+}
+
+/// ‖e_{t,b}‖₂ over the axes from a log of the target flying y_d on its baseline: columns `t` and, per
+/// axis, `AXIS_d` (desired) and `AXIS_a` (measured), as `shareguard fly` writes them; the sum of
+/// squares times the median time step. Returns (‖e‖₂, ‖y_d‖₂ per axis).
+pub fn baseline_error(text: &str, axes: &[String]) -> Result<(f64, Vec<f64>), LogError> {
+    let mut names = vec!["t".to_string()];
+    for axis in axes {
+        names.push(format!("{axis}_d"));
+        names.push(format!("{axis}_a"));
+    }
+    let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+    let columns = read_columns(text, &refs)?;
+    let dt = median_step(&columns[0]);
+    let mut error = 0.0;
+    let mut desired = Vec::new();
+    for pair in columns[1..].chunks(2) {
+        error += pair[0]
+            .iter()
+            .zip(&pair[1])
+            .map(|(d, a)| (a - d) * (a - d))
+            .sum::<f64>()
+            * dt;
+        desired.push((pair[0].iter().map(|d| d * d).sum::<f64>() * dt).sqrt());
+    }
+    Ok((error.sqrt(), desired))
+}
+
 impl FlightLog {
     /// Reads a CSV (comma-separated, header row first, blank lines ignored).
     pub fn parse(text: &str, columns: &Columns) -> Result<Self, LogError> {
-        let wanted = [&columns.time, &columns.reference, &columns.output];
-        let mut lines = text
-            .lines()
-            .enumerate()
-            .map(|(i, l)| (i + 1, l.trim()))
-            .filter(|(_, l)| !l.is_empty());
-        let names = || wanted.map(|w| format!("`{w}`")).join(", ");
-        let (_, header) = lines.next().ok_or_else(|| LogError::Empty(names()))?;
-        let header: Vec<&str> = header.split(',').map(str::trim).collect();
-        let mut index = [0usize; 3];
-        for (slot, name) in index.iter_mut().zip(wanted) {
-            *slot =
-                header
-                    .iter()
-                    .position(|h| h == name)
-                    .ok_or_else(|| LogError::MissingColumn {
-                        missing: name.clone(),
-                        header: header.join(", "),
-                    })?;
-        }
-        let mut log = Self {
-            time_s: Vec::new(),
-            reference: Vec::new(),
-            output: Vec::new(),
-        };
-        for (line, row) in lines {
-            let fields: Vec<&str> = row.split(',').map(str::trim).collect();
-            if fields.len() != header.len() {
-                return Err(LogError::FieldCount {
-                    line,
-                    expected: header.len(),
-                    found: fields.len(),
-                });
-            }
-            let mut values = [0.0; 3];
-            for ((value, &i), name) in values.iter_mut().zip(&index).zip(wanted) {
-                *value = fields[i]
-                    .parse::<f64>()
-                    .ok()
-                    .filter(|v| v.is_finite())
-                    .ok_or_else(|| LogError::NotANumber {
-                        line,
-                        column: name.clone(),
-                        value: fields[i].into(),
-                    })?;
-            }
-            if let Some(&previous) = log.time_s.last() {
-                if values[0] <= previous {
-                    return Err(LogError::NotMonotonic {
-                        line,
-                        time: values[0],
-                        previous,
-                    });
-                }
-            }
-            log.time_s.push(values[0]);
-            log.reference.push(values[1]);
-            log.output.push(values[2]);
-        }
-        if log.time_s.len() < 2 {
-            return Err(LogError::Empty(names()));
-        }
-        log.check_steady_rate(text)?;
-        Ok(log)
-    }
-
-    /// Every time step within `MAX_STEP_JITTER` of the median step.
-    fn check_steady_rate(&self, text: &str) -> Result<(), LogError> {
-        let steps: Vec<f64> = self.time_s.windows(2).map(|w| w[1] - w[0]).collect();
-        let mut sorted = steps.clone();
-        sorted.sort_by(f64::total_cmp);
-        let median = sorted[sorted.len() / 2];
-        // Data lines in file order, to name the offending one.
-        let data_lines: Vec<usize> = text
-            .lines()
-            .enumerate()
-            .filter(|(_, l)| !l.trim().is_empty())
-            .map(|(i, _)| i + 1)
-            .skip(1)
-            .collect();
-        match steps
-            .iter()
-            .position(|s| (s - median).abs() > MAX_STEP_JITTER * median)
-        {
-            Some(k) => Err(LogError::Gap {
-                line: data_lines[k + 1],
-                step: steps[k],
-                median,
-            }),
-            None => Ok(()),
-        }
+        let mut read =
+            read_columns(text, &[&columns.time, &columns.reference, &columns.output])?.into_iter();
+        Ok(Self {
+            time_s: read.next().expect("three columns"),
+            reference: read.next().expect("three columns"),
+            output: read.next().expect("three columns"),
+        })
     }
 
     /// `samples` linear interpolations at t = k·Δt from the log's start, k = 0, 1, …

@@ -13,6 +13,7 @@ use shareguard::estimator::{
     ConvergenceOptions, Estimator, EstimatorConfig, EstimatorError, Observation, SourceEstimate,
 };
 use shareguard::experiment::{DurationPolicy, FrequencyResponseSample};
+use shareguard::Certificate;
 
 use crate::envelope::{Envelope, EnvelopeError};
 use crate::flight_log::{Columns, FlightLog, LogError};
@@ -177,6 +178,30 @@ pub struct NextExperiment {
     pub periods: f64,
     pub duration_s: f64,
     pub sample_period_s: f64,
+}
+
+/// One axis' share of a bound: Ê* ‖y_d,axis‖₂.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct AxisBound {
+    pub axis: String,
+    pub e_hat: f64,
+    /// ‖y_d,axis‖₂.
+    pub desired_norm: f64,
+    pub bound: f64,
+    pub converged: bool,
+}
+
+/// One source's certificate for a desired trajectory (Theorem 1 per axis, combined; Remark 1 when
+/// the target's baseline error is known).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StudyCertificate {
+    pub source: String,
+    pub axes: Vec<AxisBound>,
+    /// e* = (Σ_axes (Ê*_axis ‖y_d,axis‖₂)²)^½.
+    pub bound: f64,
+    pub certificate: Option<Certificate>,
+    /// Every axis' estimator converged.
+    pub converged: bool,
 }
 
 /// One axis' state.
@@ -403,5 +428,63 @@ impl Study {
             robot_seconds,
             samples: samples.len(),
         })
+    }
+
+    /// The certificate of every source for a desired trajectory with ‖y_d,axis‖₂ = `desired_norms`
+    /// (one per axis of the study, in its order), against `baseline_error` = ‖e_{t,b}‖₂ when known.
+    pub fn certify(
+        &self,
+        desired_norms: &[f64],
+        baseline_error: Option<f64>,
+    ) -> Result<Vec<StudyCertificate>, StudyError> {
+        if desired_norms.len() != self.config.axes.len() {
+            return Err(StudyError::Usage(format!(
+                "give ‖y_d‖₂ for each of the {} axes ({})",
+                self.config.axes.len(),
+                self.config.axes.join(", ")
+            )));
+        }
+        let status = self.status()?;
+        for axis in &status.axes {
+            if axis.estimates.iter().any(Option::is_none) {
+                return Err(StudyError::Usage(format!(
+                    "{}: axis {} has no estimate yet: fly and ingest what `shareguard study next` plans",
+                    self.file, axis.axis
+                )));
+            }
+        }
+        Ok(self
+            .config
+            .sources
+            .iter()
+            .enumerate()
+            .map(|(n, source)| {
+                let axes: Vec<AxisBound> = status
+                    .axes
+                    .iter()
+                    .zip(desired_norms)
+                    .map(|(axis, &desired_norm)| {
+                        let e_hat = axis.estimates[n].expect("checked").e_hat;
+                        AxisBound {
+                            axis: axis.axis.clone(),
+                            e_hat,
+                            desired_norm,
+                            bound: e_hat * desired_norm,
+                            converged: axis.converged,
+                        }
+                    })
+                    .collect();
+                let pairs: Vec<(f64, f64)> =
+                    axes.iter().map(|a| (a.e_hat, a.desired_norm)).collect();
+                let bound = shareguard::bound::combined_bound(&pairs);
+                StudyCertificate {
+                    source: source.clone(),
+                    converged: axes.iter().all(|a| a.converged),
+                    axes,
+                    bound,
+                    certificate: baseline_error.map(|e| Certificate::new(bound, e)),
+                }
+            })
+            .collect())
     }
 }

@@ -143,6 +143,14 @@ fn a_study_reaches_the_estimates_of_algorithm_1() {
     assert_eq!(estimator.iterations(), rounds);
     assert_eq!(status.axes[0].estimates, estimator.estimates());
     assert_eq!(status.axes[0].converged, estimator.converged());
+    // Certificates as `certify` makes them from the same estimates (ē = Ê* ‖y_d‖₂ per source).
+    let certificates = study.certify(&[0.8], Some(0.3)).unwrap();
+    for (c, e) in certificates.iter().zip(estimator.estimates()) {
+        let expected = shareguard::Certificate::new(e.unwrap().e_hat * 0.8, 0.3);
+        assert_eq!(c.certificate, Some(expected));
+        assert_eq!(c.bound, expected.bound);
+    }
+    assert!(study.certify(&[0.8, 0.1], None).is_err());
     let target_seconds = status.robot_seconds["t"];
     assert!((target_seconds - target.seconds_flown()).abs() < 1e-6 * target_seconds);
     study.store().integrity_check().unwrap();

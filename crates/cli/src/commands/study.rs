@@ -7,8 +7,10 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use serde_json::json;
-use shareguard_study::{Columns, Ingested, Study, StudyError};
+use shareguard_lti::signal::two_norm;
+use shareguard_study::{baseline_error, Columns, Ingested, Study, StudyError};
 
+use crate::commands::fly;
 use crate::error::{CliError, CliResult};
 use crate::format::significant;
 
@@ -54,6 +56,22 @@ pub enum StudyCommand {
         /// Column of the measured output.
         #[arg(long, default_value = "output")]
         output_column: String,
+        #[arg(long)]
+        json: bool,
+    },
+    /// The certificate of every source for a desired trajectory (axes x, y, z as in `fly`).
+    Certify {
+        study: PathBuf,
+        /// `paper-1` … `paper-5`, or `x=…; y=…; z=…` sums of sinusoids (axes left out hold 0).
+        #[arg(long)]
+        trajectory: String,
+        /// Duration of the trajectory, s.
+        #[arg(long, default_value_t = 30.0)]
+        duration: f64,
+        /// A log of the target flying the trajectory on its baseline (columns t, AXIS_d, AXIS_a as
+        /// `shareguard fly` writes them): gives ‖e_t,b‖₂ and the verdict.
+        #[arg(long, value_name = "LOG.csv")]
+        baseline_log: Option<PathBuf>,
         #[arg(long)]
         json: bool,
     },
@@ -141,6 +159,13 @@ pub fn run(args: &StudyArgs) -> CliResult<()> {
             Ok(())
         }
         StudyCommand::Status { study, json } => status(study, *json),
+        StudyCommand::Certify {
+            study,
+            trajectory,
+            duration,
+            baseline_log,
+            json,
+        } => certify(study, trajectory, *duration, baseline_log.as_deref(), *json),
     }
 }
 
@@ -291,5 +316,97 @@ fn status(study: &Path, json: bool) -> CliResult<()> {
         .map(|(r, s)| format!("{r} {} s", significant(*s, 4)))
         .collect();
     println!("robot seconds: {}", seconds.join(", "));
+    Ok(())
+}
+
+fn certify(
+    study: &Path,
+    spec: &str,
+    duration: f64,
+    baseline_log: Option<&Path>,
+    json: bool,
+) -> CliResult<()> {
+    let opened = Study::open(study).map_err(study_error)?;
+    let axes = &opened.config.axes;
+    let trajectory = fly::parse_trajectory(spec, duration)?;
+    let reference = fly::sample(&trajectory, duration);
+    let mut desired = Vec::new();
+    for axis in axes {
+        let index = ["x", "y", "z"]
+            .iter()
+            .position(|a| a == axis)
+            .ok_or_else(|| {
+                CliError::Input(format!(
+                    "{}: axis `{axis}`: `study certify` takes trajectories on axes x, y, z",
+                    study.display()
+                ))
+            })?;
+        desired.push(two_norm(&reference.axes[index], reference.sample_period_s));
+    }
+    let baseline = match baseline_log {
+        Some(path) => {
+            let (error, logged) = baseline_error(&read(path)?, axes)
+                .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?;
+            for ((axis, logged), wanted) in axes.iter().zip(&logged).zip(&desired) {
+                if (logged - wanted).abs() > 0.02 * wanted.max(1e-9) {
+                    return Err(CliError::Input(format!(
+                        "{}: its {axis}_d has ‖y_d‖₂ = {} but the trajectory's is {}: log the same trajectory and duration",
+                        path.display(),
+                        significant(*logged, 4),
+                        significant(*wanted, 4)
+                    )));
+                }
+            }
+            Some(error)
+        }
+        None => None,
+    };
+    let certificates = opened.certify(&desired, baseline).map_err(study_error)?;
+    if json {
+        println!(
+            "{}",
+            json!({
+                "trajectory": spec,
+                "duration_s": duration,
+                "baseline_error": baseline,
+                "certificates": certificates,
+            })
+        );
+        return Ok(());
+    }
+    println!(
+        "{}: trajectory `{spec}` over {duration} s, ‖y_d‖₂ per axis {}{}",
+        study.display(),
+        desired
+            .iter()
+            .zip(axes)
+            .map(|(d, a)| format!("{a} {}", significant(*d, 5)))
+            .collect::<Vec<_>>()
+            .join(", "),
+        match baseline {
+            Some(e) => format!(", baseline ‖e_t,b‖₂ = {}", significant(e, 5)),
+            None => ", no baseline log (bounds only)".into(),
+        }
+    );
+    for c in &certificates {
+        let verdict = match &c.certificate {
+            Some(certificate) => format!(
+                "{} (margin {})",
+                certificate.verdict,
+                significant(certificate.margin, 4)
+            ),
+            None => "give --baseline-log for the verdict".into(),
+        };
+        println!(
+            "  {:<12} bound e* = {:<10} {verdict}{}",
+            c.source,
+            significant(c.bound, 5),
+            if c.converged {
+                ""
+            } else {
+                "  [an axis did NOT converge]"
+            }
+        );
+    }
     Ok(())
 }

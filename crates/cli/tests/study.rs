@@ -4,6 +4,8 @@
 mod common;
 
 use common::{shareguard, temp_dir};
+use std::path::PathBuf;
+
 use serde_json::Value;
 use shareguard::estimator::{Estimator, EstimatorConfig, Observation};
 use shareguard::experiment::{fit_response, ExperimentPlan};
@@ -282,4 +284,123 @@ fn bad_study_input_exits_with_2_and_names_it() {
     assert!(stderr.contains("bad.csv: line 3"), "{stderr}");
     let status = json_of(&["study", "status", db_arg, "--json"]);
     assert_eq!(status["samples"], 0);
+}
+
+/// Flies experiment `e` of `study next --json` with `shareguard fly`; returns the log's path.
+fn fly_experiment(dir: &std::path::Path, e: &Value) -> PathBuf {
+    let robot = e["robot"].as_str().unwrap();
+    let dt = e["sample_period_s"].as_f64().unwrap();
+    let count = (e["duration_s"].as_f64().unwrap() / dt).ceil() + 1.0;
+    let log = dir.join(format!("{}.csv", e["plan_id"].as_str().unwrap()));
+    let trajectory = format!(
+        "x={}*sin({}*t)",
+        e["amplitude"].as_f64().unwrap(),
+        e["omega_rad_s"].as_f64().unwrap()
+    );
+    let seed = seed_of(e["iteration"].as_u64().unwrap(), robot).to_string();
+    shareguard()
+        .args(["fly", robot, "--trajectory", &trajectory])
+        .args(["--duration", &format!("{}", count * dt), "--seed", &seed])
+        .args(["--out", log.to_str().unwrap()])
+        .assert()
+        .success();
+    log
+}
+
+fn ingest_arguments(db: &str, e: &Value, log: &std::path::Path) -> Vec<String> {
+    [
+        "study",
+        "ingest",
+        db,
+        "--robot",
+        e["robot"].as_str().unwrap(),
+        "--plan",
+        e["plan_id"].as_str().unwrap(),
+        log.to_str().unwrap(),
+        "--reference-column",
+        "x_r",
+        "--output-column",
+        "x_a",
+        "--json",
+    ]
+    .map(String::from)
+    .to_vec()
+}
+
+/// Runs a whole study; with `kills`, every ingest is first attempted six times, each attempt
+/// SIGKILLed after a seeded random delay, the store checked after each, then run to completion.
+/// Returns `study status --json`.
+fn run_study(name: &str, kills: bool) -> Value {
+    let dir = temp_dir(name);
+    let config = dir.join("study.toml");
+    std::fs::write(&config, CONFIG).unwrap();
+    let db = dir.join("study.db");
+    let db_arg = db.to_str().unwrap();
+    shareguard()
+        .args(["study", "new", db_arg, "--config", config.to_str().unwrap()])
+        .assert()
+        .success();
+    let binary = assert_cmd::cargo::cargo_bin("shareguard");
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut killed = 0;
+    loop {
+        let next = json_of(&["study", "next", db_arg, "--json"]);
+        let experiments = next["experiments"].as_array().unwrap().clone();
+        if experiments.is_empty() {
+            break;
+        }
+        for e in &experiments {
+            let log = fly_experiment(&dir, e);
+            let arguments = ingest_arguments(db_arg, e, &log);
+            // Several attempts per log, each SIGKILLed after a seeded delay of 0–10 ms (an ingest
+            // takes a few ms: the kills land in start-up, parsing, fitting and the commit).
+            for _ in 0..if kills { 6 } else { 0 } {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                let delay = std::time::Duration::from_micros(state % 10_000);
+                let mut child = std::process::Command::new(&binary)
+                    .args(&arguments)
+                    .stdout(std::process::Stdio::null())
+                    .stderr(std::process::Stdio::null())
+                    .spawn()
+                    .unwrap();
+                std::thread::sleep(delay);
+                if child.try_wait().unwrap().is_none() {
+                    child.kill().unwrap();
+                    killed += 1;
+                }
+                child.wait().unwrap();
+                // Whatever the kill interrupted, the store is whole and readable.
+                json_of(&["study", "status", db_arg, "--json"]);
+            }
+            let output = shareguard().args(&arguments).output().unwrap();
+            assert!(
+                output.status.success(),
+                "{}",
+                String::from_utf8_lossy(&output.stderr)
+            );
+        }
+    }
+    if kills {
+        eprintln!("{killed} ingests killed before they ended");
+        assert!(killed >= 10, "only {killed} kills landed during an ingest");
+    }
+    let connection = rusqlite_check(&db);
+    assert_eq!(connection, "ok");
+    json_of(&["study", "status", db_arg, "--json"])
+}
+
+/// SQLite's integrity check of a study file, through a fresh connection of the CLI's own store.
+fn rusqlite_check(db: &std::path::Path) -> String {
+    let store = shareguard_study::Store::open(db).unwrap();
+    store.integrity_check().map(|_| "ok".to_string()).unwrap()
+}
+
+#[test]
+fn killed_ingests_lose_nothing_and_the_study_resumes_to_the_same_result() {
+    let clean = run_study("study-clean", false);
+    let killed = run_study("study-killed", true);
+    assert_eq!(clean["axes"], killed["axes"]);
+    assert_eq!(clean["samples"], killed["samples"]);
 }

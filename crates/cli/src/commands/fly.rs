@@ -7,22 +7,13 @@ use std::path::PathBuf;
 use anyhow::Context;
 use serde_json::json;
 use shareguard::trajectory::SumOfSinusoids;
+use shareguard_inverse::transfer::PAPER_TRAJECTORIES;
 use shareguard_lti::signal::{combined_norm, two_norm};
 use shareguard_quadrotor::{fleet, Axis, FlightError, Quadrotor, Reference3, ROBOT_NAMES};
 
 use crate::error::{input, CliError, CliResult};
 use crate::format::significant;
 use crate::report::plots::{write_svg, Chart, Scale, Series};
-
-/// The paper's test trajectories (Sec. V-B): (ω_x, ω_y, ω_z) in rad/s of
-/// y_d = [0.25 sin(ω_x t), 0.25 cos(ω_y t), 0.25 sin(ω_z t)] m.
-pub const PAPER_TRAJECTORIES: [[f64; 3]; 5] = [
-    [1.087, 0.557, 0.849],
-    [1.690, 0.009, 0.243],
-    [1.342, 1.652, 0.273],
-    [1.150, 1.783, 0.418],
-    [1.957, 1.623, 0.344],
-];
 
 const SAMPLE_PERIOD_S: f64 = 0.01;
 

@@ -284,6 +284,28 @@ fn bad_study_input_exits_with_2_and_names_it() {
     assert!(stderr.contains("bad.csv: line 3"), "{stderr}");
     let status = json_of(&["study", "status", db_arg, "--json"]);
     assert_eq!(status["samples"], 0);
+    let missing = dir.join("missing.db");
+    let assert = shareguard()
+        .args([
+            "study",
+            "import",
+            db_arg,
+            "--from",
+            missing.to_str().unwrap(),
+        ])
+        .args(["--robot", "s1"])
+        .assert()
+        .code(2);
+    let stderr = String::from_utf8_lossy(&assert.get_output().stderr).to_string();
+    assert!(stderr.contains("missing.db"), "{stderr}");
+    shareguard()
+        .args(["study", "import", db_arg, "--from", db_arg, "--robot", "t"])
+        .assert()
+        .code(2);
+    let imported = json_of(&[
+        "study", "import", db_arg, "--from", db_arg, "--robot", "s1", "--json",
+    ]);
+    assert_eq!(imported["imported"], 0);
 }
 
 /// Flies experiment `e` of `study next --json` with `shareguard fly`; returns the log's path.

@@ -2,13 +2,15 @@
 //! fitted sample. The schema is versioned by `PRAGMA user_version` and migrated forward on open;
 //! each ingest is one transaction, so a log and its sample are stored together or not at all.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use rusqlite::{params, Connection, OptionalExtension, TransactionBehavior};
 use shareguard::experiment::{ExperimentPlan, FrequencyResponseSample};
 
 /// Schema migrations: entry k takes the store from version k to k + 1.
-const MIGRATIONS: &[&str] = &["
+const MIGRATIONS: &[&str] = &[
+    "
     CREATE TABLE study (key TEXT PRIMARY KEY, value TEXT NOT NULL);
     CREATE TABLE plans (
         id TEXT PRIMARY KEY,
@@ -30,7 +32,21 @@ const MIGRATIONS: &[&str] = &["
         log_id INTEGER NOT NULL REFERENCES logs (id),
         sample TEXT NOT NULL
     );
-"];
+",
+    "
+    CREATE TABLE imports (
+        id INTEGER PRIMARY KEY,
+        origin TEXT NOT NULL,
+        robot TEXT NOT NULL,
+        axis TEXT NOT NULL,
+        iteration INTEGER NOT NULL,
+        plan TEXT NOT NULL,
+        sample TEXT NOT NULL,
+        content BLOB NOT NULL,
+        UNIQUE (robot, axis, iteration)
+    );
+",
+];
 
 /// What went wrong with the store; every message names the file.
 #[derive(Debug, thiserror::Error)]
@@ -330,6 +346,102 @@ impl Store {
             .collect()
     }
 
+    /// Every sample of `robot` with its plan and raw log, in plan order.
+    pub fn robot_samples(
+        &self,
+        robot: &str,
+    ) -> Result<Vec<(StoredPlan, FrequencyResponseSample, Vec<u8>)>, StoreError> {
+        let mut statement = self
+            .connection
+            .prepare(
+                "SELECT plans.id, logs.content FROM samples
+                 JOIN plans ON plans.id = samples.plan_id JOIN logs ON logs.id = samples.log_id
+                 WHERE plans.robot = ?1 ORDER BY plans.axis, plans.iteration",
+            )
+            .map_err(|e| self.sqlite(e))?;
+        let rows: Vec<(String, Vec<u8>)> = statement
+            .query_map(params![robot], |row| Ok((row.get(0)?, row.get(1)?)))
+            .map_err(|e| self.sqlite(e))?
+            .collect::<Result<_, _>>()
+            .map_err(|e| self.sqlite(e))?;
+        let samples: BTreeMap<String, FrequencyResponseSample> = self
+            .samples()?
+            .into_iter()
+            .map(|(plan, sample)| (plan.id, sample))
+            .collect();
+        rows.into_iter()
+            .map(|(id, content)| {
+                let plan = self
+                    .plan(&id)?
+                    .ok_or_else(|| self.corrupt(&id, "sample without a plan"))?;
+                Ok((plan, samples[&id], content))
+            })
+            .collect()
+    }
+
+    /// Stores another study's samples (with their plans and raw logs) as imported, in one
+    /// transaction; samples already imported for the same robot, axis and iteration are kept.
+    /// Returns how many were new.
+    pub fn import(
+        &mut self,
+        origin: &str,
+        samples: &[(StoredPlan, FrequencyResponseSample, Vec<u8>)],
+    ) -> Result<usize, StoreError> {
+        let path = self.path.display().to_string();
+        let sqlite = |source| StoreError::Sqlite {
+            path: path.clone(),
+            source,
+        };
+        let transaction = self
+            .connection
+            .transaction_with_behavior(TransactionBehavior::Immediate)
+            .map_err(sqlite)?;
+        let mut added = 0;
+        for (plan, sample, content) in samples {
+            let plan_text = serde_json::to_string(&plan.plan).expect("a plan serialises");
+            let sample_text = serde_json::to_string(sample).expect("a sample serialises");
+            added += transaction
+                .execute(
+                    "INSERT OR IGNORE INTO imports (origin, robot, axis, iteration, plan, sample, content)
+                     VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
+                    params![
+                        origin,
+                        plan.robot,
+                        plan.axis,
+                        plan.iteration as i64,
+                        plan_text,
+                        sample_text,
+                        content
+                    ],
+                )
+                .map_err(sqlite)?;
+        }
+        transaction.commit().map_err(sqlite)?;
+        Ok(added)
+    }
+
+    /// Imported samples of `axis`: (robot, sample), ordered by robot and the origin's iteration.
+    pub fn imported(
+        &self,
+        axis: &str,
+    ) -> Result<Vec<(String, FrequencyResponseSample)>, StoreError> {
+        let mut statement = self
+            .connection
+            .prepare("SELECT robot, sample FROM imports WHERE axis = ?1 ORDER BY robot, iteration")
+            .map_err(|e| self.sqlite(e))?;
+        let rows: Vec<(String, String)> = statement
+            .query_map(params![axis], |row| Ok((row.get(0)?, row.get(1)?)))
+            .map_err(|e| self.sqlite(e))?
+            .collect::<Result<_, _>>()
+            .map_err(|e| self.sqlite(e))?;
+        rows.into_iter()
+            .map(|(robot, text)| {
+                let sample = serde_json::from_str(&text).map_err(|e| self.corrupt("imports", e))?;
+                Ok((robot, sample))
+            })
+            .collect()
+    }
+
     /// SQLite's own `PRAGMA integrity_check`.
     pub fn integrity_check(&self) -> Result<(), StoreError> {
         let result: String = self
@@ -366,6 +478,29 @@ mod tests {
             harmonic_ratio: 0.001,
             fitted_samples: 600,
         }
+    }
+
+    #[test]
+    fn an_older_store_is_migrated_on_open_and_a_newer_one_refused() {
+        let path = temporary("migrate");
+        let connection = Connection::open(&path).unwrap();
+        connection.execute_batch(MIGRATIONS[0]).unwrap();
+        connection.pragma_update(None, "user_version", 1).unwrap();
+        connection
+            .execute("INSERT INTO study (key, value) VALUES ('config', 'v1')", [])
+            .unwrap();
+        drop(connection);
+        let store = Store::open(&path).unwrap();
+        assert_eq!(store.schema_version().unwrap(), MIGRATIONS.len());
+        assert_eq!(store.config().unwrap(), "v1");
+        assert!(store.imported("x").unwrap().is_empty());
+        store
+            .connection
+            .pragma_update(None, "user_version", MIGRATIONS.len() + 1)
+            .unwrap();
+        drop(store);
+        let error = Store::open(&path).err().unwrap().to_string();
+        assert!(error.contains("newer"), "{error}");
     }
 
     #[test]

@@ -225,6 +225,16 @@ pub struct Status {
     pub samples: usize,
 }
 
+/// An axis' estimator after its complete iterations, the samples of the next iteration (by robot),
+/// and that iteration's imported frequency, if any.
+type Replayed = (Estimator, Vec<Option<FrequencyResponseSample>>, Option<f64>);
+
+/// Samples imported from other studies for one axis.
+struct ImportedSamples {
+    frequencies: Vec<f64>,
+    samples: BTreeMap<(String, u64), FrequencyResponseSample>,
+}
+
 pub struct Study {
     pub config: StudyConfig,
     store: Store,
@@ -263,18 +273,46 @@ impl Study {
         format!("{axis}-{iteration}-{robot}")
     }
 
+    /// The frequencies at which every source of the study has an imported sample on `axis`, in the
+    /// first source's order, and those samples by (robot, ω bits). Iteration k < their count flies
+    /// the target alone at the k-th of them.
+    fn imports(&self, axis: &str) -> Result<ImportedSamples, StudyError> {
+        let mut by_robot: BTreeMap<(String, u64), FrequencyResponseSample> = BTreeMap::new();
+        let mut order = Vec::new();
+        for (robot, sample) in self.store.imported(axis)? {
+            if robot == self.config.sources[0] {
+                order.push(sample.omega_rad_s);
+            }
+            by_robot.insert((robot, sample.omega_rad_s.to_bits()), sample);
+        }
+        let frequencies = order
+            .into_iter()
+            .filter(|w| {
+                self.config
+                    .sources
+                    .iter()
+                    .all(|s| by_robot.contains_key(&(s.clone(), w.to_bits())))
+            })
+            .collect();
+        Ok(ImportedSamples {
+            frequencies,
+            samples: by_robot,
+        })
+    }
+
     /// Axis `axis_index`'s estimator rebuilt from its complete iterations, and the samples of the
-    /// iteration after them (by robot).
+    /// iteration after them (by robot; a source's imported sample counts).
     fn replay(
         &self,
         axis_index: usize,
         samples: &BTreeMap<String, FrequencyResponseSample>,
-    ) -> Result<(Estimator, Vec<Option<FrequencyResponseSample>>), StudyError> {
+    ) -> Result<Replayed, StudyError> {
         let axis = &self.config.axes[axis_index];
         let estimator_error = |error| StudyError::Estimator {
             axis: axis.clone(),
             error,
         };
+        let imports = self.imports(axis)?;
         let mut estimator = Estimator::new(
             self.config.estimator_config(axis_index),
             self.config.sources.len(),
@@ -282,12 +320,17 @@ impl Study {
         .map_err(estimator_error)?;
         let robots = self.config.robots();
         for iteration in 0.. {
+            let imported = imports.frequencies.get(iteration).copied();
             let found: Vec<Option<FrequencyResponseSample>> = robots
                 .iter()
-                .map(|r| samples.get(&Self::plan_id(axis, iteration, r)).copied())
+                .enumerate()
+                .map(|(i, r)| match imported {
+                    Some(w) if i > 0 => imports.samples.get(&(r.to_string(), w.to_bits())).copied(),
+                    _ => samples.get(&Self::plan_id(axis, iteration, r)).copied(),
+                })
                 .collect();
             if found.iter().any(Option::is_none) || estimator.suggest().is_none() {
-                return Ok((estimator, found));
+                return Ok((estimator, found, imported));
             }
             let target_plan = self
                 .store
@@ -306,6 +349,28 @@ impl Study {
         unreachable!("the loop returns")
     }
 
+    /// Imports every sample `robot` (a source of this study) has in the study at `other`, on this
+    /// study's axes and within its band, with their plans and raw logs. Returns how many were new.
+    pub fn import(&mut self, other: &Path, robot: &str) -> Result<usize, StudyError> {
+        if !self.config.sources.iter().any(|s| s == robot) {
+            return Err(StudyError::Usage(format!(
+                "{}: `{robot}` is not a source of this study (sources: {}); only sources' samples serve another target",
+                self.file,
+                self.config.sources.join(", ")
+            )));
+        }
+        let (low, high) = self.config.band;
+        let samples: Vec<_> = Store::open(other)?
+            .robot_samples(robot)?
+            .into_iter()
+            .filter(|(plan, _, _)| {
+                self.config.axes.contains(&plan.axis)
+                    && (low..=high).contains(&plan.plan.omega_rad_s)
+            })
+            .collect();
+        Ok(self.store.import(&other.display().to_string(), &samples)?)
+    }
+
     fn stored_samples(&self) -> Result<BTreeMap<String, FrequencyResponseSample>, StudyError> {
         Ok(self
             .store
@@ -321,10 +386,11 @@ impl Study {
         let samples = self.stored_samples()?;
         let mut next = Vec::new();
         for (a, axis) in self.config.axes.iter().enumerate() {
-            let (estimator, pending) = self.replay(a, &samples)?;
+            let (estimator, pending, imported) = self.replay(a, &samples)?;
             let Some(suggestion) = estimator.suggest() else {
                 continue;
             };
+            let omega = imported.unwrap_or(suggestion.omega_rad_s);
             let iteration = estimator.iterations();
             for (robot, sample) in self.config.robots().into_iter().zip(pending) {
                 if sample.is_some() {
@@ -334,7 +400,7 @@ impl Study {
                 let plan = envelope
                     .plan(
                         &estimator.config().duration,
-                        suggestion.omega_rad_s,
+                        omega,
                         self.config.amplitude,
                         self.config.min_amplitude,
                     )
@@ -404,7 +470,7 @@ impl Study {
         let samples = self.stored_samples()?;
         let mut axes = Vec::new();
         for (a, axis) in self.config.axes.iter().enumerate() {
-            let (estimator, _) = self.replay(a, &samples)?;
+            let (estimator, _, _) = self.replay(a, &samples)?;
             axes.push(AxisStatus {
                 axis: axis.clone(),
                 iterations: estimator.iterations(),

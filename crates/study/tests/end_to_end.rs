@@ -191,3 +191,64 @@ fn bad_configurations_and_logs_are_refused_and_change_nothing() {
     assert!(e.to_string().contains("is for robot"), "{e}");
     assert_eq!(study.status().unwrap().samples, 0);
 }
+
+/// Flies every experiment the study at `path` plans until it is done, with `robots`.
+fn drive(path: &std::path::Path, robots: &mut [LtiRobot]) -> Study {
+    loop {
+        let mut study = Study::open(path).unwrap();
+        let next = study.next().unwrap();
+        if next.is_empty() {
+            return study;
+        }
+        for experiment in next {
+            let robot = robots
+                .iter_mut()
+                .find(|r| r.name() == experiment.robot)
+                .unwrap();
+            let plan = study
+                .store()
+                .plan(&experiment.plan_id)
+                .unwrap()
+                .unwrap()
+                .plan;
+            let reference = plan.reference();
+            let output = robot.run(&reference, plan.sample_period_s).unwrap();
+            let mut log = String::from("t,reference,output\n");
+            for (k, (r, y)) in reference.iter().zip(&output).enumerate() {
+                log.push_str(&format!("{},{r},{y}\n", k as f64 * plan.sample_period_s));
+            }
+            study
+                .ingest(
+                    &experiment.robot,
+                    &experiment.plan_id,
+                    "log.csv",
+                    &log,
+                    &Columns::default(),
+                )
+                .unwrap();
+        }
+    }
+}
+
+#[test]
+fn sources_measured_once_serve_another_study() {
+    let first = temporary("study-first");
+    drop(Study::create(&first, "study.toml", CONFIG).unwrap());
+    let study = drive(&first, &mut fleet());
+    let expected = study.status().unwrap();
+
+    let second = temporary("study-second");
+    let mut other = Study::create(&second, "study.toml", CONFIG).unwrap();
+    assert!(other.import(&first, "t").is_err());
+    let imported = other.import(&first, "a").unwrap() + other.import(&first, "b").unwrap();
+    assert_eq!(imported, 2 * expected.axes[0].iterations);
+    assert_eq!(other.import(&first, "a").unwrap(), 0);
+    // The same target again: only it flies, and the study ends where the first did.
+    let mut robots = fleet();
+    let study = drive(&second, &mut robots);
+    let status = study.status().unwrap();
+    assert_eq!(status.axes[0].estimates, expected.axes[0].estimates);
+    assert_eq!(status.axes[0].iterations, expected.axes[0].iterations);
+    assert_eq!(robots[1].seconds_flown() + robots[2].seconds_flown(), 0.0);
+    assert_eq!(status.robot_seconds["t"], expected.robot_seconds["t"]);
+}

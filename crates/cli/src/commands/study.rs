@@ -75,6 +75,17 @@ pub enum StudyCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Import every sample a source robot has in another study: this study's target then flies
+    /// alone at those frequencies first.
+    Import {
+        study: PathBuf,
+        #[arg(long, value_name = "OTHER.db")]
+        from: PathBuf,
+        #[arg(long)]
+        robot: String,
+        #[arg(long)]
+        json: bool,
+    },
     /// Samples, estimates, convergence and robot seconds so far.
     Status {
         study: PathBuf,
@@ -159,6 +170,28 @@ pub fn run(args: &StudyArgs) -> CliResult<()> {
             Ok(())
         }
         StudyCommand::Status { study, json } => status(study, *json),
+        StudyCommand::Import {
+            study,
+            from,
+            robot,
+            json,
+        } => {
+            let mut opened = Study::open(study).map_err(study_error)?;
+            let added = opened.import(from, robot).map_err(study_error)?;
+            if *json {
+                println!(
+                    "{}",
+                    json!({ "robot": robot, "from": from, "imported": added })
+                );
+            } else {
+                println!(
+                    "{}: imported {added} sample(s) of `{robot}` from {}",
+                    study.display(),
+                    from.display()
+                );
+            }
+            Ok(())
+        }
         StudyCommand::Certify {
             study,
             trajectory,

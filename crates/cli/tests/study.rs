@@ -264,10 +264,16 @@ fn bad_study_input_exits_with_2_and_names_it() {
         .assert()
         .code(2);
     std::fs::write(&config, CONFIG).unwrap();
-    shareguard()
-        .args(["study", "new", db_arg, "--config", config.to_str().unwrap()])
-        .assert()
-        .success();
+    let created = json_of(&[
+        "study",
+        "new",
+        db_arg,
+        "--config",
+        config.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(created["sources"][0], "s1");
+    assert_eq!(created["schema_version"], 2);
     let next = json_of(&["study", "next", db_arg, "--json"]);
     let plan = next["experiments"][0]["plan_id"]
         .as_str()

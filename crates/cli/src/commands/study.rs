@@ -27,6 +27,8 @@ pub enum StudyCommand {
         study: PathBuf,
         #[arg(long, value_name = "CONFIG.toml")]
         config: PathBuf,
+        #[arg(long)]
+        json: bool,
     },
     /// The next experiment of every robot that needs one; `--out DIR` writes each reference as CSV.
     Next {
@@ -112,10 +114,33 @@ fn read(path: &Path) -> CliResult<String> {
 
 pub fn run(args: &StudyArgs) -> CliResult<()> {
     match &args.command {
-        StudyCommand::New { study, config } => {
+        StudyCommand::New {
+            study,
+            config,
+            json,
+        } => {
             let text = read(config)?;
             let created =
                 Study::create(study, &config.display().to_string(), &text).map_err(study_error)?;
+            if *json {
+                let c = &created.config;
+                let version = created
+                    .store()
+                    .schema_version()
+                    .map_err(|e| study_error(e.into()))?;
+                println!(
+                    "{}",
+                    json!({
+                        "study": study,
+                        "target": c.target,
+                        "sources": c.sources,
+                        "axes": c.axes,
+                        "band_rad_s": [c.band.0, c.band.1],
+                        "schema_version": version,
+                    })
+                );
+                return Ok(());
+            }
             println!(
                 "created {}: target `{}`, {} source(s), axes {}, W = [{}, {}] rad/s",
                 study.display(),

@@ -75,56 +75,7 @@ fn a_study_reaches_the_estimates_of_algorithm_1() {
     let path = temporary("study-e2e");
     drop(Study::create(&path, "study.toml", CONFIG).unwrap());
     let mut robots = fleet();
-    let mut rounds = 0;
-    let mut study;
-    loop {
-        // Reopened every round, as separate commands would.
-        study = Study::open(&path).unwrap();
-        let next = study.next().unwrap();
-        if next.is_empty() {
-            break;
-        }
-        rounds += 1;
-        for experiment in next {
-            let robot = robots
-                .iter_mut()
-                .find(|r| r.name() == experiment.robot)
-                .unwrap();
-            let plan = study
-                .store()
-                .plan(&experiment.plan_id)
-                .unwrap()
-                .unwrap()
-                .plan;
-            let reference = plan.reference();
-            let output = robot.run(&reference, plan.sample_period_s).unwrap();
-            let mut log = String::from("t,reference,output\n");
-            for (k, (r, y)) in reference.iter().zip(&output).enumerate() {
-                log.push_str(&format!("{},{r},{y}\n", k as f64 * plan.sample_period_s));
-            }
-            let ingested = study
-                .ingest(
-                    &experiment.robot,
-                    &experiment.plan_id,
-                    "log.csv",
-                    &log,
-                    &Columns::default(),
-                )
-                .unwrap();
-            assert_eq!(ingested, Ingested::Stored);
-            // Again: idempotent.
-            let again = study
-                .ingest(
-                    &experiment.robot,
-                    &experiment.plan_id,
-                    "log.csv",
-                    &log,
-                    &Columns::default(),
-                )
-                .unwrap();
-            assert_eq!(again, Ingested::AlreadyStored);
-        }
-    }
+    let (study, rounds) = drive(&path, &mut robots);
     let status = study.status().unwrap();
     assert_eq!(status.axes[0].iterations, rounds);
     assert!(status.axes[0].finished);
@@ -192,14 +143,18 @@ fn bad_configurations_and_logs_are_refused_and_change_nothing() {
     assert_eq!(study.status().unwrap().samples, 0);
 }
 
-/// Flies every experiment the study at `path` plans until it is done, with `robots`.
-fn drive(path: &std::path::Path, robots: &mut [LtiRobot]) -> Study {
+/// Flies every experiment the study at `path` plans until it is done, with `robots`, reopening the
+/// study every round as separate commands would; every log is ingested twice (the second time a
+/// no-op). Returns the study and the rounds it took.
+fn drive(path: &std::path::Path, robots: &mut [LtiRobot]) -> (Study, usize) {
+    let mut rounds = 0;
     loop {
         let mut study = Study::open(path).unwrap();
         let next = study.next().unwrap();
         if next.is_empty() {
-            return study;
+            return (study, rounds);
         }
+        rounds += 1;
         for experiment in next {
             let robot = robots
                 .iter_mut()
@@ -217,15 +172,18 @@ fn drive(path: &std::path::Path, robots: &mut [LtiRobot]) -> Study {
             for (k, (r, y)) in reference.iter().zip(&output).enumerate() {
                 log.push_str(&format!("{},{r},{y}\n", k as f64 * plan.sample_period_s));
             }
-            study
-                .ingest(
-                    &experiment.robot,
-                    &experiment.plan_id,
-                    "log.csv",
-                    &log,
-                    &Columns::default(),
-                )
-                .unwrap();
+            for expected in [Ingested::Stored, Ingested::AlreadyStored] {
+                let outcome = study
+                    .ingest(
+                        &experiment.robot,
+                        &experiment.plan_id,
+                        "log.csv",
+                        &log,
+                        &Columns::default(),
+                    )
+                    .unwrap();
+                assert_eq!(outcome, expected);
+            }
         }
     }
 }
@@ -234,7 +192,7 @@ fn drive(path: &std::path::Path, robots: &mut [LtiRobot]) -> Study {
 fn sources_measured_once_serve_another_study() {
     let first = temporary("study-first");
     drop(Study::create(&first, "study.toml", CONFIG).unwrap());
-    let study = drive(&first, &mut fleet());
+    let (study, _) = drive(&first, &mut fleet());
     let expected = study.status().unwrap();
 
     let second = temporary("study-second");
@@ -245,7 +203,7 @@ fn sources_measured_once_serve_another_study() {
     assert_eq!(other.import(&first, "a").unwrap(), 0);
     // The same target again: only it flies, and the study ends where the first did.
     let mut robots = fleet();
-    let study = drive(&second, &mut robots);
+    let (study, _) = drive(&second, &mut robots);
     let status = study.status().unwrap();
     assert_eq!(status.axes[0].estimates, expected.axes[0].estimates);
     assert_eq!(status.axes[0].iterations, expected.axes[0].iterations);

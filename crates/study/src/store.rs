@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use rusqlite::{params, Connection, OptionalExtension, TransactionBehavior};
+use rusqlite::{params, Connection, OptionalExtension, Transaction, TransactionBehavior};
 use shareguard::experiment::{ExperimentPlan, FrequencyResponseSample};
 
 /// Schema migrations: entry k takes the store from version k to k + 1.
@@ -92,6 +92,14 @@ fn content_hash(content: &[u8]) -> String {
     format!("{hash:016x}")
 }
 
+/// Maps a SQLite error to one naming the file at `path`.
+fn sqlite_at(path: &Path) -> impl Fn(rusqlite::Error) -> StoreError + Copy + '_ {
+    move |source| StoreError::Sqlite {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
 pub struct Store {
     connection: Connection,
     path: PathBuf,
@@ -132,10 +140,7 @@ impl Store {
     }
 
     fn connect(path: &Path) -> Result<Self, StoreError> {
-        let sqlite = |source| StoreError::Sqlite {
-            path: path.display().to_string(),
-            source,
-        };
+        let sqlite = sqlite_at(path);
         let connection = Connection::open(path).map_err(sqlite)?;
         // Durable commits: a committed ingest survives a crash or a power cut.
         connection
@@ -150,10 +155,25 @@ impl Store {
     }
 
     fn sqlite(&self, source: rusqlite::Error) -> StoreError {
-        StoreError::Sqlite {
-            path: self.path.display().to_string(),
-            source,
-        }
+        sqlite_at(&self.path)(source)
+    }
+
+    /// An immediate transaction, and the error mapping for the statements run in it.
+    fn begin(
+        &mut self,
+    ) -> Result<
+        (
+            Transaction<'_>,
+            impl Fn(rusqlite::Error) -> StoreError + Copy + '_,
+        ),
+        StoreError,
+    > {
+        let sqlite = sqlite_at(&self.path);
+        let transaction = self
+            .connection
+            .transaction_with_behavior(TransactionBehavior::Immediate)
+            .map_err(sqlite)?;
+        Ok((transaction, sqlite))
     }
 
     fn corrupt(&self, record: &str, message: impl ToString) -> StoreError {
@@ -180,15 +200,7 @@ impl Store {
             });
         }
         for (k, migration) in MIGRATIONS.iter().enumerate().skip(version) {
-            let path = self.path.display().to_string();
-            let sqlite = |source| StoreError::Sqlite {
-                path: path.clone(),
-                source,
-            };
-            let transaction = self
-                .connection
-                .transaction_with_behavior(TransactionBehavior::Immediate)
-                .map_err(sqlite)?;
+            let (transaction, sqlite) = self.begin()?;
             transaction.execute_batch(migration).map_err(sqlite)?;
             transaction
                 .pragma_update(None, "user_version", k + 1)
@@ -274,14 +286,7 @@ impl Store {
         let hash = content_hash(content);
         let text = serde_json::to_string(sample).map_err(|e| self.corrupt(plan_id, e))?;
         let path = self.path.display().to_string();
-        let sqlite = |source| StoreError::Sqlite {
-            path: path.clone(),
-            source,
-        };
-        let transaction = self
-            .connection
-            .transaction_with_behavior(TransactionBehavior::Immediate)
-            .map_err(sqlite)?;
+        let (transaction, sqlite) = self.begin()?;
         let existing: Option<(String, Vec<u8>)> = transaction
             .query_row(
                 "SELECT logs.hash, logs.content FROM samples JOIN logs ON logs.id = samples.log_id
@@ -296,7 +301,7 @@ impl Store {
                 Ok(Ingested::AlreadyStored)
             } else {
                 Err(StoreError::Usage {
-                    path: path.clone(),
+                    path,
                     message: format!(
                         "plan `{plan_id}` already has a sample from another log; \
                          its measurement is kept (run `study next` for a new plan)"
@@ -387,15 +392,7 @@ impl Store {
         origin: &str,
         samples: &[(StoredPlan, FrequencyResponseSample, Vec<u8>)],
     ) -> Result<usize, StoreError> {
-        let path = self.path.display().to_string();
-        let sqlite = |source| StoreError::Sqlite {
-            path: path.clone(),
-            source,
-        };
-        let transaction = self
-            .connection
-            .transaction_with_behavior(TransactionBehavior::Immediate)
-            .map_err(sqlite)?;
+        let (transaction, sqlite) = self.begin()?;
         let mut added = 0;
         for (plan, sample, content) in samples {
             let plan_text = serde_json::to_string(&plan.plan).expect("a plan serialises");

@@ -107,6 +107,18 @@ fn smooth_step(n: usize, dt: f64, t0: f64, amplitude: f64) -> Vec<f64> {
         .collect()
 }
 
+/// A 0.25 m step response `y`: peak below `overshoot` × 0.25 m, within 1 cm of 0.25 m from sample
+/// `settled_from` (10 s after the step) on.
+fn assert_step_tracked(label: &str, y: &[f64], settled_from: usize, overshoot: f64) {
+    let peak = y.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let settled = y[settled_from..]
+        .iter()
+        .map(|v| (v - 0.25).abs())
+        .fold(0.0, f64::max);
+    assert!(peak < 0.25 * overshoot, "{label}: overshoot to {peak}");
+    assert!(settled < 0.01, "{label}: {settled} from 0.25 after 10 s");
+}
+
 #[test]
 fn every_robot_tracks_a_step_on_every_axis() {
     for spec in fleet::fleet() {
@@ -116,24 +128,8 @@ fn every_robot_tracks_a_step_on_every_axis() {
             let f = q
                 .fly(&Reference3::single_axis(axis, r, 0.01, [0.0; 3]))
                 .unwrap();
-            let y = &f.output[axis.index()];
-            let peak = y.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-            let settled = y[1000..]
-                .iter()
-                .map(|v| (v - 0.25).abs())
-                .fold(0.0, f64::max);
-            assert!(
-                peak < 0.25 * 1.3,
-                "{} {}: overshoot to {peak}",
-                spec.name,
-                axis.name()
-            );
-            assert!(
-                settled < 0.01,
-                "{} {}: {settled} from 0.25 after 10 s",
-                spec.name,
-                axis.name()
-            );
+            let label = format!("{} {}", spec.name, axis.name());
+            assert_step_tracked(&label, &f.output[axis.index()], 1000, 1.3);
             for other in Axis::ALL.into_iter().filter(|&o| o != axis) {
                 let cross = f.output[other.index()]
                     .iter()
@@ -164,24 +160,8 @@ fn every_robot_tracks_a_literal_step_flown_unchecked() {
             let reference = Reference3::single_axis(axis, r, 0.01, [0.0; 3]);
             assert!(q.check_reference(&reference).is_err());
             let f = q.fly_unchecked(&reference).unwrap();
-            let y = &f.output[axis.index()];
-            let peak = y.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-            let settled = y[1100..]
-                .iter()
-                .map(|v| (v - 0.25).abs())
-                .fold(0.0, f64::max);
-            assert!(
-                peak < 0.25 * 1.5,
-                "{} {}: overshoot to {peak}",
-                spec.name,
-                axis.name()
-            );
-            assert!(
-                settled < 0.01,
-                "{} {}: {settled} from 0.25 after 10 s",
-                spec.name,
-                axis.name()
-            );
+            let label = format!("{} {}", spec.name, axis.name());
+            assert_step_tracked(&label, &f.output[axis.index()], 1100, 1.5);
         }
     }
 }

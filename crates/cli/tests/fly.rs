@@ -56,10 +56,61 @@ fn paper_trajectory_json_csv_and_plots() {
         lines.next().unwrap(),
         "t,x_d,x_r,x_a,y_d,y_r,y_a,z_d,z_r,z_a"
     );
-    assert_eq!(lines.count(), 2000);
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 2000);
     for axis in ["x", "y", "z"] {
         assert!(plots.join(format!("fly_t_{axis}.svg")).exists());
     }
+    // The default start: 1 s in hover, a 6 s ramp, then paper-1 exactly (to the CSV's 6 decimals).
+    assert_eq!(
+        (v["hold_s"].as_f64(), v["ramp_s"].as_f64()),
+        (Some(1.0), Some(6.0))
+    );
+    for row in &rows {
+        let t = row[0];
+        let (x_d, y_d) = (row[1], row[4]);
+        if t <= 1.0 {
+            assert_eq!((x_d, y_d), (0.0, 0.0), "t = {t}");
+        } else if t >= 7.0 {
+            assert!((x_d - 0.25 * (1.087 * t).sin()).abs() < 1e-6, "t = {t}");
+            assert!((y_d - 0.25 * (0.557 * t).cos()).abs() < 1e-6, "t = {t}");
+        } else {
+            let written = 0.25 * (0.557 * t).cos();
+            assert!(
+                y_d * written >= 0.0 && y_d.abs() <= written.abs() + 1e-6,
+                "t = {t}"
+            );
+            if (t - 4.0).abs() < 1e-9 {
+                assert!(
+                    (y_d - 0.5 * written).abs() < 1e-6,
+                    "half way up the ramp: {y_d}"
+                );
+            }
+        }
+    }
+    // Without the onset y_d is the expression from t = 0: the cosine starts at 0.25 m.
+    let raw = dir.join("raw.csv");
+    shareguard()
+        .args(["fly", "t", "--trajectory", "paper-1", "--duration", "5"])
+        .args(["--hold", "0", "--ramp", "0", "--out"])
+        .arg(&raw)
+        .assert()
+        .success();
+    let first = std::fs::read_to_string(&raw).unwrap();
+    assert!(
+        first
+            .lines()
+            .nth(1)
+            .unwrap()
+            .starts_with("0.00,0.000000,0.000000,"),
+        "{first:.80}"
+    );
+    assert_eq!(
+        first.lines().nth(1).unwrap().split(',').nth(4),
+        Some("0.250000")
+    );
 }
 
 #[test]
@@ -84,7 +135,7 @@ fn same_seed_same_output() {
 
 #[test]
 fn bad_inputs_exit_2_with_a_message() {
-    let cases: [(&[&str], &str); 6] = [
+    let cases: [(&[&str], &str); 8] = [
         (
             &["fly", "s9", "--trajectory", "paper-1"],
             "choose one of t, s1, s2, s3, s4, s5",
@@ -105,6 +156,23 @@ fn bad_inputs_exit_2_with_a_message() {
         (
             &["fly", "t", "--trajectory", "paper-1", "--duration", "0.5"],
             "--duration",
+        ),
+        (
+            &["fly", "t", "--trajectory", "paper-1", "--ramp=-1"],
+            "--ramp -1",
+        ),
+        (
+            &[
+                "fly",
+                "t",
+                "--trajectory",
+                "paper-1",
+                "--duration",
+                "5",
+                "--hold",
+                "4",
+            ],
+            "the onset takes the whole 5 s flight",
         ),
     ];
     for (args, message) in cases {

@@ -50,6 +50,23 @@ fn quick_reproduction_is_complete_and_deterministic() {
             );
             assert!(actual > 0.0 && bound > 0.0 && baseline > 0.0);
             assert_eq!(c["guaranteed"].as_bool().unwrap(), bound < baseline);
+            // e* = (Σ_axes (Ê*_axis ‖y_d,axis‖₂)²)^½ on the flown y_d (with its onset).
+            let expected = ["x", "y", "z"]
+                .iter()
+                .map(|a| (e(s, a) * row["desired_norm"][a].as_f64().unwrap()).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            assert!(
+                (bound - expected).abs() < 1e-12 * expected,
+                "{s}: {bound} vs {expected}"
+            );
+            // The start from hover only removes y_d's first seconds: the bound as written is larger.
+            let written = &v["table2_as_written"][k]["sources"][s];
+            assert_eq!(
+                written["bound_holds"].as_bool(),
+                Some(written["actual"].as_f64().unwrap() <= written["bound"].as_f64().unwrap())
+            );
+            assert!(written["bound"].as_f64().unwrap() > bound, "{s}");
         }
         // The similar robots' modules help the target; the Parrots' bounds exceed the baseline.
         let s1 = &row["sources"]["s1"];
@@ -85,8 +102,13 @@ fn quick_reproduction_is_complete_and_deterministic() {
     ] {
         assert!(dir.join(f).exists(), "{f}");
     }
+    assert_eq!(v["onset"]["hold_s"], 1.0);
+    assert_eq!(v["onset"]["ramp_s"], 6.0);
     let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(report.contains("Table II") && report.contains("(0.144 / 0.358)"));
+    assert!(
+        report.contains("As written from t = 0") && report.contains("How the test flights start")
+    );
     let csv = std::fs::read_to_string(dir.join("table2.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 25);
 

@@ -9,6 +9,7 @@ use std::path::PathBuf;
 use serde_json::Value;
 use shareguard::estimator::{Estimator, EstimatorConfig, Observation};
 use shareguard::experiment::{fit_response, ExperimentPlan};
+use shareguard::trajectory::Onset;
 use shareguard_quadrotor::{fleet, Axis, Quadrotor, Reference3};
 
 const CONFIG: &str = r#"
@@ -89,6 +90,10 @@ fn a_study_of_fly_logs_reaches_algorithm_1_on_the_same_flights() {
                     &trajectory,
                     "--duration",
                     &duration,
+                    "--hold",
+                    "0",
+                    "--ramp",
+                    "0",
                 ])
                 .args(["--seed", &seed, "--out", log.to_str().unwrap()])
                 .assert()
@@ -207,8 +212,12 @@ fn a_study_of_fly_logs_reaches_algorithm_1_on_the_same_flights() {
         base.to_str().unwrap(),
         "--json",
     ]);
+    // Both commands start the trajectory from hover with the default onset.
     let desired: Vec<f64> = (0..2000)
-        .map(|k| 0.25 * (1.087 * k as f64 * 0.01).sin())
+        .map(|k| {
+            let t = k as f64 * 0.01;
+            Onset::FROM_HOVER.weight(t) * 0.25 * (1.087 * t).sin()
+        })
         .collect();
     let flight = Quadrotor::new(fleet::target(), 9)
         .unwrap()

@@ -17,7 +17,67 @@ impl SinusoidTerm {
     }
 }
 
-/// y_d(t) = Σ aᵢ sin(ωᵢ t + φᵢ) for t ∈ [0, T], zero afterwards (so ‖y_d‖₂ is finite, (A3)).
+/// A start from rest: y_d(t) is multiplied by w(t) = s((t − t_hold)/T_ramp), where
+/// s(u) = 10u³ − 15u⁴ + 6u⁵ on [0, 1] (0 before, 1 after): w, w′ and w″ are continuous, so a
+/// trajectory that starts moving (a sine's velocity, a cosine's offset) leaves hover with
+/// continuous position, velocity and acceleration, and every system starts from zero initial
+/// conditions, as Theorem 1 assumes ((A3): y_d non-zero on a finite horizon only).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Onset {
+    /// Seconds at rest before the ramp, s.
+    pub hold_s: f64,
+    /// Seconds of the ramp, s; 0 (with no hold) is no onset at all.
+    pub ramp_s: f64,
+}
+
+impl Onset {
+    /// y_d as written, from t = 0.
+    pub const NONE: Onset = Onset {
+        hold_s: 0.0,
+        ramp_s: 0.0,
+    };
+
+    /// The flights' default: 1 s in hover (longer than the inverse modules' 0.5 s preview, so
+    /// that the reference they anticipate with starts inside the flight), then a 6 s ramp. A
+    /// T-second ramp spreads each sinusoid over about ±2π/T rad/s, and a slow robot's inverse
+    /// amplifies the upper side: measured on the Parrots' modules, paper-5, with T = 3 s the
+    /// reference peaked at 4.2 m/s² during the ramp (2.6 m/s² with T = 6 s), and reduced
+    /// modules went beyond the AR.Drone's 5.6 m/s² envelope.
+    pub const FROM_HOVER: Onset = Onset {
+        hold_s: 1.0,
+        ramp_s: 6.0,
+    };
+
+    /// An onset of `hold_s` then `ramp_s` seconds, or an error naming the bad value.
+    pub fn new(hold_s: f64, ramp_s: f64) -> Result<Self, TrajectoryError> {
+        for value in [hold_s, ramp_s] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(TrajectoryError::Onset(value));
+            }
+        }
+        Ok(Self { hold_s, ramp_s })
+    }
+
+    /// w(t) ∈ [0, 1].
+    pub fn weight(&self, t: f64) -> f64 {
+        if t < self.hold_s {
+            return 0.0;
+        }
+        if self.ramp_s <= 0.0 {
+            return 1.0;
+        }
+        let u = ((t - self.hold_s) / self.ramp_s).min(1.0);
+        u * u * u * (10.0 + u * (6.0 * u - 15.0))
+    }
+
+    /// Seconds before y_d is as written.
+    pub fn seconds(&self) -> f64 {
+        self.hold_s + self.ramp_s
+    }
+}
+
+/// y_d(t) = w(t) Σ aᵢ sin(ωᵢ t + φᵢ) for t ∈ [0, T], zero afterwards (so ‖y_d‖₂ is finite, (A3));
+/// w is the [`Onset`] (1 without one).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SumOfSinusoids {
     pub terms: Vec<SinusoidTerm>,
@@ -25,6 +85,7 @@ pub struct SumOfSinusoids {
     pub duration_s: f64,
     /// The expression it was parsed from, for reports.
     pub expression: String,
+    pub onset: Onset,
 }
 
 /// A trajectory that could not be read; `position` is the 1-based character column.
@@ -38,6 +99,8 @@ pub enum TrajectoryError {
         "sample period {0} s is invalid: give a finite, positive period shorter than the duration"
     )]
     SamplePeriod(f64),
+    #[error("onset {0} s is invalid: give finite, non-negative hold and ramp times")]
+    Onset(f64),
 }
 
 impl SumOfSinusoids {
@@ -52,7 +115,13 @@ impl SumOfSinusoids {
             terms,
             duration_s,
             expression: expression.trim().to_string(),
+            onset: Onset::NONE,
         })
+    }
+
+    /// The same trajectory started with `onset`.
+    pub fn with_onset(self, onset: Onset) -> Self {
+        Self { onset, ..self }
     }
 
     /// y_d(t), zero outside [0, T].
@@ -60,7 +129,7 @@ impl SumOfSinusoids {
         if !(0.0..self.duration_s).contains(&t) {
             return 0.0;
         }
-        self.terms.iter().map(|term| term.value(t)).sum()
+        self.onset.weight(t) * self.terms.iter().map(|term| term.value(t)).sum::<f64>()
     }
 
     /// Samples y_d(kΔt) for k = 0 … ⌈T/Δt⌉ − 1.
@@ -298,5 +367,42 @@ mod tests {
         assert!(SumOfSinusoids::parse("sin(2*t", 1.0).is_err());
         assert!(SumOfSinusoids::parse("sin(2*t) +", 1.0).is_err());
         assert!(SumOfSinusoids::parse("sin(t)", f64::NAN).is_err());
+    }
+
+    #[test]
+    fn the_onset_starts_from_rest_and_then_leaves_y_d_as_written() {
+        let raw = SumOfSinusoids::parse("0.25*cos(1.5*t)", 10.0).unwrap();
+        let y = raw.clone().with_onset(Onset::FROM_HOVER);
+        assert_eq!(y.value(0.0), 0.0);
+        assert_eq!(y.value(0.999), 0.0);
+        for t in [7.0, 8.5, 9.9] {
+            assert_eq!(y.value(t), raw.value(t));
+        }
+        // Halfway up the ramp, s(½) = ½.
+        assert_relative_eq!(y.value(4.0), 0.5 * raw.value(4.0), max_relative = 1e-12);
+        assert_eq!(Onset::NONE.weight(0.0), 1.0);
+        assert!(Onset::new(1.0, -1.0).is_err() && Onset::new(f64::NAN, 1.0).is_err());
+    }
+
+    proptest::proptest! {
+        /// w is a C² step: in [0, 1], non-decreasing, and its first and second differences vanish
+        /// at both ends of the ramp (no jump in velocity or acceleration when leaving hover).
+        #[test]
+        fn the_onset_is_a_twice_continuous_step(hold in 0.0..3.0f64, ramp in 0.5..6.0f64, u in 0.0..1.0f64) {
+            let onset = Onset::new(hold, ramp).unwrap();
+            let w = |t: f64| onset.weight(t);
+            let t = hold + u * ramp;
+            let h = 1e-3 * ramp;
+            proptest::prop_assert!((0.0..=1.0).contains(&w(t)));
+            proptest::prop_assert!(w(t + h) >= w(t));
+            for end in [hold, hold + ramp] {
+                let slope = (w(end + h) - w(end - h)) / (2.0 * h);
+                let curvature = (w(end + h) - 2.0 * w(end) + w(end - h)) / (h * h);
+                // s′ = 30u²(1−u)², s″ = 60u(1−u)(1−2u): O(h²) and O(h) next to the ends.
+                proptest::prop_assert!(slope.abs() * ramp < 1e-4, "slope {slope}");
+                proptest::prop_assert!(curvature.abs() * ramp * ramp < 0.1, "curvature {curvature}");
+            }
+            proptest::prop_assert_eq!(w(hold + ramp + h), 1.0);
+        }
     }
 }

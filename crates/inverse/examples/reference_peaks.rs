@@ -1,6 +1,7 @@
 //! Where a module's reference accelerates most (finite differences at 0.01 s), per trajectory:
 //! `cargo run --release -p shareguard-inverse --example reference_peaks -- ROBOT SEED [quick]`.
 
+use shareguard::trajectory::Onset;
 use shareguard_inverse::transfer::paper_trajectory;
 use shareguard_inverse::{train_robot, TrainingPlan};
 use shareguard_quadrotor::{fleet, Axis};
@@ -16,7 +17,7 @@ fn main() {
     };
     let module = train_robot(&fleet::robot(robot).unwrap(), &plan, seed, &|_| {}).unwrap();
     for k in 0..5 {
-        let desired = paper_trajectory(k, 30.0, 0.01);
+        let desired = paper_trajectory(k, 30.0, 0.01, Onset::FROM_HOVER);
         for axis in Axis::ALL {
             let r = module
                 .reference(axis, &desired.axes[axis.index()], 0.01)

@@ -1,20 +1,31 @@
-//! Each robot's module on its own baseline over the paper's five test trajectories (30 s):
-//! `cargo run --release -p shareguard-inverse --example self_improvement [-- quick]`.
+//! Each robot's module on its own baseline over the paper's five test trajectories (30 s, started
+//! from hover, or with `as-written` from t = 0; `SPLIT=1` splits ‖e‖₂ into the first 3 s and the
+//! rest):
+//! `cargo run --release -p shareguard-inverse --example self_improvement [-- quick as-written ROBOT…]`.
 
 use std::time::Instant;
 
+use shareguard::trajectory::Onset;
 use shareguard_inverse::transfer::{paper_trajectory, relative_change, track};
 use shareguard_inverse::{train_robot, TrainingPlan};
 use shareguard_quadrotor::{fleet, Quadrotor};
 
 fn main() {
     let quick = std::env::args().any(|a| a == "quick");
+    let onset = if std::env::args().any(|a| a == "as-written") {
+        Onset::NONE
+    } else {
+        Onset::FROM_HOVER
+    };
     let plan = if quick {
         TrainingPlan::quick()
     } else {
         TrainingPlan::default()
     };
-    let only: Vec<String> = std::env::args().skip(1).filter(|a| a != "quick").collect();
+    let only: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| a != "quick" && a != "as-written")
+        .collect();
     let mut all = Vec::new();
     for spec in fleet::fleet() {
         if !only.is_empty() && !only.contains(&spec.name) {
@@ -25,7 +36,7 @@ fn main() {
         let trained = start.elapsed().as_secs_f64();
         let mut changes = Vec::new();
         for k in 0..5 {
-            let desired = paper_trajectory(k, 30.0, 0.01);
+            let desired = paper_trajectory(k, 30.0, 0.01, onset);
             let mut q = Quadrotor::new(spec.clone(), 100 + k as u64).unwrap();
             let base = track(&mut q, None, &desired).unwrap();
             let with = track(&mut q, Some(&module), &desired).unwrap();

@@ -2,6 +2,7 @@
 //! the tracking error e = y_a − y_d per axis and in 3-D, with and without the module.
 
 use serde::Serialize;
+use shareguard::trajectory::{Onset, SinusoidTerm, SumOfSinusoids};
 use shareguard_lti::signal::{combined_norm, two_norm};
 use shareguard_quadrotor::{Axis, Flight3, Quadrotor, Reference3};
 
@@ -165,21 +166,34 @@ pub const PAPER_TRAJECTORIES: [[f64; 3]; 5] = [
     [1.957, 1.623, 0.344],
 ];
 
-/// Test trajectory `k` (0-based) sampled every `sample_period_s` on [0, `duration_s`).
-pub fn paper_trajectory(k: usize, duration_s: f64, sample_period_s: f64) -> Reference3 {
+/// Test trajectory `k` (0-based) on [0, `duration_s`) per axis, started with `onset`.
+pub fn paper_axes(k: usize, duration_s: f64, onset: Onset) -> [SumOfSinusoids; 3] {
     let w = PAPER_TRAJECTORIES[k];
-    let n = (duration_s / sample_period_s).round() as usize;
-    let axis = |f: &dyn Fn(f64) -> f64| -> Vec<f64> {
-        (0..n).map(|i| f(i as f64 * sample_period_s)).collect()
-    };
-    Reference3 {
-        sample_period_s,
-        axes: [
-            axis(&|t| 0.25 * (w[0] * t).sin()),
-            axis(&|t| 0.25 * (w[1] * t).cos()),
-            axis(&|t| 0.25 * (w[2] * t).sin()),
-        ],
-    }
+    let quarter_turn = std::f64::consts::FRAC_PI_2;
+    [(w[0], 0.0), (w[1], quarter_turn), (w[2], 0.0)].map(|(omega, phase)| SumOfSinusoids {
+        terms: vec![SinusoidTerm {
+            amplitude: 0.25,
+            omega_rad_s: omega,
+            phase_rad: phase,
+        }],
+        duration_s,
+        expression: format!(
+            "0.25*{}({omega}*t)",
+            if phase == 0.0 { "sin" } else { "cos" }
+        ),
+        onset,
+    })
+}
+
+/// Test trajectory `k` (0-based) sampled every `sample_period_s` on [0, `duration_s`), started
+/// with `onset`.
+pub fn paper_trajectory(
+    k: usize,
+    duration_s: f64,
+    sample_period_s: f64,
+    onset: Onset,
+) -> Reference3 {
+    Reference3::sample(&paper_axes(k, duration_s, onset), sample_period_s)
 }
 
 #[cfg(test)]

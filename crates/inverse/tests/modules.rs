@@ -1,5 +1,6 @@
 //! A module on its own robot and on another, and determinism.
 
+use shareguard::trajectory::Onset;
 use shareguard_inverse::transfer::{paper_trajectory, relative_change, track};
 use shareguard_inverse::{module_file, train_robot, TrainingPlan};
 use shareguard_quadrotor::{fleet, Quadrotor};
@@ -8,7 +9,7 @@ fn mean_change(robot: &str, module: &shareguard_inverse::InverseModule) -> f64 {
     let spec = fleet::robot(robot).unwrap();
     let changes: Vec<f64> = (0..5)
         .map(|k| {
-            let desired = paper_trajectory(k, 30.0, 0.01);
+            let desired = paper_trajectory(k, 30.0, 0.01, Onset::FROM_HOVER);
             let mut q = Quadrotor::new(spec.clone(), 10 + k as u64).unwrap();
             let base = track(&mut q, None, &desired).unwrap();
             let with = track(&mut q, Some(module), &desired).unwrap();
@@ -48,7 +49,7 @@ fn a_slow_robots_module_amplifies_the_reference() {
     let plan = TrainingPlan::quick();
     let s5 = train_robot(&fleet::robot("s5").unwrap(), &plan, 3, &|_| {}).unwrap();
     let t = train_robot(&fleet::robot("t").unwrap(), &plan, 3, &|_| {}).unwrap();
-    let desired = paper_trajectory(2, 30.0, 0.01);
+    let desired = paper_trajectory(2, 30.0, 0.01, Onset::FROM_HOVER);
     let peak = |v: &[f64]| v[500..].iter().fold(0.0f64, |m, x| m.max(x.abs()));
     let y = shareguard_quadrotor::Axis::Y;
     let from_s5 = s5.reference(y, &desired.axes[1], 0.01).unwrap();

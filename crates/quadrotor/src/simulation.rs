@@ -11,6 +11,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::Serialize;
+use shareguard::trajectory::SumOfSinusoids;
 
 use crate::controllers::feedback_linearization::AttitudeCommand;
 use crate::controllers::{BaselineController, FeedbackLinearizationController, FlatnessController};
@@ -64,6 +65,20 @@ impl Reference3 {
         Self {
             sample_period_s,
             axes,
+        }
+    }
+
+    /// The desired trajectories of x, y, z sampled at t_k = kΔt for k < round(T/Δt), T the first
+    /// axis's duration.
+    pub fn sample(trajectories: &[SumOfSinusoids; 3], sample_period_s: f64) -> Self {
+        let n = (trajectories[0].duration_s / sample_period_s).round() as usize;
+        Self {
+            sample_period_s,
+            axes: trajectories.each_ref().map(|y| {
+                (0..n)
+                    .map(|k| y.value(k as f64 * sample_period_s))
+                    .collect()
+            }),
         }
     }
 

@@ -6,8 +6,8 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use serde_json::json;
-use shareguard::trajectory::SumOfSinusoids;
-use shareguard_inverse::transfer::PAPER_TRAJECTORIES;
+use shareguard::trajectory::{Onset, SumOfSinusoids};
+use shareguard_inverse::transfer::paper_axes;
 use shareguard_lti::signal::{combined_norm, two_norm};
 use shareguard_quadrotor::{fleet, Axis, FlightError, Quadrotor, Reference3, ROBOT_NAMES};
 
@@ -17,10 +17,9 @@ use crate::report::plots::{write_svg, Chart, Scale, Series};
 
 const SAMPLE_PERIOD_S: f64 = 0.01;
 
+/// The desired trajectory of `fly` and `transfer`.
 #[derive(clap::Args)]
-pub struct FlyArgs {
-    /// The robot: t (Crazyflie 2.0 target), s1 … s5.
-    pub robot: String,
+pub struct DesiredArgs {
     /// `paper-1` … `paper-5`, or sums of sinusoids per axis, `x=0.25*sin(1.1*t); z=0.1*sin(0.5*t)`
     /// (axes left out hold 0).
     #[arg(long)]
@@ -28,6 +27,65 @@ pub struct FlyArgs {
     /// Flight time, s.
     #[arg(long, default_value_t = 30.0)]
     pub duration: f64,
+    /// Seconds in hover at the origin before the trajectory starts, s.
+    #[arg(long, value_name = "S", default_value_t = Onset::FROM_HOVER.hold_s)]
+    pub hold: f64,
+    /// Seconds of the smooth ramp (y_d × 10u³ − 15u⁴ + 6u⁵) from hover onto the trajectory, s;
+    /// `--hold 0 --ramp 0` flies y_d as written from t = 0.
+    #[arg(long, value_name = "S", default_value_t = Onset::FROM_HOVER.ramp_s)]
+    pub ramp: f64,
+}
+
+impl DesiredArgs {
+    /// y_d sampled every 10 ms, or the input error naming the flag at fault.
+    pub fn sample(&self) -> CliResult<Reference3> {
+        if !(self.duration.is_finite() && self.duration >= 1.0 && self.duration <= 3600.0) {
+            return input(format!(
+                "--duration {}: give a flight time between 1 and 3600 s",
+                self.duration
+            ));
+        }
+        let onset = Onset::new(self.hold, self.ramp).map_err(|e| {
+            CliError::Input(format!("--hold {} --ramp {}: {e}", self.hold, self.ramp))
+        })?;
+        if onset.seconds() >= self.duration {
+            return input(format!(
+                "--hold {} --ramp {}: the onset takes the whole {} s flight; shorten it or give a longer --duration",
+                self.hold, self.ramp, self.duration
+            ));
+        }
+        let trajectory =
+            parse_trajectory(&self.trajectory, self.duration)?.map(|y| y.with_onset(onset));
+        Ok(Reference3::sample(&trajectory, SAMPLE_PERIOD_S))
+    }
+
+    /// Adds `trajectory`, `duration_s`, `hold_s` and `ramp_s` to a JSON object.
+    pub fn add_to(&self, out: &mut serde_json::Value) {
+        if let Some(map) = out.as_object_mut() {
+            map.insert("trajectory".into(), json!(self.trajectory));
+            map.insert("duration_s".into(), json!(self.duration));
+            map.insert("hold_s".into(), json!(self.hold));
+            map.insert("ramp_s".into(), json!(self.ramp));
+        }
+    }
+
+    /// `paper-1, 30 s (1 s hover, 3 s ramp)`.
+    pub fn describe(&self) -> String {
+        let onset = if self.hold == 0.0 && self.ramp == 0.0 {
+            "from t = 0, no onset".to_string()
+        } else {
+            format!("{} s hover, {} s ramp", self.hold, self.ramp)
+        };
+        format!("{}, {} s ({onset})", self.trajectory, self.duration)
+    }
+}
+
+#[derive(clap::Args)]
+pub struct FlyArgs {
+    /// The robot: t (Crazyflie 2.0 target), s1 … s5.
+    pub robot: String,
+    #[command(flatten)]
+    pub desired: DesiredArgs,
     /// Seed of the measurement noise.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -52,22 +110,17 @@ pub fn robot_spec(name: &str) -> CliResult<fleet::RobotSpec> {
     })
 }
 
-/// The three axes' trajectories from a `--trajectory` spec.
+/// The three axes' trajectories from a `--trajectory` spec, without an onset.
 pub fn parse_trajectory(spec: &str, duration: f64) -> CliResult<[SumOfSinusoids; 3]> {
     let at = |message: String| CliError::Input(format!("--trajectory `{spec}`: {message}"));
     let parse = |e: &str| SumOfSinusoids::parse(e, duration).map_err(|err| at(err.to_string()));
     if let Some(n) = spec.trim().strip_prefix("paper-") {
-        let w = n
+        return n
             .parse::<usize>()
             .ok()
             .filter(|k| (1..=5).contains(k))
-            .map(|k| PAPER_TRAJECTORIES[k - 1])
-            .ok_or_else(|| at("the paper's trajectories are paper-1 … paper-5".into()))?;
-        return Ok([
-            parse(&format!("0.25*sin({}*t)", w[0]))?,
-            parse(&format!("0.25*cos({}*t)", w[1]))?,
-            parse(&format!("0.25*sin({}*t)", w[2]))?,
-        ]);
+            .map(|k| paper_axes(k - 1, duration, Onset::NONE))
+            .ok_or_else(|| at("the paper's trajectories are paper-1 … paper-5".into()));
     }
     let mut axes: [Option<SumOfSinusoids>; 3] = [None, None, None];
     for part in spec.split(';').map(str::trim).filter(|p| !p.is_empty()) {
@@ -101,20 +154,6 @@ pub fn parse_trajectory(spec: &str, duration: f64) -> CliResult<[SumOfSinusoids;
     ])
 }
 
-/// y_d sampled at t_k = kΔt on [0, T).
-pub fn sample(trajectory: &[SumOfSinusoids; 3], duration: f64) -> Reference3 {
-    let n = (duration / SAMPLE_PERIOD_S).round() as usize;
-    let axes = [0, 1, 2].map(|i| {
-        (0..n)
-            .map(|k| trajectory[i].value(k as f64 * SAMPLE_PERIOD_S))
-            .collect()
-    });
-    Reference3 {
-        sample_period_s: SAMPLE_PERIOD_S,
-        axes,
-    }
-}
-
 /// Envelope and reference errors are the user's; divergence is a run-time failure.
 pub fn flight_error(e: FlightError) -> CliError {
     match e {
@@ -127,14 +166,7 @@ pub fn flight_error(e: FlightError) -> CliError {
 
 pub fn run(args: &FlyArgs) -> CliResult<()> {
     let spec = robot_spec(&args.robot)?;
-    if !(args.duration.is_finite() && args.duration >= 1.0 && args.duration <= 3600.0) {
-        return input(format!(
-            "--duration {}: give a flight time between 1 and 3600 s",
-            args.duration
-        ));
-    }
-    let trajectory = parse_trajectory(&args.trajectory, args.duration)?;
-    let reference = sample(&trajectory, args.duration);
+    let reference = args.desired.sample()?;
     let description = spec.description.clone();
     let mut quadrotor = Quadrotor::new(spec, args.seed).map_err(flight_error)?;
     let flight = quadrotor.fly(&reference).map_err(flight_error)?;
@@ -202,11 +234,9 @@ pub fn run(args: &FlyArgs) -> CliResult<()> {
                 )
             })
             .collect();
-        let out = json!({
+        let mut out = json!({
             "robot": args.robot,
             "description": description,
-            "trajectory": args.trajectory,
-            "duration_s": args.duration,
             "sample_period_s": dt,
             "seed": args.seed,
             "axes": axes,
@@ -214,12 +244,15 @@ pub fn run(args: &FlyArgs) -> CliResult<()> {
             "max_tilt_deg": flight.max_tilt_rad.to_degrees(),
             "saturated_fraction": flight.saturated_fraction,
         });
+        args.desired.add_to(&mut out);
         println!("{}", serde_json::to_string_pretty(&out).context("JSON")?);
         return Ok(());
     }
     let mut text = format!(
-        "robot {} ({description}), trajectory {}, {} s, seed {}\n",
-        args.robot, args.trajectory, args.duration, args.seed
+        "robot {} ({description}), trajectory {}, seed {}\n",
+        args.robot,
+        args.desired.describe(),
+        args.seed
     );
     for a in Axis::ALL {
         let i = a.index();

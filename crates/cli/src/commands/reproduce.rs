@@ -16,6 +16,7 @@ use shareguard::estimator::{ConvergenceOptions, Estimator, EstimatorConfig, Sour
 use shareguard::example1::example1;
 use shareguard::experiment::DurationPolicy;
 use shareguard::robot::Robot;
+use shareguard::trajectory::Onset;
 use shareguard::{Certificate, Verdict};
 use shareguard_inverse::transfer::{
     paper_trajectory, relative_change, track, Tracking, PAPER_TRAJECTORIES,
@@ -39,6 +40,10 @@ pub const AMPLITUDE_M: f64 = 0.25;
 /// Test-trajectory length and sample period, s.
 pub const TRAJECTORY_S: f64 = 30.0;
 pub const SAMPLE_PERIOD_S: f64 = 0.01;
+/// Every test flight starts in hover: 1 s at rest, then a 6 s ramp onto the paper's sinusoids
+/// (zero initial conditions, as Theorem 1 assumes). Table II is also flown as written, from
+/// t = 0, for comparison.
+pub const ONSET: Onset = Onset::FROM_HOVER;
 /// The trajectory of the asymmetry experiment (0-based) and its axis.
 pub const ASYMMETRY_TRAJECTORY: usize = 0;
 
@@ -155,10 +160,10 @@ struct AxisEstimate {
     estimates: Vec<SourceEstimate>,
 }
 
-/// One flight of Table II (or the self-improvement table).
+/// One flight of Table II.
 struct Pair {
     tracking: Tracking,
-    certificate: Option<Certificate>,
+    certificate: Certificate,
 }
 
 struct TrajectoryRow {
@@ -308,37 +313,44 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
     let target_seconds: f64 = axes.iter().map(|a| a.target_seconds).sum();
     stages.push(("Algorithm 1", t0.elapsed().as_secs_f64()));
 
-    // 3. Table II: the five test trajectories with every source's module on the target.
+    // 3. Table II: the five test trajectories with every source's module on the target, started
+    // from hover (the theorem's setting) and, for comparison, as written from t = 0.
     let t0 = Instant::now();
-    let pb = bar(5, "Table II flights");
-    let rows: Vec<TrajectoryRow> = (0..5)
-        .into_par_iter()
-        .map(|k| -> CliResult<TrajectoryRow> {
-            let desired = paper_trajectory(k, TRAJECTORY_S, SAMPLE_PERIOD_S);
-            let desired_norms = [0, 1, 2].map(|i| two_norm(&desired.axes[i], SAMPLE_PERIOD_S));
-            let tag = |j: u64| mix(args.seed, 1000 + 10 * k as u64 + j);
-            let baseline = fly(&specs[0], None, &desired, tag(0))?;
-            let sources = (1..specs.len())
-                .map(|s| -> CliResult<Pair> {
-                    let tracking = fly(&specs[0], Some(&modules[s]), &desired, tag(s as u64))?;
-                    let per_axis: Vec<(f64, f64)> = (0..3)
-                        .map(|i| (axes[i].estimates[s - 1].e_hat, desired_norms[i]))
-                        .collect();
-                    let certificate = Certificate::new(combined_bound(&per_axis), baseline.error);
-                    Ok(Pair {
-                        tracking,
-                        certificate: Some(certificate),
+    let pb = bar(10, "Table II flights");
+    let table2_rows = |onset: Onset| -> CliResult<Vec<TrajectoryRow>> {
+        (0..5)
+            .into_par_iter()
+            .map(|k| -> CliResult<TrajectoryRow> {
+                let desired = paper_trajectory(k, TRAJECTORY_S, SAMPLE_PERIOD_S, onset);
+                let desired_norms = [0, 1, 2].map(|i| two_norm(&desired.axes[i], SAMPLE_PERIOD_S));
+                let tag = |j: u64| mix(args.seed, 1000 + 10 * k as u64 + j);
+                let baseline = fly(&specs[0], None, &desired, tag(0))?;
+                let sources = (1..specs.len())
+                    .map(|s| -> CliResult<Pair> {
+                        let tracking = fly(&specs[0], Some(&modules[s]), &desired, tag(s as u64))?;
+                        let per_axis: Vec<(f64, f64)> = (0..3)
+                            .map(|i| (axes[i].estimates[s - 1].e_hat, desired_norms[i]))
+                            .collect();
+                        Ok(Pair {
+                            tracking,
+                            certificate: Certificate::new(
+                                combined_bound(&per_axis),
+                                baseline.error,
+                            ),
+                        })
                     })
+                    .collect::<CliResult<Vec<_>>>()?;
+                pb.inc(1);
+                Ok(TrajectoryRow {
+                    desired_norms,
+                    baseline,
+                    sources,
                 })
-                .collect::<CliResult<Vec<_>>>()?;
-            pb.inc(1);
-            Ok(TrajectoryRow {
-                desired_norms,
-                baseline,
-                sources,
             })
-        })
-        .collect::<CliResult<_>>()?;
+            .collect()
+    };
+    let rows = table2_rows(ONSET)?;
+    let rows_as_written = table2_rows(Onset::NONE)?;
     pb.finish_and_clear();
     stages.push(("Table II flights", t0.elapsed().as_secs_f64()));
 
@@ -350,7 +362,7 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
         .map(|r| -> CliResult<Vec<(Tracking, Tracking)>> {
             (0..5)
                 .map(|k| -> CliResult<(Tracking, Tracking)> {
-                    let desired = paper_trajectory(k, TRAJECTORY_S, SAMPLE_PERIOD_S);
+                    let desired = paper_trajectory(k, TRAJECTORY_S, SAMPLE_PERIOD_S, ONSET);
                     let tag = |j: u64| mix(args.seed, 5000 + 100 * r as u64 + 10 * k as u64 + j);
                     let base = fly(&specs[r], None, &desired, tag(0))?;
                     let with = fly(&specs[r], Some(&modules[r]), &desired, tag(1))?;
@@ -363,7 +375,7 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
     let t_on_s5: Vec<(Tracking, Tracking)> = (0..5)
         .into_par_iter()
         .map(|k| -> CliResult<(Tracking, Tracking)> {
-            let desired = paper_trajectory(k, TRAJECTORY_S, SAMPLE_PERIOD_S);
+            let desired = paper_trajectory(k, TRAJECTORY_S, SAMPLE_PERIOD_S, ONSET);
             let tag = |j: u64| mix(args.seed, 9000 + 10 * k as u64 + j);
             Ok((
                 fly(&specs[5], None, &desired, tag(0))?,
@@ -438,7 +450,7 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
         .map(|(k, row)| {
             let mut sources = Map::new();
             for (j, p) in row.sources.iter().enumerate() {
-                let c = p.certificate.expect("certificate");
+                let c = p.certificate;
                 let cr = residual[k][j];
                 sources.insert(
                     names[j + 1].into(),
@@ -465,6 +477,33 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
                 "baseline": row.baseline.error,
                 "baseline_axes": {"x": row.baseline.axis_errors[0], "y": row.baseline.axis_errors[1], "z": row.baseline.axis_errors[2]},
                 "paper_baseline": paper::TABLE2[k].1,
+                "sources": sources,
+            })
+        })
+        .collect();
+    let table2_as_written: Vec<Value> = rows_as_written
+        .iter()
+        .enumerate()
+        .map(|(k, row)| {
+            let sources: Map<String, Value> = row
+                .sources
+                .iter()
+                .enumerate()
+                .map(|(j, p)| {
+                    (
+                        names[j + 1].to_string(),
+                        json!({
+                            "actual": p.tracking.error,
+                            "bound": p.certificate.bound,
+                            "guaranteed": p.certificate.verdict == Verdict::GuaranteedPositive,
+                            "bound_holds": p.tracking.error <= p.certificate.bound,
+                        }),
+                    )
+                })
+                .collect();
+            json!({
+                "trajectory": format!("paper-{}", k + 1),
+                "baseline": row.baseline.error,
                 "sources": sources,
             })
         })
@@ -517,6 +556,7 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
         "band_rad_s": [BAND.0, BAND.1],
         "amplitude_m": AMPLITUDE_M,
         "trajectory_duration_s": TRAJECTORY_S,
+        "onset": {"hold_s": ONSET.hold_s, "ramp_s": ONSET.ramp_s},
         "training_seconds_per_module": module_seconds,
         "target_seconds": target_seconds,
         "target_seconds_per_axis": {"x": axes[0].target_seconds, "y": axes[1].target_seconds, "z": axes[2].target_seconds},
@@ -525,6 +565,7 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
         "modules": modules.iter().map(crate::commands::train::module_json).collect::<Vec<_>>(),
         "table1": table1,
         "table2": table2,
+        "table2_as_written": table2_as_written,
         "own_robot": own_json,
         "asymmetry": asymmetry,
         "example1": {"t_0.5_s_0.2": ex_forward, "t_0.2_s_0.5": ex_reverse},
@@ -559,7 +600,7 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
             .map(|(i, y)| (i as f64 * SAMPLE_PERIOD_S, *y))
             .collect()
     };
-    let desired = paper_trajectory(k, TRAJECTORY_S, SAMPLE_PERIOD_S);
+    let desired = paper_trajectory(k, TRAJECTORY_S, SAMPLE_PERIOD_S, ONSET);
     let with = &rows[k].sources[4].tracking.flight;
     let title = format!(
         "Fig. 3: R_s5's module on R_t, y axis, paper-{} (‖e‖₂ {:+.0} %)",
@@ -630,13 +671,7 @@ fn rows_summary(rows: &[TrajectoryRow]) -> Vec<Vec<(f64, f64, f64)>> {
         .map(|r| {
             r.sources
                 .iter()
-                .map(|p| {
-                    (
-                        p.tracking.error,
-                        p.certificate.expect("certificate").bound,
-                        r.baseline.error,
-                    )
-                })
+                .map(|p| (p.tracking.error, p.certificate.bound, r.baseline.error))
                 .collect()
         })
         .collect()

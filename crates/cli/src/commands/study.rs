@@ -64,12 +64,8 @@ pub enum StudyCommand {
     /// The certificate of every source for a desired trajectory (axes x, y, z as in `fly`).
     Certify {
         study: PathBuf,
-        /// `paper-1` … `paper-5`, or `x=…; y=…; z=…` sums of sinusoids (axes left out hold 0).
-        #[arg(long)]
-        trajectory: String,
-        /// Duration of the trajectory, s.
-        #[arg(long, default_value_t = 30.0)]
-        duration: f64,
+        #[command(flatten)]
+        desired: fly::DesiredArgs,
         /// A log of the target flying the trajectory on its baseline (columns t, AXIS_d, AXIS_a as
         /// `shareguard fly` writes them): gives ‖e_t,b‖₂ and the verdict.
         #[arg(long, value_name = "LOG.csv")]
@@ -219,11 +215,10 @@ pub fn run(args: &StudyArgs) -> CliResult<()> {
         }
         StudyCommand::Certify {
             study,
-            trajectory,
-            duration,
+            desired,
             baseline_log,
             json,
-        } => certify(study, trajectory, *duration, baseline_log.as_deref(), *json),
+        } => certify(study, desired, baseline_log.as_deref(), *json),
     }
 }
 
@@ -303,7 +298,10 @@ fn next(study: &Path, out: Option<&PathBuf>, rate: Option<f64>, json: bool) -> C
     }
     println!(
         "fly each reference A sin(ωt) from t = 0 (sampled every {} s){}, then `shareguard study ingest`",
-        experiments[0].sample_period_s,
+        significant(
+            rate.map_or(experiments[0].sample_period_s, |r| 1.0 / r),
+            6
+        ),
         if out.is_some() { ", written as PLAN_ID.csv" } else { "" }
     );
     Ok(())
@@ -379,15 +377,13 @@ fn status(study: &Path, json: bool) -> CliResult<()> {
 
 fn certify(
     study: &Path,
-    spec: &str,
-    duration: f64,
+    trajectory: &fly::DesiredArgs,
     baseline_log: Option<&Path>,
     json: bool,
 ) -> CliResult<()> {
     let opened = Study::open(study).map_err(study_error)?;
     let axes = &opened.config.axes;
-    let trajectory = fly::parse_trajectory(spec, duration)?;
-    let reference = fly::sample(&trajectory, duration);
+    let reference = trajectory.sample()?;
     let mut desired = Vec::new();
     for axis in axes {
         let index = ["x", "y", "z"]
@@ -408,7 +404,7 @@ fn certify(
             for ((axis, logged), wanted) in axes.iter().zip(&logged).zip(&desired) {
                 if (logged - wanted).abs() > 0.02 * wanted.max(1e-9) {
                     return Err(CliError::Input(format!(
-                        "{}: its {axis}_d has ‖y_d‖₂ = {} but the trajectory's is {}: log the same trajectory and duration",
+                        "{}: its {axis}_d has ‖y_d‖₂ = {} but the trajectory's is {}: log the same trajectory, duration, hold and ramp",
                         path.display(),
                         significant(*logged, 4),
                         significant(*wanted, 4)
@@ -421,20 +417,18 @@ fn certify(
     };
     let certificates = opened.certify(&desired, baseline).map_err(study_error)?;
     if json {
-        println!(
-            "{}",
-            json!({
-                "trajectory": spec,
-                "duration_s": duration,
-                "baseline_error": baseline,
-                "certificates": certificates,
-            })
-        );
+        let mut out = json!({
+            "baseline_error": baseline,
+            "certificates": certificates,
+        });
+        trajectory.add_to(&mut out);
+        println!("{out}");
         return Ok(());
     }
     println!(
-        "{}: trajectory `{spec}` over {duration} s, ‖y_d‖₂ per axis {}{}",
+        "{}: trajectory {}, ‖y_d‖₂ per axis {}{}",
         study.display(),
+        trajectory.describe(),
         desired
             .iter()
             .zip(axes)

@@ -10,9 +10,9 @@ use shareguard_inverse::transfer::{relative_change, track};
 use shareguard_inverse::{module_file, InverseModule};
 use shareguard_quadrotor::{Axis, Quadrotor};
 
-use crate::commands::fly::{flight_error, parse_trajectory, robot_spec, sample};
+use crate::commands::fly::{flight_error, robot_spec, DesiredArgs};
 use crate::commands::train::inverse_error;
-use crate::error::{input, CliError, CliResult};
+use crate::error::{CliError, CliResult};
 use crate::format::significant;
 use crate::report::plots::{write_svg, Chart, Scale, Series};
 
@@ -24,12 +24,8 @@ pub struct TransferArgs {
     /// The robot that flies it: t, s1 … s5.
     #[arg(long)]
     pub robot: String,
-    /// `paper-1` … `paper-5`, or per-axis sums of sinusoids, `x=0.25*sin(1.1*t); z=0.1*sin(0.5*t)`.
-    #[arg(long)]
-    pub trajectory: String,
-    /// Flight time, s.
-    #[arg(long, default_value_t = 30.0)]
-    pub duration: f64,
+    #[command(flatten)]
+    pub desired: DesiredArgs,
     /// Seed of the measurement noise.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -61,14 +57,7 @@ pub fn read_module(path: &Path) -> CliResult<InverseModule> {
 pub fn run(args: &TransferArgs) -> CliResult<()> {
     let module = read_module(&args.module)?;
     let spec = robot_spec(&args.robot)?;
-    if !(args.duration.is_finite() && args.duration >= 1.0 && args.duration <= 3600.0) {
-        return input(format!(
-            "--duration {}: give a flight time between 1 and 3600 s",
-            args.duration
-        ));
-    }
-    let trajectory = parse_trajectory(&args.trajectory, args.duration)?;
-    let desired = sample(&trajectory, args.duration);
+    let desired = args.desired.sample()?;
     let mut quadrotor = Quadrotor::new(spec.clone(), args.seed).map_err(flight_error)?;
     let base = track(&mut quadrotor, None, &desired).map_err(inverse_error)?;
     let with = track(&mut quadrotor, Some(&module), &desired).map_err(|e| match e {
@@ -143,29 +132,27 @@ pub fn run(args: &TransferArgs) -> CliResult<()> {
                 )
             })
             .collect();
-        let out = json!({
+        let mut out = json!({
             "module": args.module.display().to_string(),
             "module_robot": module.header.robot,
             "robot": spec.name,
-            "trajectory": args.trajectory,
-            "duration_s": args.duration,
             "seed": args.seed,
             "axes": axes,
             "without": base.error,
             "with": with.error,
             "change": change,
         });
+        args.desired.add_to(&mut out);
         println!("{}", serde_json::to_string_pretty(&out).context("JSON")?);
         return Ok(());
     }
     let mut text = format!(
-        "module of {} ({}) on robot {} ({}), trajectory {}, {} s, seed {}\n  ‖e‖₂ in m·s^½ without → with the module (change; negative = better)\n",
+        "module of {} ({}) on robot {} ({}), trajectory {}, seed {}\n  ‖e‖₂ in m·s^½ without → with the module (change; negative = better)\n",
         module.header.robot,
         module.header.description,
         spec.name,
         spec.description,
-        args.trajectory,
-        args.duration,
+        args.desired.describe(),
         args.seed
     );
     for a in Axis::ALL {

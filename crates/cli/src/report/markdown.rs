@@ -257,6 +257,28 @@ pub fn own_csv(r: &Value) -> String {
     out
 }
 
+/// `actual / bound` per source, bold where guaranteed, ⚠ where the bound does not hold.
+fn certificate_cells(sources: &Value, bound: &str, guaranteed: &str, holds: &str) -> Vec<String> {
+    SOURCES
+        .iter()
+        .map(|s| {
+            let c = &sources[s];
+            let cell = format!("{} / {}", s3(&c["actual"]), s3(&c[bound]));
+            let cell = if c[guaranteed].as_bool() == Some(true) {
+                format!("**{cell}**")
+            } else {
+                cell
+            };
+            let warn = if c[holds].as_bool() == Some(true) {
+                ""
+            } else {
+                " ⚠"
+            };
+            format!("{cell}{warn}")
+        })
+        .collect()
+}
+
 /// The whole report.
 pub fn report(
     r: &Value,
@@ -393,6 +415,27 @@ pub fn report(
     let _ = writeln!(m, "\n⚠ = the actual error exceeds the bound.\n");
     let _ = writeln!(
         m,
+        "Flights start in hover: {} s at rest, then a {} s smooth ramp onto the paper's sinusoids (\"How the test flights start\" below). As written from t = 0, the same flights give (actual / bound; **bold** = guaranteed):\n",
+        r["onset"]["hold_s"],
+        r["onset"]["ramp_s"]
+    );
+    let _ = writeln!(
+        m,
+        "| traj. | {} | e_t,b |\n|---|---|---|---|---|---|---|",
+        SOURCES.map(|s| format!("R_{s}")).join(" | ")
+    );
+    for row in r["table2_as_written"].as_array().into_iter().flatten() {
+        let _ = writeln!(
+            m,
+            "| {} | {} | {} |",
+            row["trajectory"].as_str().unwrap_or(""),
+            certificate_cells(&row["sources"], "bound", "guaranteed", "bound_holds").join(" | "),
+            s3(&row["baseline"])
+        );
+    }
+    let _ = writeln!(m);
+    let _ = writeln!(
+        m,
         "The same flights against the bound that also counts the module's own residual e_s,s (R_sn's module flown on R_sn, same y_d): per axis Ê*‖y_d‖₂ + (1 + Ê*)‖e_s,s‖₂ (derivation in `residual_bound`, `commands/reproduce.rs`). Actual / bound with residual; **bold** = guaranteed with it.\n"
     );
     let _ = writeln!(
@@ -401,29 +444,17 @@ pub fn report(
         SOURCES.map(|s| format!("R_{s}")).join(" | ")
     );
     for row in r["table2"].as_array().into_iter().flatten() {
-        let cells: Vec<String> = SOURCES
-            .iter()
-            .map(|s| {
-                let c = &row["sources"][s];
-                let cell = format!("{} / {}", s3(&c["actual"]), s3(&c["bound_with_residual"]));
-                let cell = if c["guaranteed_with_residual"].as_bool() == Some(true) {
-                    format!("**{cell}**")
-                } else {
-                    cell
-                };
-                let warn = if c["bound_with_residual_holds"].as_bool() == Some(true) {
-                    ""
-                } else {
-                    " ⚠"
-                };
-                format!("{cell}{warn}")
-            })
-            .collect();
         let _ = writeln!(
             m,
             "| {} | {} | {} |",
             row["trajectory"].as_str().unwrap_or(""),
-            cells.join(" | "),
+            certificate_cells(
+                &row["sources"],
+                "bound_with_residual",
+                "guaranteed_with_residual",
+                "bound_with_residual_holds"
+            )
+            .join(" | "),
             s3(&row["baseline"])
         );
     }

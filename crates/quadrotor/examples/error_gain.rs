@@ -1,0 +1,54 @@
+//! |E_t,s(jω)| = |Ĝ_t/Ĝ_s − 1| on x and y from long sinusoid experiments (40 s settle, 40 s fitted)
+//! and from Algorithm 1's short ones (as `reproduce` runs them), at the test trajectories' and the
+//! band edge's frequencies:
+//! `cargo run --release -p shareguard-quadrotor --example error_gain [-- s1 s2]`.
+
+use shareguard::experiment::DurationPolicy;
+use shareguard_quadrotor::identification::measure_point;
+use shareguard_quadrotor::{fleet, Axis};
+
+fn main() {
+    let sources: Vec<String> = std::env::args().skip(1).collect();
+    let sources = if sources.is_empty() {
+        vec!["s1".to_string(), "s2".to_string()]
+    } else {
+        sources
+    };
+    let target = fleet::target();
+    let long = DurationPolicy {
+        min_settle_s: 40.0,
+        settle_periods: 0.0,
+        periods: 1.0,
+        min_window_s: 40.0,
+        sample_period_s: 0.01,
+    };
+    let short = DurationPolicy {
+        min_settle_s: 2.0,
+        settle_periods: 0.5,
+        periods: 1.0,
+        min_window_s: 4.0,
+        sample_period_s: 0.01,
+    };
+    for name in &sources {
+        let Some(source) = fleet::robot(name) else {
+            eprintln!("unknown robot {name}");
+            std::process::exit(2);
+        };
+        for axis in [Axis::X, Axis::Y] {
+            for omega in [0.557, 1.087, 1.342, 1.652, 1.69, 1.783, 1.957, 2.0] {
+                let gain = |policy: &DurationPolicy| {
+                    let plan = policy.plan(omega, 0.25);
+                    let t = measure_point(&target, axis, &plan, 1).unwrap().response();
+                    let s = measure_point(&source, axis, &plan, 2).unwrap().response();
+                    (t / s - 1.0).norm()
+                };
+                println!(
+                    "{name} {} ω = {omega}: |E| long {:.4}, short {:.4}",
+                    axis.name(),
+                    gain(&long),
+                    gain(&short)
+                );
+            }
+        }
+    }
+}

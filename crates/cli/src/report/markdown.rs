@@ -416,8 +416,8 @@ pub fn report(
     let _ = writeln!(
         m,
         "Flights start in hover: {} s at rest, then a {} s smooth ramp onto the paper's sinusoids (\"How the test flights start\" below). As written from t = 0, the same flights give (actual / bound; **bold** = guaranteed):\n",
-        r["onset"]["hold_s"],
-        r["onset"]["ramp_s"]
+        s3(&r["onset"]["hold_s"]),
+        s3(&r["onset"]["ramp_s"])
     );
     let _ = writeln!(
         m,

@@ -288,6 +288,18 @@ fn bad_study_input_exits_with_2_and_names_it() {
         .as_str()
         .unwrap()
         .to_string();
+    // References at another rate: the CSV and the text say the same period.
+    let refs = dir.join("refs");
+    let text = shareguard()
+        .args(["study", "next", db_arg, "--rate", "50", "--out"])
+        .arg(&refs)
+        .output()
+        .unwrap();
+    assert!(text.status.success());
+    let text = String::from_utf8_lossy(&text.stdout).to_string();
+    assert!(text.contains("sampled every 0.02 s"), "{text}");
+    let csv = std::fs::read_to_string(refs.join(format!("{plan}.csv"))).unwrap();
+    assert_eq!(csv.lines().nth(2).unwrap().split(',').next(), Some("0.02"));
     let log = dir.join("bad.csv");
     std::fs::write(&log, "t,reference,output\n0,0,0\n0.01,0.001,oops\n").unwrap();
     let assert = shareguard()

@@ -17,7 +17,7 @@ use crate::report::plots::{write_svg, Chart, Scale, Series};
 
 const SAMPLE_PERIOD_S: f64 = 0.01;
 
-/// The desired trajectory of `fly` and `transfer`.
+/// The desired trajectory of `fly`, `transfer` and `study certify`.
 #[derive(clap::Args)]
 pub struct DesiredArgs {
     /// `paper-1` … `paper-5`, or sums of sinusoids per axis, `x=0.25*sin(1.1*t); z=0.1*sin(0.5*t)`
@@ -69,7 +69,7 @@ impl DesiredArgs {
         }
     }
 
-    /// `paper-1, 30 s (1 s hover, 3 s ramp)`.
+    /// `paper-1, 30 s (1 s hover, 6 s ramp)`.
     pub fn describe(&self) -> String {
         let onset = if self.hold == 0.0 && self.ramp == 0.0 {
             "from t = 0, no onset".to_string()

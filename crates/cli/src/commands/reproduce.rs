@@ -767,6 +767,20 @@ fn summary(
         "each module on its own robot (mean change): {}",
         own.join(", ")
     );
+    let written: Vec<bool> = result["table2_as_written"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .flat_map(|row| {
+            ["s1", "s2", "s3", "s4", "s5"].map(|s| row["sources"][s]["bound_holds"] == true)
+        })
+        .collect();
+    let _ = writeln!(
+        text,
+        "flown as written from t = 0 (no start from hover): the bound holds on {} of {} pairs",
+        written.iter().filter(|h| **h).count(),
+        written.len()
+    );
     let _ = writeln!(text, "checks:");
     for c in &checks.items {
         let _ = writeln!(text, "  [{}] {}", if c.pass { "ok" } else { "NO" }, c.text);

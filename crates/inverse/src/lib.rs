@@ -96,7 +96,9 @@ impl Default for TrainingPlan {
     /// derivatives at t + delay, which the window's differences give; 0.5 s is an eighth of the
     /// slowest loop's 2π/ω_n ≈ 4 s and a sixth of a period at 2 rad/s. The longer past serves the
     /// slow modes (the Crazyflie's integral action): measured on `t` over the five test
-    /// trajectories, past/future 10/10 gave −90.2 %, 20/10 −90.7 %, 40/10 −91.7 %, 20/6 −90.6 %.
+    /// trajectories flown from t = 0 (before flights started from hover), past/future 10/10 gave
+    /// −90.2 %, 20/10 −90.7 %, 40/10 −91.7 %, 20/6 −90.6 %; `examples/window_choice.rs` compares
+    /// windows on flights from hover.
     fn default() -> Self {
         Self {
             excitation: Excitation::default(),

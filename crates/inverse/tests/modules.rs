@@ -21,7 +21,8 @@ fn mean_change(robot: &str, module: &shareguard_inverse::InverseModule) -> f64 {
 
 #[test]
 fn a_module_improves_its_own_robot_by_more_than_forty_percent() {
-    // The reduced plan (120 s, 16 hidden units); the full one measures −91 % (t) and −77 % (s5).
+    // The reduced plan (120 s, 16 hidden units); the full one measures −96 % (t) and −97 % (s5)
+    // in `shareguard reproduce` (seed 0).
     let plan = TrainingPlan::quick();
     for robot in ["t", "s5"] {
         let module = train_robot(&fleet::robot(robot).unwrap(), &plan, 2, &|_| {}).unwrap();

@@ -21,9 +21,9 @@ use shareguard::{Certificate, Verdict};
 use shareguard_inverse::transfer::{
     paper_trajectory, relative_change, track, Tracking, PAPER_TRAJECTORIES,
 };
-use shareguard_inverse::{train_robot, InverseModule, TrainingPlan};
+use shareguard_inverse::{train_robot, InverseError, InverseModule, TrainingPlan};
 use shareguard_lti::signal::two_norm;
-use shareguard_quadrotor::{fleet, Axis, AxisRobot, Quadrotor, Reference3, RobotSpec};
+use shareguard_quadrotor::{fleet, Axis, AxisRobot, FlightError, Quadrotor, Reference3, RobotSpec};
 
 use crate::commands::train::inverse_error;
 use crate::error::{CliError, CliResult};
@@ -160,9 +160,13 @@ struct AxisEstimate {
     estimates: Vec<SourceEstimate>,
 }
 
+/// A module's flight: its tracking, or why the robot's envelope refused the reference the module
+/// asks for (a lab would not fly it either; the run goes on and reports the refusal).
+type Flown = Result<Tracking, String>;
+
 /// One flight of Table II.
 struct Pair {
-    tracking: Tracking,
+    flown: Flown,
     certificate: Certificate,
 }
 
@@ -232,23 +236,52 @@ fn algorithm1(
     })
 }
 
-fn fly(
+fn flight_context(spec: &RobotSpec, module: Option<&InverseModule>) -> String {
+    format!(
+        "{} flying {}",
+        spec.name,
+        module.map_or("its baseline".to_string(), |m| format!(
+            "the module of {}",
+            m.header.robot
+        ))
+    )
+}
+
+fn flight(
     spec: &RobotSpec,
     module: Option<&InverseModule>,
     desired: &Reference3,
     seed: u64,
-) -> CliResult<Tracking> {
-    let mut q = Quadrotor::new(spec.clone(), seed).map_err(|e| CliError::Runtime(e.to_string()))?;
-    track(&mut q, module, desired).map_err(|e| {
-        CliError::Runtime(format!(
-            "{} flying {}: {e}",
-            spec.name,
-            module.map_or("its baseline".to_string(), |m| format!(
-                "the module of {}",
-                m.header.robot
-            ))
-        ))
-    })
+) -> Result<Tracking, InverseError> {
+    let mut q = Quadrotor::new(spec.clone(), seed)?;
+    track(&mut q, module, desired)
+}
+
+/// A baseline flight: y_d is inside every envelope, so any failure ends the run.
+fn fly(spec: &RobotSpec, desired: &Reference3, seed: u64) -> CliResult<Tracking> {
+    flight(spec, None, desired, seed)
+        .map_err(|e| CliError::Runtime(format!("{}: {e}", flight_context(spec, None))))
+}
+
+/// Whether a module's flight failed because the robot's envelope refused its reference (rather
+/// than diverging or failing otherwise).
+fn is_refusal(e: &InverseError) -> bool {
+    matches!(e, InverseError::Flight(FlightError::Envelope { .. }))
+}
+
+/// A module's flight; a reference beyond the robot's envelope is a refusal, not an error.
+fn fly_module(
+    spec: &RobotSpec,
+    module: &InverseModule,
+    desired: &Reference3,
+    seed: u64,
+) -> CliResult<Flown> {
+    let context = || flight_context(spec, Some(module));
+    match flight(spec, Some(module), desired, seed) {
+        Ok(tracking) => Ok(Ok(tracking)),
+        Err(e) if is_refusal(&e) => Ok(Err(format!("{}: refused: {e}", context()))),
+        Err(e) => Err(CliError::Runtime(format!("{}: {e}", context()))),
+    }
 }
 
 fn mean(v: impl Iterator<Item = f64>) -> f64 {
@@ -324,15 +357,15 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
                 let desired = paper_trajectory(k, TRAJECTORY_S, SAMPLE_PERIOD_S, onset);
                 let desired_norms = [0, 1, 2].map(|i| two_norm(&desired.axes[i], SAMPLE_PERIOD_S));
                 let tag = |j: u64| mix(args.seed, 1000 + 10 * k as u64 + j);
-                let baseline = fly(&specs[0], None, &desired, tag(0))?;
+                let baseline = fly(&specs[0], &desired, tag(0))?;
                 let sources = (1..specs.len())
                     .map(|s| -> CliResult<Pair> {
-                        let tracking = fly(&specs[0], Some(&modules[s]), &desired, tag(s as u64))?;
+                        let flown = fly_module(&specs[0], &modules[s], &desired, tag(s as u64))?;
                         let per_axis: Vec<(f64, f64)> = (0..3)
                             .map(|i| (axes[i].estimates[s - 1].e_hat, desired_norms[i]))
                             .collect();
                         Ok(Pair {
-                            tracking,
+                            flown,
                             certificate: Certificate::new(
                                 combined_bound(&per_axis),
                                 baseline.error,
@@ -357,29 +390,29 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
     // 4. Each module on its own robot, and the asymmetry: t's module on s5 (y axis).
     let t0 = Instant::now();
     let pb = bar(5 * specs.len() as u64, "own robot + asymmetry");
-    let own: Vec<Vec<(Tracking, Tracking)>> = (0..specs.len())
+    let own: Vec<Vec<(Tracking, Flown)>> = (0..specs.len())
         .into_par_iter()
-        .map(|r| -> CliResult<Vec<(Tracking, Tracking)>> {
+        .map(|r| -> CliResult<Vec<(Tracking, Flown)>> {
             (0..5)
-                .map(|k| -> CliResult<(Tracking, Tracking)> {
+                .map(|k| -> CliResult<(Tracking, Flown)> {
                     let desired = paper_trajectory(k, TRAJECTORY_S, SAMPLE_PERIOD_S, ONSET);
                     let tag = |j: u64| mix(args.seed, 5000 + 100 * r as u64 + 10 * k as u64 + j);
-                    let base = fly(&specs[r], None, &desired, tag(0))?;
-                    let with = fly(&specs[r], Some(&modules[r]), &desired, tag(1))?;
+                    let base = fly(&specs[r], &desired, tag(0))?;
+                    let with = fly_module(&specs[r], &modules[r], &desired, tag(1))?;
                     pb.inc(1);
                     Ok((base, with))
                 })
                 .collect::<CliResult<Vec<_>>>()
         })
         .collect::<CliResult<_>>()?;
-    let t_on_s5: Vec<(Tracking, Tracking)> = (0..5)
+    let t_on_s5: Vec<(Tracking, Flown)> = (0..5)
         .into_par_iter()
-        .map(|k| -> CliResult<(Tracking, Tracking)> {
+        .map(|k| -> CliResult<(Tracking, Flown)> {
             let desired = paper_trajectory(k, TRAJECTORY_S, SAMPLE_PERIOD_S, ONSET);
             let tag = |j: u64| mix(args.seed, 9000 + 10 * k as u64 + j);
             Ok((
-                fly(&specs[5], None, &desired, tag(0))?,
-                fly(&specs[5], Some(&modules[0]), &desired, tag(1))?,
+                fly(&specs[5], &desired, tag(0))?,
+                fly_module(&specs[5], &modules[0], &desired, tag(1))?,
             ))
         })
         .collect::<CliResult<_>>()?;
@@ -405,13 +438,15 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
 
     // Assemble.
     let y = Axis::Y.index();
-    let asym: Vec<(f64, f64)> = (0..5)
+    let asym: Vec<(Option<f64>, Option<f64>)> = (0..5)
         .map(|k| {
-            let s5_on_t = &rows[k].sources[4].tracking;
+            let s5_on_t = rows[k].sources[4].flown.as_ref().ok();
             let (s5_base, t_on) = &t_on_s5[k];
             (
-                relative_change(s5_on_t.axis_errors[y], rows[k].baseline.axis_errors[y]),
-                relative_change(t_on.axis_errors[y], s5_base.axis_errors[y]),
+                s5_on_t.map(|f| relative_change(f.axis_errors[y], rows[k].baseline.axis_errors[y])),
+                t_on.as_ref()
+                    .ok()
+                    .map(|f| relative_change(f.axis_errors[y], s5_base.axis_errors[y])),
             )
         })
         .collect();
@@ -430,16 +465,17 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
         table1.insert(name.to_string(), Value::Object(per_axis));
     }
     // The bound with the module's own residual (see `residual_bound`).
-    let residual: Vec<Vec<Certificate>> = rows
+    let residual: Vec<Vec<Option<Certificate>>> = rows
         .iter()
         .enumerate()
         .map(|(k, row)| {
             (1..specs.len())
                 .map(|s| {
                     let e_hat = [0, 1, 2].map(|i| axes[i].estimates[s - 1].e_hat);
-                    let bound =
-                        residual_bound(&e_hat, &row.desired_norms, &own[s][k].1.axis_errors);
-                    Certificate::new(bound, row.baseline.error)
+                    own[s][k].1.as_ref().ok().map(|with| {
+                        let bound = residual_bound(&e_hat, &row.desired_norms, &with.axis_errors);
+                        Certificate::new(bound, row.baseline.error)
+                    })
                 })
                 .collect()
         })
@@ -452,23 +488,21 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
             for (j, p) in row.sources.iter().enumerate() {
                 let c = p.certificate;
                 let cr = residual[k][j];
-                sources.insert(
-                    names[j + 1].into(),
-                    json!({
-                        "actual": p.tracking.error,
-                        "bound": c.bound,
-                        "baseline": row.baseline.error,
-                        "guaranteed": c.verdict == Verdict::GuaranteedPositive,
-                        "bound_holds": p.tracking.error <= c.bound,
-                        "source_residual": own[j + 1][k].1.error,
-                        "bound_with_residual": cr.bound,
-                        "bound_with_residual_holds": p.tracking.error <= cr.bound,
-                        "guaranteed_with_residual": cr.verdict == Verdict::GuaranteedPositive,
-                        "change": relative_change(p.tracking.error, row.baseline.error),
-                        "axes": {"x": p.tracking.axis_errors[0], "y": p.tracking.axis_errors[1], "z": p.tracking.axis_errors[2]},
-                        "paper": {"actual": paper::TABLE2[k].0[j].0, "bound": paper::TABLE2[k].0[j].1},
-                    }),
-                );
+                let actual = p.flown.as_ref().ok().map(|f| f.error);
+                let mut entry = flown_json(&p.flown, &c, row.baseline.error);
+                let extra = json!({
+                    "baseline": row.baseline.error,
+                    "source_residual": own[j + 1][k].1.as_ref().ok().map(|f| f.error),
+                    "bound_with_residual": cr.map(|c| c.bound),
+                    "bound_with_residual_holds": actual.zip(cr).map(|(a, c)| a <= c.bound),
+                    "guaranteed_with_residual": cr.map(|c| c.verdict == Verdict::GuaranteedPositive),
+                    "axes": p.flown.as_ref().ok().map(|f| json!({"x": f.axis_errors[0], "y": f.axis_errors[1], "z": f.axis_errors[2]})),
+                    "paper": {"actual": paper::TABLE2[k].0[j].0, "bound": paper::TABLE2[k].0[j].1},
+                });
+                if let (Some(e), Some(x)) = (entry.as_object_mut(), extra.as_object()) {
+                    e.extend(x.clone());
+                }
+                sources.insert(names[j + 1].into(), entry);
             }
             json!({
                 "trajectory": format!("paper-{}", k + 1),
@@ -492,12 +526,7 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
                 .map(|(j, p)| {
                     (
                         names[j + 1].to_string(),
-                        json!({
-                            "actual": p.tracking.error,
-                            "bound": p.certificate.bound,
-                            "guaranteed": p.certificate.verdict == Verdict::GuaranteedPositive,
-                            "bound_holds": p.tracking.error <= p.certificate.bound,
-                        }),
+                        flown_json(&p.flown, &p.certificate, row.baseline.error),
                     )
                 })
                 .collect();
@@ -512,17 +541,19 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
         .iter()
         .enumerate()
         .map(|(r, flights)| {
-            let changes: Vec<f64> = flights
+            let changes: Vec<Option<f64>> = flights
                 .iter()
-                .map(|(b, w)| relative_change(w.error, b.error))
+                .map(|(b, w)| w.as_ref().ok().map(|w| relative_change(w.error, b.error)))
                 .collect();
+            let refused: Vec<&String> = flights.iter().filter_map(|(_, w)| w.as_ref().err()).collect();
             (
                 names[r].to_string(),
                 json!({
                     "baseline": flights.iter().map(|(b, _)| b.error).collect::<Vec<_>>(),
-                    "with_module": flights.iter().map(|(_, w)| w.error).collect::<Vec<_>>(),
+                    "with_module": flights.iter().map(|(_, w)| w.as_ref().ok().map(|w| w.error)).collect::<Vec<_>>(),
                     "change": changes,
-                    "mean_change": mean(changes.iter().copied()),
+                    "mean_change": (refused.len() < flights.len()).then(|| mean(changes.iter().flatten().copied())),
+                    "refused": refused,
                 }),
             )
         })
@@ -601,12 +632,35 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
             .collect()
     };
     let desired = paper_trajectory(k, TRAJECTORY_S, SAMPLE_PERIOD_S, ONSET);
-    let with = &rows[k].sources[4].tracking.flight;
-    let title = format!(
-        "Fig. 3: R_s5's module on R_t, y axis, paper-{} (‖e‖₂ {:+.0} %)",
-        k + 1,
-        100.0 * asym_st
-    );
+    let with = rows[k].sources[4].flown.as_ref().ok().map(|f| &f.flight);
+    let title = match asym_st {
+        Some(change) => format!(
+            "Fig. 3: R_s5's module on R_t, y axis, paper-{} (‖e‖₂ {:+.0} %)",
+            k + 1,
+            100.0 * change
+        ),
+        None => format!(
+            "Fig. 3: R_s5's module on R_t, y axis, paper-{}: refused by R_t's envelope",
+            k + 1
+        ),
+    };
+    let mut fig3 = vec![
+        Series::line("y_d", series(&desired.axes[y])),
+        Series::line(
+            "y_a without module",
+            series(&rows[k].baseline.flight.output[y]),
+        ),
+    ];
+    if let Some(with) = with {
+        fig3.insert(
+            1,
+            Series::line("y_r from R_s5's module", series(&with.reference[y])),
+        );
+        fig3.push(Series::line(
+            "y_a with R_s5's module",
+            series(&with.output[y]),
+        ));
+    }
     write_svg(
         &args.out.join("fig3_asymmetry.svg"),
         &Chart {
@@ -615,15 +669,7 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
             y_label: "y (m)",
             x_scale: Scale::Linear,
             y_scale: Scale::Linear,
-            series: vec![
-                Series::line("y_d", series(&desired.axes[y])),
-                Series::line("y_r from R_s5's module", series(&with.reference[y])),
-                Series::line(
-                    "y_a without module",
-                    series(&rows[k].baseline.flight.output[y]),
-                ),
-                Series::line("y_a with R_s5's module", series(&with.output[y])),
-            ],
+            series: fig3,
         },
     )?;
     stages.push(("report files", t0.elapsed().as_secs_f64()));
@@ -665,13 +711,34 @@ pub fn residual_bound(e_hat: &[f64; 3], desired_norms: &[f64; 3], residual: &[f6
         .sqrt()
 }
 
-/// Per trajectory, per source: (actual, bound, baseline).
-fn rows_summary(rows: &[TrajectoryRow]) -> Vec<Vec<(f64, f64, f64)>> {
+/// `actual`, `bound`, `guaranteed`, `bound_holds`, `change` and `refused` of one module flight
+/// (`actual`, `bound_holds` and `change` null, and `refused` the reason, when the envelope refused
+/// it).
+fn flown_json(flown: &Flown, certificate: &Certificate, baseline: f64) -> Value {
+    let actual = flown.as_ref().ok().map(|f| f.error);
+    json!({
+        "actual": actual,
+        "bound": certificate.bound,
+        "guaranteed": certificate.verdict == Verdict::GuaranteedPositive,
+        "bound_holds": actual.map(|a| a <= certificate.bound),
+        "change": actual.map(|a| relative_change(a, baseline)),
+        "refused": flown.as_ref().err(),
+    })
+}
+
+/// Per trajectory, per source: (actual, none if refused; bound; baseline).
+fn rows_summary(rows: &[TrajectoryRow]) -> Vec<Vec<(Option<f64>, f64, f64)>> {
     rows.iter()
         .map(|r| {
             r.sources
                 .iter()
-                .map(|p| (p.tracking.error, p.certificate.bound, r.baseline.error))
+                .map(|p| {
+                    (
+                        p.flown.as_ref().ok().map(|f| f.error),
+                        p.certificate.bound,
+                        r.baseline.error,
+                    )
+                })
                 .collect()
         })
         .collect()
@@ -684,7 +751,7 @@ fn summary(
     out: &Path,
 ) -> String {
     let mut text = String::new();
-    let f = |v: &Value| significant(v.as_f64().unwrap_or(f64::NAN), 3);
+    let f = markdown::s3;
     let _ = writeln!(
         text,
         "shareguard reproduce (seed {}{}): the paper's Sec. V on the simulated fleet",
@@ -739,26 +806,17 @@ fn summary(
     }
     let _ = writeln!(
         text,
-        "asymmetry (y, {}): R_s5's module on R_t {:+.1} %, R_t's module on R_s5 {:+.1} %",
+        "asymmetry (y, {}): R_s5's module on R_t {}, R_t's module on R_s5 {}",
         result["asymmetry"]["trajectory"].as_str().unwrap_or(""),
-        100.0
-            * result["asymmetry"]["source_on_target_change"]
-                .as_f64()
-                .unwrap_or(f64::NAN),
-        100.0
-            * result["asymmetry"]["target_on_source_change"]
-                .as_f64()
-                .unwrap_or(f64::NAN)
+        markdown::percent(result["asymmetry"]["source_on_target_change"].as_f64(), 1),
+        markdown::percent(result["asymmetry"]["target_on_source_change"].as_f64(), 1)
     );
     let own: Vec<String> = ["t", "s1", "s2", "s3", "s4", "s5"]
         .iter()
         .map(|r| {
             format!(
-                "{r} {:+.0} %",
-                100.0
-                    * result["own_robot"][*r]["mean_change"]
-                        .as_f64()
-                        .unwrap_or(f64::NAN)
+                "{r} {}",
+                markdown::percent(result["own_robot"][*r]["mean_change"].as_f64(), 0)
             )
         })
         .collect();
@@ -796,4 +854,29 @@ fn summary(
         out.display()
     );
     text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_an_envelope_refusal_is_a_refusal() {
+        let envelope = FlightError::Envelope {
+            robot: "t".into(),
+            axis: "x",
+            quantity: "acceleration",
+            unit: "m/s²",
+            value: 13.9,
+            limit: 12.6,
+        };
+        assert!(is_refusal(&InverseError::Flight(envelope)));
+        let diverged = FlightError::Diverged {
+            robot: "t".into(),
+            time_s: 1.0,
+            reason: "tilt".into(),
+        };
+        assert!(!is_refusal(&InverseError::Flight(diverged)));
+        assert!(!is_refusal(&InverseError::Transfer("rate".into())));
+    }
 }

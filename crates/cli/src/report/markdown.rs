@@ -24,59 +24,91 @@ pub struct Checks {
 }
 
 impl Checks {
-    /// `rows[k][s]` = (actual, bound, baseline) of trajectory k and source s1 … s5.
+    /// `rows[k][s]` = (actual, `None` where the envelope refused the flight; bound; baseline) of
+    /// trajectory k and source s1 … s5; `residual[k][s]` the bound with the module's own residual
+    /// (`None` where that flight was refused). A refused flight counts against every claim it
+    /// would have supported.
     pub fn new(
-        rows: &[Vec<(f64, f64, f64)>],
-        residual: &[Vec<shareguard::Certificate>],
+        rows: &[Vec<(Option<f64>, f64, f64)>],
+        residual: &[Vec<Option<shareguard::Certificate>>],
         own: &Map<String, Value>,
-        s5_on_t: f64,
-        t_on_s5: f64,
+        s5_on_t: Option<f64>,
+        t_on_s5: Option<f64>,
         target_seconds: f64,
     ) -> Self {
         let pairs = rows.len() * SOURCES.len();
-        let holds = rows.iter().flatten().filter(|(a, b, _)| a <= b).count();
+        let refused = rows
+            .iter()
+            .flatten()
+            .filter(|(a, _, _)| a.is_none())
+            .count();
+        let refused_text = if refused > 0 {
+            format!(" ({refused} flights refused by the target's envelope)")
+        } else {
+            String::new()
+        };
+        let holds = rows
+            .iter()
+            .flatten()
+            .filter(|(a, b, _)| a.is_some_and(|a| a <= *b))
+            .count();
         let holds_residual = rows
             .iter()
             .zip(residual)
             .flat_map(|(r, c)| r.iter().zip(c))
-            .filter(|((a, _, _), c)| *a <= c.bound)
+            .filter(|((a, _, _), c)| a.zip(**c).is_some_and(|(a, c)| a <= c.bound))
             .count();
         let guaranteed_residual = |s: usize| {
             residual
                 .iter()
-                .filter(|c| c[s].verdict == shareguard::Verdict::GuaranteedPositive)
+                .filter(|c| {
+                    c[s].is_some_and(|c| c.verdict == shareguard::Verdict::GuaranteedPositive)
+                })
                 .count()
         };
         let guaranteed = |s: usize| rows.iter().filter(|r| r[s].1 < r[s].2).count();
         let similar = [guaranteed(0), guaranteed(1)];
         let dissimilar: usize = (2..5).map(guaranteed).sum();
+        // A refused s1/s2 flight improves nothing (ratio 1).
         let improvement = 1.0
             - rows
                 .iter()
-                .flat_map(|r| [r[0].0 / r[0].2, r[1].0 / r[1].2])
+                .flat_map(|r| [&r[0], &r[1]])
+                .map(|(a, _, b)| a.map_or(1.0, |a| a / b))
                 .sum::<f64>()
                 / (2 * rows.len()) as f64;
         let negative = rows
             .iter()
             .flat_map(|r| r[2..5].iter())
-            .filter(|(a, _, b)| a > b)
+            .filter(|(a, _, b)| a.is_some_and(|a| a > *b))
             .count();
-        let own_changes: Vec<(String, f64)> = ROBOTS
+        let own_changes: Vec<(String, Option<f64>)> = ROBOTS
             .iter()
             .map(|r| {
                 (
                     r.to_string(),
-                    own.get(*r)
-                        .and_then(|v| v["mean_change"].as_f64())
-                        .unwrap_or(f64::NAN),
+                    own.get(*r).and_then(|v| v["mean_change"].as_f64()),
                 )
             })
             .collect();
-        let own_ok = own_changes.iter().all(|(_, c)| *c <= -0.40);
-        let own_text: Vec<String> = own_changes
+        let own_refused: usize = ROBOTS
             .iter()
-            .map(|(r, c)| format!("{r} {:+.0} %", 100.0 * c))
+            .filter_map(|r| own.get(*r).and_then(|v| v["refused"].as_array()))
+            .map(Vec::len)
+            .sum();
+        let own_ok = own_refused == 0
+            && own_changes
+                .iter()
+                .all(|(_, c)| c.is_some_and(|c| c <= -0.40));
+        let mut own_text: Vec<String> = own_changes
+            .iter()
+            .map(|(r, c)| format!("{r} {}", percent(*c, 0)))
             .collect();
+        if own_refused > 0 {
+            own_text.push(format!(
+                "{own_refused} flights refused by the robots' envelopes"
+            ));
+        }
         let items = vec![
             Check {
                 key: "own_robot_improvement",
@@ -89,7 +121,9 @@ impl Checks {
             Check {
                 key: "bound_holds",
                 pass: holds == pairs,
-                text: format!("the bound holds on {holds} of {pairs} trajectory–source pairs"),
+                text: format!(
+                    "the bound holds on {holds} of {pairs} trajectory–source pairs{refused_text}"
+                ),
             },
             Check {
                 key: "bound_with_residual_holds",
@@ -130,17 +164,17 @@ impl Checks {
                 key: "dissimilar_negative",
                 pass: 2 * negative > 3 * rows.len(),
                 text: format!(
-                    "R_s3–R_s5 modules give negative transfer on {negative} of {} pairs (most)",
+                    "R_s3–R_s5 modules give negative transfer on {negative} of {} pairs (most){refused_text}",
                     3 * rows.len()
                 ),
             },
             Check {
                 key: "asymmetry_sign",
-                pass: s5_on_t > 0.0 && t_on_s5 < 0.0,
+                pass: s5_on_t.is_some_and(|c| c > 0.0) && t_on_s5.is_some_and(|c| c < 0.0),
                 text: format!(
-                    "asymmetry: R_s5's module on R_t {:+.1} % (paper +13 %), R_t's module on R_s5 {:+.1} % (paper −9 %)",
-                    100.0 * s5_on_t,
-                    100.0 * t_on_s5
+                    "asymmetry: R_s5's module on R_t {} (paper +13 %), R_t's module on R_s5 {} (paper −9 %)",
+                    percent(s5_on_t, 1),
+                    percent(t_on_s5, 1)
                 ),
             },
             Check {
@@ -166,11 +200,20 @@ impl Checks {
     }
 }
 
+/// `+12.3 %` (with `decimals`), or `refused` for a flight the envelope refused.
+pub fn percent(change: Option<f64>, decimals: usize) -> String {
+    change.map_or("refused".into(), |c| format!("{:+.decimals$} %", 100.0 * c))
+}
+
 fn num(v: &Value) -> f64 {
     v.as_f64().unwrap_or(f64::NAN)
 }
 
-fn s3(v: &Value) -> String {
+/// Three significant digits, or `refused` where a flight has no value.
+pub fn s3(v: &Value) -> String {
+    if v.is_null() {
+        return "refused".into();
+    }
     significant(num(v), 3)
 }
 
@@ -195,14 +238,14 @@ pub fn table1_csv(r: &Value) -> String {
 
 pub fn table2_csv(r: &Value) -> String {
     let mut out = String::from(
-        "trajectory,source,actual,bound,baseline,guaranteed,bound_holds,source_residual,bound_with_residual,bound_with_residual_holds,paper_actual,paper_bound,paper_baseline\n",
+        "trajectory,source,actual,bound,baseline,guaranteed,bound_holds,source_residual,bound_with_residual,bound_with_residual_holds,refused,paper_actual,paper_bound,paper_baseline\n",
     );
     for row in r["table2"].as_array().into_iter().flatten() {
         for s in SOURCES {
             let c = &row["sources"][s];
             let _ = writeln!(
                 out,
-                "{},{s},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{s},{},{},{},{},{},{},{},{},{},{},{},{}",
                 row["trajectory"].as_str().unwrap_or(""),
                 num(&c["actual"]),
                 num(&c["bound"]),
@@ -212,6 +255,7 @@ pub fn table2_csv(r: &Value) -> String {
                 num(&c["source_residual"]),
                 num(&c["bound_with_residual"]),
                 c["bound_with_residual_holds"],
+                c["refused"].is_string(),
                 num(&c["paper"]["actual"]),
                 num(&c["paper"]["bound"]),
                 num(&row["paper_baseline"])
@@ -269,10 +313,10 @@ fn certificate_cells(sources: &Value, bound: &str, guaranteed: &str, holds: &str
             } else {
                 cell
             };
-            let warn = if c[holds].as_bool() == Some(true) {
-                ""
-            } else {
+            let warn = if c[holds].as_bool() == Some(false) {
                 " ⚠"
+            } else {
+                ""
             };
             format!("{cell}{warn}")
         })
@@ -332,9 +376,9 @@ pub fn report(
             .collect();
         let _ = writeln!(
             m,
-            "| {robot} | {} | {:+.0} % |",
+            "| {robot} | {} | {} |",
             cells.join(" | "),
-            100.0 * num(&o["mean_change"])
+            percent(o["mean_change"].as_f64(), 0)
         );
     }
     let _ = writeln!(m, "\n## Algorithm 1 and Table I\n");
@@ -395,10 +439,10 @@ pub fn report(
                 } else {
                     cell
                 };
-                let warn = if c["bound_holds"].as_bool() == Some(true) {
-                    ""
-                } else {
+                let warn = if c["bound_holds"].as_bool() == Some(false) {
                     " ⚠"
+                } else {
+                    ""
                 };
                 format!("{cell}{warn} ({pa} / {pb})")
             })
@@ -475,10 +519,10 @@ pub fn report(
     {
         let _ = writeln!(
             m,
-            "| {} | {:+.1} % | {:+.1} % |",
+            "| {} | {} | {} |",
             a["trajectory"].as_str().unwrap_or(""),
-            100.0 * num(&a["source_on_target_change"]),
-            100.0 * num(&a["target_on_source_change"])
+            percent(a["source_on_target_change"].as_f64(), 1),
+            percent(a["target_on_source_change"].as_f64(), 1)
         );
     }
     let _ = writeln!(
@@ -510,3 +554,66 @@ pub fn report(
 
 /// The physics behind the differences (measured on the default run; see README).
 const DIFFERENCES: &str = include_str!("differences.md");
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use shareguard::Certificate;
+
+    #[test]
+    fn a_refused_flight_counts_against_the_claims_and_reads_refused() {
+        // Five trajectories; on the first, s2's module was refused by the target's envelope.
+        let row = |refused: bool| {
+            vec![
+                (Some(0.05), 0.06, 0.6),
+                (if refused { None } else { Some(0.05) }, 0.06, 0.6),
+                (Some(0.9), 2.2, 0.6),
+                (Some(0.9), 2.2, 0.6),
+                (Some(0.9), 2.2, 0.6),
+            ]
+        };
+        let rows: Vec<_> = (0..5).map(|k| row(k == 0)).collect();
+        let residual: Vec<Vec<Option<Certificate>>> = rows
+            .iter()
+            .map(|r| {
+                r.iter()
+                    .map(|(a, b, e)| a.map(|_| Certificate::new(2.0 * b, *e)))
+                    .collect()
+            })
+            .collect();
+        let own: Map<String, Value> = ROBOTS
+            .iter()
+            .map(|r| (r.to_string(), json!({"mean_change": -0.9, "refused": []})))
+            .collect();
+        let checks = Checks::new(&rows, &residual, &own, Some(0.5), None, 100.0);
+        let check = |key: &str| checks.items.iter().find(|c| c.key == key).unwrap();
+        assert!(!check("bound_holds").pass);
+        assert!(check("bound_holds").text.contains("24 of 25"));
+        assert!(check("bound_holds").text.contains("1 flights refused"));
+        assert!(check("bound_with_residual_holds")
+            .text
+            .contains("holds on 24 of 25"));
+        // The refused s2 flight improves nothing: (9 × 0.05/0.6 + 1) / 10.
+        let expected = 1.0 - (9.0 * 0.05 / 0.6 + 1.0) / 10.0;
+        assert!(check("similar_improvement")
+            .text
+            .contains(&format!("{:.0} %", 100.0 * expected)));
+        assert!(!check("asymmetry_sign").pass);
+        assert!(check("asymmetry_sign")
+            .text
+            .contains("R_t's module on R_s5 refused"));
+        assert!(check("own_robot_improvement").pass);
+
+        let sources = json!({
+            "s1": {"actual": 0.05, "bound": 0.06, "guaranteed": true, "bound_holds": true},
+            "s2": {"actual": null, "bound": 0.06, "guaranteed": true, "bound_holds": null},
+            "s3": {"actual": 0.9, "bound": 0.8, "guaranteed": false, "bound_holds": false},
+            "s4": {"actual": 0.9, "bound": 2.2, "guaranteed": false, "bound_holds": true},
+            "s5": {"actual": 0.9, "bound": 2.2, "guaranteed": false, "bound_holds": true},
+        });
+        let cells = certificate_cells(&sources, "bound", "guaranteed", "bound_holds");
+        assert_eq!(cells[0], "**0.05 / 0.06**");
+        assert_eq!(cells[1], "**refused / 0.06**");
+        assert_eq!(cells[2], "0.9 / 0.8 ⚠");
+    }
+}

@@ -491,7 +491,6 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
                 let actual = p.flown.as_ref().ok().map(|f| f.error);
                 let mut entry = flown_json(&p.flown, &c, row.baseline.error);
                 let extra = json!({
-                    "baseline": row.baseline.error,
                     "source_residual": own[j + 1][k].1.as_ref().ok().map(|f| f.error),
                     "bound_with_residual": cr.map(|c| c.bound),
                     "bound_with_residual_holds": actual.zip(cr).map(|(a, c)| a <= c.bound),
@@ -711,14 +710,15 @@ pub fn residual_bound(e_hat: &[f64; 3], desired_norms: &[f64; 3], residual: &[f6
         .sqrt()
 }
 
-/// `actual`, `bound`, `guaranteed`, `bound_holds`, `change` and `refused` of one module flight
-/// (`actual`, `bound_holds` and `change` null, and `refused` the reason, when the envelope refused
-/// it).
+/// `actual`, `bound`, `baseline`, `guaranteed`, `bound_holds`, `change` and `refused` of one
+/// module flight (`actual`, `bound_holds` and `change` null, and `refused` the reason, when the
+/// envelope refused it).
 fn flown_json(flown: &Flown, certificate: &Certificate, baseline: f64) -> Value {
     let actual = flown.as_ref().ok().map(|f| f.error);
     json!({
         "actual": actual,
         "bound": certificate.bound,
+        "baseline": baseline,
         "guaranteed": certificate.verdict == Verdict::GuaranteedPositive,
         "bound_holds": actual.map(|a| a <= certificate.bound),
         "change": actual.map(|a| relative_change(a, baseline)),

@@ -58,6 +58,23 @@ pub fn combined_bound(per_axis: &[(f64, f64)]) -> f64 {
         .sqrt()
 }
 
+/// Theorem 1 for a module that is not an exact inverse. Write the module of R_s as
+/// Ĝ_s⁻¹ = G_s⁻¹(1 + Δ_s), so that on its own robot it leaves e_s,s = Δ_s y_d. On the target,
+/// e_t,s = G_t Ĝ_s⁻¹ y_d − y_d = E y_d + (1 + E) e_s,s, hence per axis
+/// ‖e_t,s‖₂ ≤ E* ‖y_d‖₂ + (1 + E*) ‖e_s,s‖₂ (E* ≥ ‖E‖∞), and over the axes the 2-norm of those
+/// terms. e_s,s is flown on the source with its own module (the source's lab knows it), so this
+/// bound too is known before the module is flown on the target; it is the paper's for Δ_s = 0.
+/// Slices per axis: E*, ‖y_d‖₂, ‖e_s,s‖₂.
+pub fn residual_bound(e_star: &[f64], desired_norms: &[f64], residuals: &[f64]) -> f64 {
+    e_star
+        .iter()
+        .zip(desired_norms)
+        .zip(residuals)
+        .map(|((e, yd), r)| (e * yd + (1.0 + e) * r).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

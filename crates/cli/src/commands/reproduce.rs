@@ -10,7 +10,7 @@ use std::time::Instant;
 use anyhow::Context;
 use rayon::prelude::*;
 use serde_json::{json, Map, Value};
-use shareguard::bound::combined_bound;
+use shareguard::bound::{combined_bound, residual_bound};
 use shareguard::certify::run_algorithm1;
 use shareguard::estimator::{ConvergenceOptions, Estimator, EstimatorConfig, SourceEstimate};
 use shareguard::example1::example1;
@@ -695,19 +695,6 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
     }
     print!("{}", summary(&result, &checks, &timings, &args.out));
     Ok(())
-}
-
-/// Theorem 1 for a module that is not an exact inverse. Write the module of R_s as
-/// Ĝ_s⁻¹ = G_s⁻¹(1 + Δ_s), so that on its own robot it leaves e_s,s = Δ_s y_d. On the target,
-/// e_t,s = G_t Ĝ_s⁻¹ y_d − y_d = E y_d + (1 + E) e_s,s, hence per axis
-/// ‖e_t,s‖₂ ≤ ‖E‖∞ ‖y_d‖₂ + (1 + ‖E‖∞) ‖e_s,s‖₂, and over the axes the 2-norm of those terms.
-/// e_s,s is flown on the source with its own module (the source's lab knows it), so this bound
-/// too is known before the module is flown on the target; it reduces to the paper's for Δ_s = 0.
-pub fn residual_bound(e_hat: &[f64; 3], desired_norms: &[f64; 3], residual: &[f64; 3]) -> f64 {
-    (0..3)
-        .map(|i| (e_hat[i] * desired_norms[i] + (1.0 + e_hat[i]) * residual[i]).powi(2))
-        .sum::<f64>()
-        .sqrt()
 }
 
 /// `actual`, `bound`, `baseline`, `guaranteed`, `bound_holds`, `change` and `refused` of one

@@ -480,7 +480,7 @@ pub fn report(
     let _ = writeln!(m);
     let _ = writeln!(
         m,
-        "The same flights against the bound that also counts the module's own residual e_s,s (R_sn's module flown on R_sn, same y_d): per axis Ê*‖y_d‖₂ + (1 + Ê*)‖e_s,s‖₂ (derivation in `residual_bound`, `commands/reproduce.rs`). Actual / bound with residual; **bold** = guaranteed with it.\n"
+        "The same flights against the bound that also counts the module's own residual e_s,s (R_sn's module flown on R_sn, same y_d): per axis Ê*‖y_d‖₂ + (1 + Ê*)‖e_s,s‖₂ (derivation in `shareguard::bound::residual_bound`, `crates/core/src/bound.rs`). Actual / bound with residual; **bold** = guaranteed with it.\n"
     );
     let _ = writeln!(
         m,

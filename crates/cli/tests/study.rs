@@ -248,6 +248,72 @@ fn a_study_of_fly_logs_reaches_algorithm_1_on_the_same_flights() {
         "not_guaranteed"
     };
     assert_eq!(c["certificate"]["verdict"], verdict);
+
+    // s1's learned module flown on s1 along the same trajectory: the bound adds its residual.
+    let module = dir.join("s1.safetensors");
+    shareguard()
+        .args(["train", "s1", "--seconds", "120", "--quick", "--out"])
+        .arg(&module)
+        .assert()
+        .success();
+    let own = dir.join("s1_with_module.csv");
+    shareguard()
+        .args(["transfer", "--robot", "s1", "--trajectory", trajectory])
+        .args(["--duration", "20", "--seed", "4", "--module"])
+        .arg(&module)
+        .arg("--out")
+        .arg(&own)
+        .assert()
+        .success();
+    let residual_arg = format!("s1={}", own.display());
+    let with_residual = json_of(&[
+        "study",
+        "certify",
+        db_arg,
+        "--trajectory",
+        trajectory,
+        "--duration",
+        "20",
+        "--baseline-log",
+        base.to_str().unwrap(),
+        "--source-residual",
+        &residual_arg,
+        "--json",
+    ]);
+    let log = std::fs::read_to_string(&own).unwrap();
+    let residual = (log
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            (v[3] - v[1]).powi(2)
+        })
+        .sum::<f64>()
+        * 0.01)
+        .sqrt();
+    let axis = &with_residual["certificates"][0]["axes"][0];
+    assert!((axis["source_residual"].as_f64().unwrap() - residual).abs() < 1e-9 * residual);
+    let expected = bound + (1.0 + expected.e_hat) * residual;
+    let got = with_residual["certificates"][0]["bound"].as_f64().unwrap();
+    assert!(
+        (got - expected).abs() < 1e-4 * expected,
+        "{got} vs {expected}"
+    );
+    assert!(residual > 0.0 && got > bound);
+    // Bad residual arguments exit with 2 and say what to write.
+    let wrong = |residual: String, duration: &str, message: &str| {
+        let out = shareguard()
+            .args(["study", "certify", db_arg, "--trajectory", trajectory])
+            .args(["--duration", duration, "--source-residual", &residual])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{residual}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains(message), "{residual}: {stderr}");
+    };
+    wrong("s1".into(), "20", "write SOURCE=LOG.csv");
+    wrong(format!("t={}", own.display()), "20", "`t` is not a source");
+    wrong(residual_arg.clone(), "10", "log the same trajectory");
 }
 
 #[test]

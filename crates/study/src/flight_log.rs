@@ -173,10 +173,10 @@ fn median_step(time: &[f64]) -> f64 {
     steps[steps.len() / 2]
 }
 
-/// ‖e_{t,b}‖₂ over the axes from a log of the target flying y_d on its baseline: columns `t` and, per
-/// axis, `AXIS_d` (desired) and `AXIS_a` (measured), as `shareguard fly` writes them; the sum of
-/// squares times the median time step. Returns (‖e‖₂, ‖y_d‖₂ per axis).
-pub fn baseline_error(text: &str, axes: &[String]) -> Result<(f64, Vec<f64>), LogError> {
+/// ‖y_a − y_d‖₂ and ‖y_d‖₂ per axis from a log of a robot flying y_d: columns `t` and, per axis,
+/// `AXIS_d` (desired) and `AXIS_a` (measured), as `shareguard fly` and `shareguard transfer`
+/// write them; sums of squares times the median time step. Returns (errors, desired norms).
+pub fn tracking_errors(text: &str, axes: &[String]) -> Result<(Vec<f64>, Vec<f64>), LogError> {
     let mut names = vec!["t".to_string()];
     for axis in axes {
         names.push(format!("{axis}_d"));
@@ -185,18 +185,23 @@ pub fn baseline_error(text: &str, axes: &[String]) -> Result<(f64, Vec<f64>), Lo
     let refs: Vec<&str> = names.iter().map(String::as_str).collect();
     let columns = read_columns(text, &refs)?;
     let dt = median_step(&columns[0]);
-    let mut error = 0.0;
-    let mut desired = Vec::new();
-    for pair in columns[1..].chunks(2) {
-        error += pair[0]
-            .iter()
-            .zip(&pair[1])
-            .map(|(d, a)| (a - d) * (a - d))
-            .sum::<f64>()
-            * dt;
-        desired.push((pair[0].iter().map(|d| d * d).sum::<f64>() * dt).sqrt());
-    }
-    Ok((error.sqrt(), desired))
+    let norm = |v: &mut dyn Iterator<Item = f64>| (v.map(|x| x * x).sum::<f64>() * dt).sqrt();
+    Ok(columns[1..]
+        .chunks(2)
+        .map(|pair| {
+            (
+                norm(&mut pair[0].iter().zip(&pair[1]).map(|(d, a)| a - d)),
+                norm(&mut pair[0].iter().copied()),
+            )
+        })
+        .unzip())
+}
+
+/// ‖e_{t,b}‖₂ over the axes from a log of the target flying y_d on its baseline (the columns of
+/// [`tracking_errors`]). Returns (‖e‖₂, ‖y_d‖₂ per axis).
+pub fn baseline_error(text: &str, axes: &[String]) -> Result<(f64, Vec<f64>), LogError> {
+    let (errors, desired) = tracking_errors(text, axes)?;
+    Ok((errors.iter().map(|e| e * e).sum::<f64>().sqrt(), desired))
 }
 
 impl FlightLog {

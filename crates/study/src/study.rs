@@ -9,6 +9,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
+use shareguard::bound::residual_bound;
 use shareguard::estimator::{
     ConvergenceOptions, Estimator, EstimatorConfig, EstimatorError, Observation, SourceEstimate,
 };
@@ -180,13 +181,16 @@ pub struct NextExperiment {
     pub sample_period_s: f64,
 }
 
-/// One axis' share of a bound: Ê* ‖y_d,axis‖₂.
+/// One axis' share of a bound: Ê* ‖y_d,axis‖₂, or Ê* ‖y_d,axis‖₂ + (1 + Ê*) ‖e_s,s,axis‖₂ when
+/// the source's module's own residual on y_d is known.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct AxisBound {
     pub axis: String,
     pub e_hat: f64,
     /// ‖y_d,axis‖₂.
     pub desired_norm: f64,
+    /// ‖e_s,s,axis‖₂: the source flying y_d through its own module.
+    pub source_residual: Option<f64>,
     pub bound: f64,
     pub converged: bool,
 }
@@ -197,7 +201,8 @@ pub struct AxisBound {
 pub struct StudyCertificate {
     pub source: String,
     pub axes: Vec<AxisBound>,
-    /// e* = (Σ_axes (Ê*_axis ‖y_d,axis‖₂)²)^½.
+    /// e* = (Σ_axes (Ê*_axis ‖y_d,axis‖₂)²)^½, or with each axis' residual term when the source's
+    /// residual is known.
     pub bound: f64,
     pub certificate: Option<Certificate>,
     /// Every axis' estimator converged.
@@ -498,17 +503,36 @@ impl Study {
 
     /// The certificate of every source for a desired trajectory with ‖y_d,axis‖₂ = `desired_norms`
     /// (one per axis of the study, in its order), against `baseline_error` = ‖e_{t,b}‖₂ when known.
+    /// `source_residuals` maps a source to its module's own error ‖e_s,s‖₂ per axis on the same
+    /// y_d; those sources get the bound for a learned module
+    /// ([`shareguard::bound::residual_bound`]), the others the paper's.
     pub fn certify(
         &self,
         desired_norms: &[f64],
         baseline_error: Option<f64>,
+        source_residuals: &BTreeMap<String, Vec<f64>>,
     ) -> Result<Vec<StudyCertificate>, StudyError> {
-        if desired_norms.len() != self.config.axes.len() {
-            return Err(StudyError::Usage(format!(
-                "give ‖y_d‖₂ for each of the {} axes ({})",
+        let axes_wanted = |what: &str| {
+            StudyError::Usage(format!(
+                "give {what} for each of the {} axes ({})",
                 self.config.axes.len(),
                 self.config.axes.join(", ")
-            )));
+            ))
+        };
+        if desired_norms.len() != self.config.axes.len() {
+            return Err(axes_wanted("‖y_d‖₂"));
+        }
+        for (source, residual) in source_residuals {
+            if !self.config.sources.contains(source) {
+                return Err(StudyError::Usage(format!(
+                    "{}: `{source}` is not a source of this study (its sources: {})",
+                    self.file,
+                    self.config.sources.join(", ")
+                )));
+            }
+            if residual.len() != self.config.axes.len() {
+                return Err(axes_wanted(&format!("the residual of `{source}`")));
+            }
         }
         let status = self.status()?;
         for axis in &status.axes {
@@ -525,24 +549,35 @@ impl Study {
             .iter()
             .enumerate()
             .map(|(n, source)| {
+                let residual = source_residuals.get(source);
                 let axes: Vec<AxisBound> = status
                     .axes
                     .iter()
                     .zip(desired_norms)
-                    .map(|(axis, &desired_norm)| {
+                    .enumerate()
+                    .map(|(i, (axis, &desired_norm))| {
                         let e_hat = axis.estimates[n].expect("checked").e_hat;
+                        let source_residual = residual.map(|r| r[i]);
                         AxisBound {
                             axis: axis.axis.clone(),
                             e_hat,
                             desired_norm,
-                            bound: e_hat * desired_norm,
+                            source_residual,
+                            bound: residual_bound(
+                                &[e_hat],
+                                &[desired_norm],
+                                &[source_residual.unwrap_or(0.0)],
+                            ),
                             converged: axis.converged,
                         }
                     })
                     .collect();
-                let pairs: Vec<(f64, f64)> =
-                    axes.iter().map(|a| (a.e_hat, a.desired_norm)).collect();
-                let bound = shareguard::bound::combined_bound(&pairs);
+                let column = |f: fn(&AxisBound) -> f64| axes.iter().map(f).collect::<Vec<_>>();
+                let bound = residual_bound(
+                    &column(|a| a.e_hat),
+                    &column(|a| a.desired_norm),
+                    &column(|a| a.source_residual.unwrap_or(0.0)),
+                );
                 StudyCertificate {
                     source: source.clone(),
                     converged: axes.iter().all(|a| a.converged),

@@ -95,13 +95,31 @@ fn a_study_reaches_the_estimates_of_algorithm_1() {
     assert_eq!(status.axes[0].estimates, estimator.estimates());
     assert_eq!(status.axes[0].converged, estimator.converged());
     // Certificates as `certify` makes them from the same estimates (ē = Ê* ‖y_d‖₂ per source).
-    let certificates = study.certify(&[0.8], Some(0.3)).unwrap();
+    let none = std::collections::BTreeMap::new();
+    let certificates = study.certify(&[0.8], Some(0.3), &none).unwrap();
     for (c, e) in certificates.iter().zip(estimator.estimates()) {
         let expected = shareguard::Certificate::new(e.unwrap().e_hat * 0.8, 0.3);
         assert_eq!(c.certificate, Some(expected));
         assert_eq!(c.bound, expected.bound);
+        assert_eq!(c.axes[0].source_residual, None);
     }
-    assert!(study.certify(&[0.8, 0.1], None).is_err());
+    assert!(study.certify(&[0.8, 0.1], None, &none).is_err());
+    // A learned module's own residual on y_d: Ê*‖y_d‖₂ + (1 + Ê*)‖e_s,s‖₂ for that source only.
+    let first = study.config.sources[0].clone();
+    let residuals = std::collections::BTreeMap::from([(first.clone(), vec![0.05])]);
+    let with = study.certify(&[0.8], Some(0.3), &residuals).unwrap();
+    let e_hat = estimator.estimates()[0].unwrap().e_hat;
+    assert_eq!(with[0].bound, e_hat * 0.8 + (1.0 + e_hat) * 0.05);
+    assert_eq!(with[0].axes[0].source_residual, Some(0.05));
+    assert_eq!(with[1], certificates[1]);
+    let unknown = std::collections::BTreeMap::from([("t".to_string(), vec![0.05])]);
+    let e = study
+        .certify(&[0.8], None, &unknown)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("`t` is not a source"), "{e}");
+    let short = std::collections::BTreeMap::from([(first, vec![])]);
+    assert!(study.certify(&[0.8], None, &short).is_err());
     let target_seconds = status.robot_seconds["t"];
     assert!((target_seconds - target.seconds_flown()).abs() < 1e-6 * target_seconds);
     study.store().integrity_check().unwrap();

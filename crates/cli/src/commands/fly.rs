@@ -9,7 +9,7 @@ use serde_json::json;
 use shareguard::trajectory::{Onset, SumOfSinusoids};
 use shareguard_inverse::transfer::paper_axes;
 use shareguard_lti::signal::{combined_norm, two_norm};
-use shareguard_quadrotor::{fleet, Axis, FlightError, Quadrotor, Reference3, ROBOT_NAMES};
+use shareguard_quadrotor::{fleet, Axis, Flight3, FlightError, Quadrotor, Reference3, ROBOT_NAMES};
 
 use crate::error::{input, CliError, CliResult};
 use crate::format::significant;
@@ -154,6 +154,30 @@ pub fn parse_trajectory(spec: &str, duration: f64) -> CliResult<[SumOfSinusoids;
     ])
 }
 
+/// The time series of a flight as CSV: `t` and y_d, y_r, y_a per axis
+/// (`t,x_d,x_r,x_a,y_d,y_r,y_a,z_d,z_r,z_a`), positions to 6 decimals.
+pub fn write_flight_csv(
+    path: &std::path::Path,
+    desired: &Reference3,
+    flight: &Flight3,
+) -> CliResult<()> {
+    let mut csv = String::from("t,x_d,x_r,x_a,y_d,y_r,y_a,z_d,z_r,z_a\n");
+    for k in 0..desired.len() {
+        let _ = write!(csv, "{:.2}", k as f64 * desired.sample_period_s);
+        for i in 0..3 {
+            let _ = write!(
+                csv,
+                ",{:.6},{:.6},{:.6}",
+                desired.axes[i][k], flight.reference[i][k], flight.output[i][k]
+            );
+        }
+        csv.push('\n');
+    }
+    std::fs::write(path, csv)
+        .with_context(|| format!("cannot write the CSV {}", path.display()))?;
+    Ok(())
+}
+
 /// Envelope and reference errors are the user's; divergence is a run-time failure.
 pub fn flight_error(e: FlightError) -> CliError {
     match e {
@@ -185,17 +209,7 @@ pub fn run(args: &FlyArgs) -> CliResult<()> {
     let desired: Vec<f64> = (0..3).map(|i| two_norm(&flight.reference[i], dt)).collect();
 
     if let Some(path) = &args.out {
-        let mut csv = String::from("t,x_d,x_r,x_a,y_d,y_r,y_a,z_d,z_r,z_a\n");
-        for k in 0..reference.len() {
-            let _ = write!(csv, "{:.2}", k as f64 * dt);
-            for i in 0..3 {
-                let d = flight.reference[i][k];
-                let _ = write!(csv, ",{d:.6},{d:.6},{:.6}", flight.output[i][k]);
-            }
-            csv.push('\n');
-        }
-        std::fs::write(path, csv)
-            .with_context(|| format!("cannot write the CSV {}", path.display()))?;
+        write_flight_csv(path, &reference, &flight)?;
     }
     if let Some(dir) = &args.plot {
         std::fs::create_dir_all(dir)

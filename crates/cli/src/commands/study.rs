@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::json;
 use shareguard_lti::signal::two_norm;
-use shareguard_study::{baseline_error, Columns, Ingested, Study, StudyError};
+use shareguard_study::{tracking_errors, Columns, Ingested, Study, StudyError};
 
 use crate::commands::fly;
 use crate::error::{CliError, CliResult};
@@ -70,6 +70,12 @@ pub enum StudyCommand {
         /// `shareguard fly` writes them): gives ‖e_t,b‖₂ and the verdict.
         #[arg(long, value_name = "LOG.csv")]
         baseline_log: Option<PathBuf>,
+        /// SOURCE=LOG.csv, repeatable: a log of the source flying the trajectory through its own
+        /// learned module (as `shareguard transfer --out` writes it). That source's bound then
+        /// adds the module's residual, Ê*‖y_d‖₂ + (1 + Ê*)‖e_s,s‖₂ per axis (Theorem 1 bounds the
+        /// exact inverse only).
+        #[arg(long, value_name = "SOURCE=LOG.csv")]
+        source_residual: Vec<String>,
         #[arg(long)]
         json: bool,
     },
@@ -217,8 +223,15 @@ pub fn run(args: &StudyArgs) -> CliResult<()> {
             study,
             desired,
             baseline_log,
+            source_residual,
             json,
-        } => certify(study, desired, baseline_log.as_deref(), *json),
+        } => certify(
+            study,
+            desired,
+            baseline_log.as_deref(),
+            source_residual,
+            *json,
+        ),
     }
 }
 
@@ -379,6 +392,7 @@ fn certify(
     study: &Path,
     trajectory: &fly::DesiredArgs,
     baseline_log: Option<&Path>,
+    source_residuals: &[String],
     json: bool,
 ) -> CliResult<()> {
     let opened = Study::open(study).map_err(study_error)?;
@@ -397,25 +411,43 @@ fn certify(
             })?;
         desired.push(two_norm(&reference.axes[index], reference.sample_period_s));
     }
-    let baseline = match baseline_log {
-        Some(path) => {
-            let (error, logged) = baseline_error(&read(path)?, axes)
-                .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?;
-            for ((axis, logged), wanted) in axes.iter().zip(&logged).zip(&desired) {
-                if (logged - wanted).abs() > 0.02 * wanted.max(1e-9) {
-                    return Err(CliError::Input(format!(
-                        "{}: its {axis}_d has ‖y_d‖₂ = {} but the trajectory's is {}: log the same trajectory, duration, hold and ramp",
-                        path.display(),
-                        significant(*logged, 4),
-                        significant(*wanted, 4)
-                    )));
-                }
+    // Per-axis ‖y_a − y_d‖₂ of a log that must have flown this trajectory.
+    let log_errors = |path: &Path| -> CliResult<Vec<f64>> {
+        let (errors, logged) = tracking_errors(&read(path)?, axes)
+            .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?;
+        for ((axis, logged), wanted) in axes.iter().zip(&logged).zip(&desired) {
+            if (logged - wanted).abs() > 0.02 * wanted.max(1e-9) {
+                return Err(CliError::Input(format!(
+                    "{}: its {axis}_d has ‖y_d‖₂ = {} but the trajectory's is {}: log the same trajectory, duration, hold and ramp",
+                    path.display(),
+                    significant(*logged, 4),
+                    significant(*wanted, 4)
+                )));
             }
-            Some(error)
         }
+        Ok(errors)
+    };
+    let baseline = match baseline_log {
+        Some(path) => Some(log_errors(path)?.iter().map(|e| e * e).sum::<f64>().sqrt()),
         None => None,
     };
-    let certificates = opened.certify(&desired, baseline).map_err(study_error)?;
+    let mut residuals = std::collections::BTreeMap::new();
+    for spec in source_residuals {
+        let (source, path) = spec.split_once('=').ok_or_else(|| {
+            CliError::Input(format!(
+                "--source-residual `{spec}`: write SOURCE=LOG.csv, e.g. s1=s1_with_module.csv"
+            ))
+        })?;
+        let errors = log_errors(Path::new(path))?;
+        if residuals.insert(source.to_string(), errors).is_some() {
+            return Err(CliError::Input(format!(
+                "--source-residual: source `{source}` given twice"
+            )));
+        }
+    }
+    let certificates = opened
+        .certify(&desired, baseline, &residuals)
+        .map_err(study_error)?;
     if json {
         let mut out = json!({
             "baseline_error": baseline,
@@ -450,9 +482,14 @@ fn certify(
             None => "give --baseline-log for the verdict".into(),
         };
         println!(
-            "  {:<12} bound e* = {:<10} {verdict}{}",
+            "  {:<12} bound e* = {:<10} {verdict}{}{}",
             c.source,
             significant(c.bound, 5),
+            if c.axes.iter().any(|a| a.source_residual.is_some()) {
+                "  (with its module's residual)"
+            } else {
+                ""
+            },
             if c.converged {
                 ""
             } else {

@@ -10,7 +10,7 @@ use shareguard_inverse::transfer::{relative_change, track};
 use shareguard_inverse::{module_file, InverseModule};
 use shareguard_quadrotor::{Axis, Quadrotor};
 
-use crate::commands::fly::{flight_error, robot_spec, DesiredArgs};
+use crate::commands::fly::{flight_error, robot_spec, write_flight_csv, DesiredArgs};
 use crate::commands::train::inverse_error;
 use crate::error::{CliError, CliResult};
 use crate::format::significant;
@@ -29,6 +29,10 @@ pub struct TransferArgs {
     /// Seed of the measurement noise.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Write the flight with the module as CSV (`t,x_d,x_r,x_a,…`, as `fly --out`): the log
+    /// `study certify --source-residual` reads when the robot is the module's own.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
     /// Write SVG plots (y_d, y_r, y_a with and without the module) per axis into DIR.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
@@ -70,6 +74,9 @@ pub fn run(args: &TransferArgs) -> CliResult<()> {
         other => inverse_error(other),
     })?;
     let dt = desired.sample_period_s;
+    if let Some(path) = &args.out {
+        write_flight_csv(path, &desired, &with.flight)?;
+    }
 
     if let Some(dir) = &args.plot {
         std::fs::create_dir_all(dir)

@@ -200,18 +200,14 @@ fn a_study_of_fly_logs_reaches_algorithm_1_on_the_same_flights() {
         .args(["--out", base.to_str().unwrap()])
         .assert()
         .success();
-    let certified = json_of(&[
-        "study",
-        "certify",
-        db_arg,
-        "--trajectory",
-        trajectory,
-        "--duration",
-        "20",
-        "--baseline-log",
-        base.to_str().unwrap(),
-        "--json",
-    ]);
+    let certify = |extra: &[&str]| {
+        let mut args = vec!["study", "certify", db_arg, "--trajectory", trajectory];
+        args.extend(["--duration", "20", "--json", "--baseline-log"]);
+        args.push(base.to_str().unwrap());
+        args.extend(extra);
+        json_of(&args)
+    };
+    let certified = certify(&[]);
     // Both commands start the trajectory from hover with the default onset.
     let desired: Vec<f64> = (0..2000)
         .map(|k| {
@@ -266,20 +262,7 @@ fn a_study_of_fly_logs_reaches_algorithm_1_on_the_same_flights() {
         .assert()
         .success();
     let residual_arg = format!("s1={}", own.display());
-    let with_residual = json_of(&[
-        "study",
-        "certify",
-        db_arg,
-        "--trajectory",
-        trajectory,
-        "--duration",
-        "20",
-        "--baseline-log",
-        base.to_str().unwrap(),
-        "--source-residual",
-        &residual_arg,
-        "--json",
-    ]);
+    let with_residual = certify(&["--source-residual", &residual_arg]);
     let log = std::fs::read_to_string(&own).unwrap();
     let residual = (log
         .lines()

@@ -80,24 +80,32 @@ impl DesiredArgs {
     }
 }
 
+/// One simulated flight of `fly` and `transfer`: the trajectory, the noise seed and the outputs.
 #[derive(clap::Args)]
-pub struct FlyArgs {
-    /// The robot: t (Crazyflie 2.0 target), s1 … s5.
-    pub robot: String,
+pub struct FlightArgs {
     #[command(flatten)]
     pub desired: DesiredArgs,
     /// Seed of the measurement noise.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Write the time series (t and y_d, y_r, y_a per axis) as CSV.
+    /// Write the time series as CSV, `t` and y_d, y_r, y_a per axis (`t,x_d,x_r,x_a,…`; with a
+    /// module on its own robot, the log `study certify --source-residual` reads).
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
-    /// Write SVG plots of the trajectories into DIR.
+    /// Write SVG plots of the trajectories per axis into DIR.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+}
+
+#[derive(clap::Args)]
+pub struct FlyArgs {
+    /// The robot: t (Crazyflie 2.0 target), s1 … s5.
+    pub robot: String,
+    #[command(flatten)]
+    pub flight: FlightArgs,
 }
 
 /// The spec of robot `name`, or an input error listing the valid names.
@@ -190,9 +198,9 @@ pub fn flight_error(e: FlightError) -> CliError {
 
 pub fn run(args: &FlyArgs) -> CliResult<()> {
     let spec = robot_spec(&args.robot)?;
-    let reference = args.desired.sample()?;
+    let reference = args.flight.desired.sample()?;
     let description = spec.description.clone();
-    let mut quadrotor = Quadrotor::new(spec, args.seed).map_err(flight_error)?;
+    let mut quadrotor = Quadrotor::new(spec, args.flight.seed).map_err(flight_error)?;
     let flight = quadrotor.fly(&reference).map_err(flight_error)?;
     let dt = flight.sample_period_s;
     let errors: Vec<f64> = (0..3)
@@ -208,10 +216,10 @@ pub fn run(args: &FlyArgs) -> CliResult<()> {
     let total = combined_norm(&errors);
     let desired: Vec<f64> = (0..3).map(|i| two_norm(&flight.reference[i], dt)).collect();
 
-    if let Some(path) = &args.out {
+    if let Some(path) = &args.flight.out {
         write_flight_csv(path, &reference, &flight)?;
     }
-    if let Some(dir) = &args.plot {
+    if let Some(dir) = &args.flight.plot {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("cannot create the plot directory {}", dir.display()))?;
         for axis in Axis::ALL {
@@ -237,7 +245,7 @@ pub fn run(args: &FlyArgs) -> CliResult<()> {
             )?;
         }
     }
-    if args.json {
+    if args.flight.json {
         let axes: serde_json::Map<String, serde_json::Value> = Axis::ALL
             .iter()
             .map(|a| {
@@ -252,21 +260,21 @@ pub fn run(args: &FlyArgs) -> CliResult<()> {
             "robot": args.robot,
             "description": description,
             "sample_period_s": dt,
-            "seed": args.seed,
+            "seed": args.flight.seed,
             "axes": axes,
             "error_2norm_3d": total,
             "max_tilt_deg": flight.max_tilt_rad.to_degrees(),
             "saturated_fraction": flight.saturated_fraction,
         });
-        args.desired.add_to(&mut out);
+        args.flight.desired.add_to(&mut out);
         println!("{}", serde_json::to_string_pretty(&out).context("JSON")?);
         return Ok(());
     }
     let mut text = format!(
         "robot {} ({description}), trajectory {}, seed {}\n",
         args.robot,
-        args.desired.describe(),
-        args.seed
+        args.flight.desired.describe(),
+        args.flight.seed
     );
     for a in Axis::ALL {
         let i = a.index();

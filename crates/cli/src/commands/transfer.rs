@@ -10,7 +10,7 @@ use shareguard_inverse::transfer::{relative_change, track};
 use shareguard_inverse::{module_file, InverseModule};
 use shareguard_quadrotor::{Axis, Quadrotor};
 
-use crate::commands::fly::{flight_error, robot_spec, write_flight_csv, DesiredArgs};
+use crate::commands::fly::{flight_error, robot_spec, write_flight_csv, FlightArgs};
 use crate::commands::train::inverse_error;
 use crate::error::{CliError, CliResult};
 use crate::format::significant;
@@ -24,21 +24,9 @@ pub struct TransferArgs {
     /// The robot that flies it: t, s1 … s5.
     #[arg(long)]
     pub robot: String,
+    /// The flight with the module (`--plot` adds y_a without it).
     #[command(flatten)]
-    pub desired: DesiredArgs,
-    /// Seed of the measurement noise.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// Write the flight with the module as CSV (`t,x_d,x_r,x_a,…`, as `fly --out`): the log
-    /// `study certify --source-residual` reads when the robot is the module's own.
-    #[arg(long, value_name = "FILE")]
-    pub out: Option<PathBuf>,
-    /// Write SVG plots (y_d, y_r, y_a with and without the module) per axis into DIR.
-    #[arg(long, value_name = "DIR")]
-    pub plot: Option<PathBuf>,
-    /// Print one JSON object instead of text.
-    #[arg(long)]
-    pub json: bool,
+    pub flight: FlightArgs,
 }
 
 /// Reads a module file; a missing or malformed file is the user's error, naming it.
@@ -61,8 +49,8 @@ pub fn read_module(path: &Path) -> CliResult<InverseModule> {
 pub fn run(args: &TransferArgs) -> CliResult<()> {
     let module = read_module(&args.module)?;
     let spec = robot_spec(&args.robot)?;
-    let desired = args.desired.sample()?;
-    let mut quadrotor = Quadrotor::new(spec.clone(), args.seed).map_err(flight_error)?;
+    let desired = args.flight.desired.sample()?;
+    let mut quadrotor = Quadrotor::new(spec.clone(), args.flight.seed).map_err(flight_error)?;
     let base = track(&mut quadrotor, None, &desired).map_err(inverse_error)?;
     let with = track(&mut quadrotor, Some(&module), &desired).map_err(|e| match e {
         shareguard_inverse::InverseError::Flight(f) => CliError::Input(format!(
@@ -74,11 +62,11 @@ pub fn run(args: &TransferArgs) -> CliResult<()> {
         other => inverse_error(other),
     })?;
     let dt = desired.sample_period_s;
-    if let Some(path) = &args.out {
+    if let Some(path) = &args.flight.out {
         write_flight_csv(path, &desired, &with.flight)?;
     }
 
-    if let Some(dir) = &args.plot {
+    if let Some(dir) = &args.flight.plot {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("cannot create the plot directory {}", dir.display()))?;
         for axis in Axis::ALL {
@@ -124,7 +112,7 @@ pub fn run(args: &TransferArgs) -> CliResult<()> {
         }
     }
     let change = relative_change(with.error, base.error);
-    if args.json {
+    if args.flight.json {
         let axes: serde_json::Map<String, serde_json::Value> = Axis::ALL
             .iter()
             .map(|a| {
@@ -143,13 +131,13 @@ pub fn run(args: &TransferArgs) -> CliResult<()> {
             "module": args.module.display().to_string(),
             "module_robot": module.header.robot,
             "robot": spec.name,
-            "seed": args.seed,
+            "seed": args.flight.seed,
             "axes": axes,
             "without": base.error,
             "with": with.error,
             "change": change,
         });
-        args.desired.add_to(&mut out);
+        args.flight.desired.add_to(&mut out);
         println!("{}", serde_json::to_string_pretty(&out).context("JSON")?);
         return Ok(());
     }
@@ -159,8 +147,8 @@ pub fn run(args: &TransferArgs) -> CliResult<()> {
         module.header.description,
         spec.name,
         spec.description,
-        args.desired.describe(),
-        args.seed
+        args.flight.desired.describe(),
+        args.flight.seed
     );
     for a in Axis::ALL {
         let i = a.index();

@@ -173,7 +173,8 @@ fn median_step(time: &[f64]) -> f64 {
     steps[steps.len() / 2]
 }
 
-/// ‖y_a − y_d‖₂ and ‖y_d‖₂ per axis from a log of a robot flying y_d: columns `t` and, per axis,
+/// ‖y_a − y_d‖₂ and ‖y_d‖₂ per axis from a log of a robot flying y_d (a baseline log gives
+/// ‖e_{t,b}‖₂ as the root sum of squares of the errors): columns `t` and, per axis,
 /// `AXIS_d` (desired) and `AXIS_a` (measured), as `shareguard fly` and `shareguard transfer`
 /// write them; sums of squares times the median time step. Returns (errors, desired norms).
 pub fn tracking_errors(text: &str, axes: &[String]) -> Result<(Vec<f64>, Vec<f64>), LogError> {
@@ -195,13 +196,6 @@ pub fn tracking_errors(text: &str, axes: &[String]) -> Result<(Vec<f64>, Vec<f64
             )
         })
         .unzip())
-}
-
-/// ‖e_{t,b}‖₂ over the axes from a log of the target flying y_d on its baseline (the columns of
-/// [`tracking_errors`]). Returns (‖e‖₂, ‖y_d‖₂ per axis).
-pub fn baseline_error(text: &str, axes: &[String]) -> Result<(f64, Vec<f64>), LogError> {
-    let (errors, desired) = tracking_errors(text, axes)?;
-    Ok((errors.iter().map(|e| e * e).sum::<f64>().sqrt(), desired))
 }
 
 impl FlightLog {

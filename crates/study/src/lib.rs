@@ -9,7 +9,7 @@ pub mod store;
 pub mod study;
 
 pub use envelope::{Envelope, EnvelopeError};
-pub use flight_log::{baseline_error, tracking_errors, Columns, FlightLog, LogError};
+pub use flight_log::{tracking_errors, Columns, FlightLog, LogError};
 pub use store::{Ingested, Store, StoreError, StoredPlan};
 pub use study::{
     AxisBound, AxisStatus, NextExperiment, Status, Study, StudyCertificate, StudyConfig, StudyError,

@@ -2,22 +2,16 @@
 
 mod common;
 
-use common::{shareguard, temp_dir};
+use common::{json_of, shareguard, temp_dir};
 
 #[test]
 fn quick_fleet_json_and_plots() {
     let plots = temp_dir("fleet");
-    let out = shareguard()
-        .args(["fleet", "--quick", "--json", "--seed", "2", "--plot"])
-        .arg(&plots)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let v = json_of(
+        shareguard()
+            .args(["fleet", "--quick", "--json", "--seed", "2", "--plot"])
+            .arg(&plots),
     );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let responses = v["responses"].as_array().unwrap();
     assert_eq!(responses.len(), 18);
     for r in responses {

@@ -2,26 +2,21 @@
 
 mod common;
 
-use common::{shareguard, temp_dir};
+use common::{shareguard, stdout_of, temp_dir};
 
 #[test]
 fn quick_reproduction_is_complete_and_deterministic() {
     let run = |name: &str| {
         let dir = temp_dir(name);
-        let out = shareguard()
-            .args(["reproduce", "--quick", "--json", "--seed", "1", "--out"])
-            .arg(&dir)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
+        let out = stdout_of(
+            shareguard()
+                .args(["reproduce", "--quick", "--json", "--seed", "1", "--out"])
+                .arg(&dir),
         );
-        (dir, out.stdout)
+        (dir, out)
     };
     let (dir, first) = run("reproduce-a");
-    let v: serde_json::Value = serde_json::from_slice(&first).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&first).unwrap();
     let e = |s: &str, a: &str| v["table1"][s][a]["e_hat"].as_f64().unwrap();
     for s in ["s1", "s2", "s3", "s4", "s5"] {
         for a in ["x", "y", "z"] {

@@ -35,13 +35,21 @@ max_duration_s = 120.0
 "#;
 
 fn json_of(args: &[&str]) -> Value {
-    let output = shareguard().args(args).output().unwrap();
-    assert!(
-        output.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    serde_json::from_slice(&output.stdout).unwrap()
+    common::json_of(shareguard().args(args))
+}
+
+/// A directory with `study.toml` (`config`) and a new study `study.db` made from it.
+fn new_study(name: &str, config: &str) -> (PathBuf, PathBuf) {
+    let dir = temp_dir(name);
+    let toml = dir.join("study.toml");
+    std::fs::write(&toml, config).unwrap();
+    let db = dir.join("study.db");
+    shareguard()
+        .args(["study", "new", db.to_str().unwrap(), "--config"])
+        .arg(&toml)
+        .assert()
+        .success();
+    (dir, db)
 }
 
 /// The seed `fly` is given for an experiment (any fixed rule will do).
@@ -51,15 +59,8 @@ fn seed_of(iteration: u64, robot: &str) -> u64 {
 
 #[test]
 fn a_study_of_fly_logs_reaches_algorithm_1_on_the_same_flights() {
-    let dir = temp_dir("study");
-    let config = dir.join("study.toml");
-    std::fs::write(&config, CONFIG).unwrap();
-    let db = dir.join("study.db");
+    let (dir, db) = new_study("study", CONFIG);
     let db_arg = db.to_str().unwrap();
-    shareguard()
-        .args(["study", "new", db_arg, "--config", config.to_str().unwrap()])
-        .assert()
-        .success();
     let mut flown: Vec<(u64, String, ExperimentPlan)> = Vec::new();
     loop {
         let next = json_of(&["study", "next", db_arg, "--json"]);
@@ -429,15 +430,8 @@ fn ingest_arguments(db: &str, e: &Value, log: &std::path::Path) -> Vec<String> {
 /// SIGKILLed after a seeded random delay, the store checked after each, then run to completion.
 /// Returns `study status --json`.
 fn run_study(name: &str, kills: bool) -> Value {
-    let dir = temp_dir(name);
-    let config = dir.join("study.toml");
-    std::fs::write(&config, CONFIG).unwrap();
-    let db = dir.join("study.db");
+    let (dir, db) = new_study(name, CONFIG);
     let db_arg = db.to_str().unwrap();
-    shareguard()
-        .args(["study", "new", db_arg, "--config", config.to_str().unwrap()])
-        .assert()
-        .success();
     let binary = assert_cmd::cargo::cargo_bin("shareguard");
     let mut state = 0x2545_f491_4f6c_dd1du64;
     let mut killed = 0;

@@ -2,33 +2,18 @@
 
 mod common;
 
-use common::{shareguard, temp_dir};
+use common::{json_of, refused, shareguard, temp_dir};
 
 #[test]
 fn trains_and_writes_a_readable_module_file() {
     let dir = temp_dir("train");
     let file = dir.join("s1.safetensors");
-    let out = shareguard()
-        .args([
-            "train",
-            "s1",
-            "--seconds",
-            "120",
-            "--quick",
-            "--json",
-            "--seed",
-            "3",
-            "--out",
-        ])
-        .arg(&file)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let v = json_of(
+        shareguard()
+            .args(["train", "s1", "--seconds", "120", "--quick", "--json"])
+            .args(["--seed", "3", "--out"])
+            .arg(&file),
     );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["robot"], "s1");
     assert_eq!(v["training_seconds"], 120.0);
     for axis in ["x", "y", "z"] {
@@ -53,17 +38,12 @@ fn trains_and_writes_a_readable_module_file() {
 
 #[test]
 fn bad_input_exits_with_2() {
-    let out = shareguard().args(["train", "s9"]).output().unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains("unknown robot `s9`") && err.contains("t, s1"),
-        "{err}"
+    refused(
+        shareguard().args(["train", "s9"]),
+        &["unknown robot `s9`", "t, s1"],
     );
-    let out = shareguard()
-        .args(["train", "t", "--seconds", "5"])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--seconds 5"));
+    refused(
+        shareguard().args(["train", "t", "--seconds", "5"]),
+        &["--seconds 5"],
+    );
 }

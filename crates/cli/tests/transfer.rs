@@ -2,19 +2,14 @@
 
 mod common;
 
-use common::{shareguard, temp_dir};
+use common::{json_of, refused, shareguard, stdout_of, temp_dir};
 
 fn module(dir: &std::path::Path, robot: &str) -> std::path::PathBuf {
     let file = dir.join(format!("{robot}.safetensors"));
-    let out = shareguard()
-        .args(["train", robot, "--seconds", "120", "--quick", "--out"])
-        .arg(&file)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    stdout_of(
+        shareguard()
+            .args(["train", robot, "--seconds", "120", "--quick", "--out"])
+            .arg(&file),
     );
     file
 }
@@ -24,27 +19,21 @@ fn a_module_improves_its_own_robot_and_plots() {
     let dir = temp_dir("transfer");
     let file = module(&dir, "t");
     let plots = dir.join("plots");
-    let out = shareguard()
-        .args([
-            "transfer",
-            "--robot",
-            "t",
-            "--trajectory",
-            "paper-3",
-            "--json",
-            "--module",
-        ])
-        .arg(&file)
-        .arg("--plot")
-        .arg(&plots)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let v = json_of(
+        shareguard()
+            .args([
+                "transfer",
+                "--robot",
+                "t",
+                "--trajectory",
+                "paper-3",
+                "--json",
+            ])
+            .arg("--module")
+            .arg(&file)
+            .arg("--plot")
+            .arg(&plots),
     );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let (with, without) = (v["with"].as_f64().unwrap(), v["without"].as_f64().unwrap());
     // The baseline lags a 1.3–1.7 rad/s trajectory by about a metre·s^½; its own module removes
     // most of that.
@@ -55,24 +44,18 @@ fn a_module_improves_its_own_robot_and_plots() {
         assert!(plots.join(format!("transfer_t_on_t_{axis}.svg")).exists());
     }
     // Text output.
-    let out = shareguard()
-        .args([
-            "transfer",
-            "--robot",
-            "s5",
-            "--trajectory",
-            "y=0.25*sin(1.5*t)",
-            "--module",
-        ])
-        .arg(&file)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let text = stdout_of(
+        shareguard()
+            .args([
+                "transfer",
+                "--robot",
+                "s5",
+                "--trajectory",
+                "y=0.25*sin(1.5*t)",
+            ])
+            .arg("--module")
+            .arg(&file),
     );
-    let text = String::from_utf8_lossy(&out.stdout);
     assert!(
         text.contains("module of t") && text.contains("3-D:"),
         "{text}"
@@ -82,46 +65,29 @@ fn a_module_improves_its_own_robot_and_plots() {
 #[test]
 fn bad_input_exits_with_2() {
     let dir = temp_dir("transfer-bad");
-    let missing = dir.join("none.safetensors");
-    let out = shareguard()
-        .args([
-            "transfer",
-            "--robot",
-            "t",
-            "--trajectory",
-            "paper-1",
-            "--module",
-        ])
-        .arg(&missing)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains("none.safetensors") && err.contains("shareguard train"),
-        "{err}"
-    );
-
     let junk = dir.join("junk.safetensors");
     std::fs::write(&junk, b"\x10\x00\x00\x00\x00\x00\x00\x00{not json}      ").unwrap();
-    let out = shareguard()
-        .args([
-            "transfer",
-            "--robot",
-            "t",
-            "--trajectory",
-            "paper-1",
-            "--module",
-        ])
-        .arg(&junk)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains("junk.safetensors") && err.contains("JSON header"),
-        "{err}"
-    );
+    for (file, needles) in [
+        (
+            dir.join("none.safetensors"),
+            ["none.safetensors", "shareguard train"],
+        ),
+        (junk, ["junk.safetensors", "JSON header"]),
+    ] {
+        refused(
+            shareguard()
+                .args([
+                    "transfer",
+                    "--robot",
+                    "t",
+                    "--trajectory",
+                    "paper-1",
+                    "--module",
+                ])
+                .arg(&file),
+            &needles,
+        );
+    }
 
     let file = module(&dir, "s2");
     for (args, needle) in [
@@ -138,16 +104,13 @@ fn bad_input_exits_with_2() {
             "--trajectory",
         ),
     ] {
-        let out = shareguard()
-            .arg("transfer")
-            .args(&args)
-            .arg("--module")
-            .arg(&file)
-            .output()
-            .unwrap();
-        assert_eq!(out.status.code(), Some(2), "{args:?}");
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert!(err.contains(needle), "{args:?}: {err}");
-        assert!(!err.contains("panicked"), "{err}");
+        refused(
+            shareguard()
+                .arg("transfer")
+                .args(&args)
+                .arg("--module")
+                .arg(&file),
+            &[needle],
+        );
     }
 }

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use serde_json::json;
 use shareguard::trajectory::{Onset, SumOfSinusoids};
-use shareguard_inverse::transfer::paper_axes;
+use shareguard_inverse::transfer::{axis_errors, paper_axes};
 use shareguard_lti::signal::{combined_norm, two_norm};
 use shareguard_quadrotor::{fleet, Axis, Flight3, FlightError, Quadrotor, Reference3, ROBOT_NAMES};
 
@@ -203,16 +203,7 @@ pub fn run(args: &FlyArgs) -> CliResult<()> {
     let mut quadrotor = Quadrotor::new(spec, args.flight.seed).map_err(flight_error)?;
     let flight = quadrotor.fly(&reference).map_err(flight_error)?;
     let dt = flight.sample_period_s;
-    let errors: Vec<f64> = (0..3)
-        .map(|i| {
-            let e: Vec<f64> = flight.reference[i]
-                .iter()
-                .zip(&flight.output[i])
-                .map(|(d, a)| d - a)
-                .collect();
-            two_norm(&e, dt)
-        })
-        .collect();
+    let errors = axis_errors(&reference, &flight.output);
     let total = combined_norm(&errors);
     let desired: Vec<f64> = (0..3).map(|i| two_norm(&flight.reference[i], dt)).collect();
 

@@ -427,26 +427,12 @@ pub fn report(
         SOURCES.map(|s| format!("R_{s}: e / e*")).join(" | ")
     );
     for (k, row) in r["table2"].as_array().into_iter().flatten().enumerate() {
-        let cells: Vec<String> = SOURCES
-            .iter()
-            .enumerate()
-            .map(|(j, s)| {
-                let c = &row["sources"][s];
-                let (pa, pb) = paper::TABLE2[k].0[j];
-                let cell = format!("{} / {}", s3(&c["actual"]), s3(&c["bound"]));
-                let cell = if c["guaranteed"].as_bool() == Some(true) {
-                    format!("**{cell}**")
-                } else {
-                    cell
-                };
-                let warn = if c["bound_holds"].as_bool() == Some(false) {
-                    " ⚠"
-                } else {
-                    ""
-                };
-                format!("{cell}{warn} ({pa} / {pb})")
-            })
-            .collect();
+        let cells: Vec<String> =
+            certificate_cells(&row["sources"], "bound", "guaranteed", "bound_holds")
+                .into_iter()
+                .zip(paper::TABLE2[k].0)
+                .map(|(cell, (pa, pb))| format!("{cell} ({pa} / {pb})"))
+                .collect();
         let _ = writeln!(
             m,
             "| {} | {} | {} ({}) |",

@@ -98,11 +98,7 @@ pub struct SystemsFile {
 impl SystemsFile {
     pub fn load(path: &Path) -> CliResult<Self> {
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            CliError::Input(format!(
-                "{name}: cannot read the file ({e}); check the path"
-            ))
-        })?;
+        let text = crate::files::read_text(path, "configuration", crate::files::MAX_CONFIG_BYTES)?;
         Self::parse(&name, &text)
     }
 

@@ -3,6 +3,7 @@
 mod commands;
 mod config;
 mod error;
+mod files;
 mod format;
 mod report;
 
@@ -40,9 +41,37 @@ enum Command {
     Study(commands::study::StudyArgs),
 }
 
+/// The exit code of an internal error (a panic): EX_SOFTWARE of sysexits.h.
+const INTERNAL_ERROR_EXIT: i32 = 70;
+
 fn main() {
     let cli = Cli::parse();
-    let result = match cli.command {
+    std::panic::set_hook(Box::new(|info| {
+        let location = info
+            .location()
+            .map(|l| format!(" at {}:{}", l.file(), l.line()))
+            .unwrap_or_default();
+        let payload = info
+            .payload()
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| info.payload().downcast_ref::<String>().cloned())
+            .unwrap_or_default();
+        let first_line = payload.lines().next().unwrap_or("");
+        eprintln!("internal error: {first_line}{location} (a bug in shareguard: please report it with the command)");
+    }));
+    match std::panic::catch_unwind(|| run(cli)) {
+        Ok(Ok(())) => {}
+        Ok(Err(error)) => {
+            eprintln!("error: {}", error.message());
+            std::process::exit(error.exit_code());
+        }
+        Err(_) => std::process::exit(INTERNAL_ERROR_EXIT),
+    }
+}
+
+fn run(cli: Cli) -> error::CliResult<()> {
+    match cli.command {
         Command::Analyze(args) => commands::analyze::run(&args),
         Command::Certify(args) => commands::certify::run(&args),
         Command::Fly(args) => commands::fly::run(&args),
@@ -51,9 +80,5 @@ fn main() {
         Command::Transfer(args) => commands::transfer::run(&args),
         Command::Reproduce(args) => commands::reproduce::run(&args),
         Command::Study(args) => commands::study::run(&args),
-    };
-    if let Err(error) = result {
-        eprintln!("error: {}", error.message());
-        std::process::exit(error.exit_code());
     }
 }

@@ -121,6 +121,8 @@ impl Default for EstimatorConfig {
 pub enum EstimatorError {
     #[error("band [{0}, {1}] rad/s is invalid: need 0 < ω_min < ω_max, both finite")]
     Band(f64, f64),
+    #[error(transparent)]
+    Setting(#[from] crate::settings::InvalidSetting),
     #[error("no sources: give at least one")]
     NoSources,
     #[error("expected {expected} source samples, got {got}")]
@@ -202,6 +204,7 @@ impl Estimator {
         if !(low.is_finite() && high.is_finite() && low > 0.0 && low < high) {
             return Err(EstimatorError::Band(low, high));
         }
+        config.validate()?;
         if source_count == 0 {
             return Err(EstimatorError::NoSources);
         }

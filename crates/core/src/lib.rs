@@ -10,7 +10,10 @@ pub mod certify;
 pub mod estimator;
 pub mod example1;
 pub mod experiment;
+pub mod limits;
+pub mod names;
 pub mod robot;
+pub mod settings;
 pub mod trajectory;
 
 pub use analysis::{analyze_pair, PairAnalysis, PairOptions, SystemSummary, TrajectoryCheck};

@@ -181,9 +181,7 @@ pub fn write_flight_csv(
         }
         csv.push('\n');
     }
-    std::fs::write(path, csv)
-        .with_context(|| format!("cannot write the CSV {}", path.display()))?;
-    Ok(())
+    crate::files::write_atomic(path, csv.as_bytes())
 }
 
 /// Envelope and reference errors are the user's; divergence is a run-time failure.

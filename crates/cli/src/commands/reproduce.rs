@@ -290,8 +290,7 @@ fn mean(v: impl Iterator<Item = f64>) -> f64 {
 }
 
 fn write(path: &Path, text: &str) -> CliResult<()> {
-    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
-    Ok(())
+    crate::files::write_atomic(path, text.as_bytes())
 }
 
 fn pretty(v: &Value) -> String {

@@ -12,6 +12,7 @@ use shareguard_study::{tracking_errors, Columns, Ingested, Study, StudyError};
 
 use crate::commands::fly;
 use crate::error::{CliError, CliResult};
+use crate::files;
 use crate::format::significant;
 
 #[derive(clap::Args)]
@@ -106,12 +107,7 @@ fn study_error(error: StudyError) -> CliError {
 }
 
 fn read(path: &Path) -> CliResult<String> {
-    std::fs::read_to_string(path).map_err(|e| {
-        CliError::Input(format!(
-            "{}: cannot read the file ({e}); check the path",
-            path.display()
-        ))
-    })
+    files::read_text(path, "file", files::MAX_LOG_BYTES)
 }
 
 pub fn run(args: &StudyArgs) -> CliResult<()> {
@@ -247,12 +243,7 @@ fn next(study: &Path, out: Option<&PathBuf>, rate: Option<f64>, json: bool) -> C
     let experiments = opened.next().map_err(study_error)?;
     let mut files = Vec::new();
     if let Some(dir) = out {
-        std::fs::create_dir_all(dir).map_err(|e| {
-            CliError::Runtime(format!(
-                "{}: cannot create the directory ({e})",
-                dir.display()
-            ))
-        })?;
+        files::create_folder(dir)?;
         for e in &experiments {
             let dt = rate.map_or(e.sample_period_s, |r| 1.0 / r);
             let count = (e.duration_s / dt).ceil() as usize + 1;
@@ -262,9 +253,7 @@ fn next(study: &Path, out: Option<&PathBuf>, rate: Option<f64>, json: bool) -> C
                 let _ = writeln!(csv, "{t},{}", e.amplitude * (e.omega_rad_s * t).sin());
             }
             let path = dir.join(format!("{}.csv", e.plan_id));
-            std::fs::write(&path, csv).map_err(|err| {
-                CliError::Runtime(format!("{}: cannot write ({err})", path.display()))
-            })?;
+            files::write_atomic(&path, csv.as_bytes())?;
             files.push(path.display().to_string());
         }
     }

@@ -48,12 +48,9 @@ pub fn inverse_error(e: InverseError) -> CliError {
 /// Writes a module file, naming the path on failure.
 pub fn write_module(path: &Path, module: &InverseModule) -> CliResult<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("cannot create the directory {}", dir.display()))?;
+        crate::files::create_folder(dir)?;
     }
-    std::fs::write(path, module_file::to_bytes(module))
-        .with_context(|| format!("cannot write the module file {}", path.display()))?;
-    Ok(())
+    crate::files::write_atomic(path, &module_file::to_bytes(module))
 }
 
 /// The per-axis summary of a module as JSON.

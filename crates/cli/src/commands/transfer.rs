@@ -31,13 +31,14 @@ pub struct TransferArgs {
 
 /// Reads a module file; a missing or malformed file is the user's error, naming it.
 pub fn read_module(path: &Path) -> CliResult<InverseModule> {
-    let bytes = std::fs::read(path).map_err(|e| {
-        CliError::Input(format!(
-            "cannot read the module file {}: {e} (train one with `shareguard train ROBOT --out {}`)",
-            path.display(),
-            path.display()
-        ))
-    })?;
+    let bytes = crate::files::read_bytes(path, "module file", crate::files::MAX_MODULE_BYTES)
+        .map_err(|e| {
+            CliError::Input(format!(
+                "{} (train one with `shareguard train ROBOT --out {}`)",
+                e.message(),
+                path.display()
+            ))
+        })?;
     module_file::from_bytes(&bytes).map_err(|e| {
         CliError::Input(format!(
             "module file {}: {e} (write it with `shareguard train`)",

@@ -105,67 +105,74 @@ pub fn write_svg(path: &Path, chart: &Chart) -> Result<()> {
         .flat_map(|s| s.points.iter().map(|p| p.1));
     let (x0, x1) = range(xs, chart.x_scale);
     let (y0, y1) = range(ys, chart.y_scale);
-    let root = SVGBackend::new(path, (800, 500)).into_drawing_area();
-    root.fill(&WHITE)?;
-    macro_rules! draw {
-        ($builder:expr) => {{
-            let mut context = $builder;
-            context
-                .configure_mesh()
-                .x_desc(chart.x_label)
-                .y_desc(chart.y_label)
-                .draw()?;
-            for (i, s) in chart.series.iter().enumerate() {
-                let colour = COLOURS[i % COLOURS.len()];
-                let points = s.points.iter().copied().filter(|(x, y)| {
-                    x.is_finite()
-                        && y.is_finite()
-                        && (chart.x_scale == Scale::Linear || *x > 0.0)
-                        && (chart.y_scale == Scale::Linear || *y > 0.0)
-                });
-                match s.style {
-                    Style::Line => {
-                        context
-                            .draw_series(LineSeries::new(points, colour.stroke_width(2)))?
-                            .label(s.label.clone())
-                            .legend(move |(x, y)| {
-                                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-                            });
-                    }
-                    Style::Points => {
-                        context
-                            .draw_series(points.map(|p| Circle::new(p, 4, colour.filled())))?
-                            .label(s.label.clone())
-                            .legend(move |(x, y)| Circle::new((x + 10, y), 4, colour.filled()));
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (800, 500)).into_drawing_area();
+        root.fill(&WHITE)?;
+        macro_rules! draw {
+            ($builder:expr) => {{
+                let mut context = $builder;
+                context
+                    .configure_mesh()
+                    .x_desc(chart.x_label)
+                    .y_desc(chart.y_label)
+                    .draw()?;
+                for (i, s) in chart.series.iter().enumerate() {
+                    let colour = COLOURS[i % COLOURS.len()];
+                    let points = s.points.iter().copied().filter(|(x, y)| {
+                        x.is_finite()
+                            && y.is_finite()
+                            && (chart.x_scale == Scale::Linear || *x > 0.0)
+                            && (chart.y_scale == Scale::Linear || *y > 0.0)
+                    });
+                    match s.style {
+                        Style::Line => {
+                            context
+                                .draw_series(LineSeries::new(points, colour.stroke_width(2)))?
+                                .label(s.label.clone())
+                                .legend(move |(x, y)| {
+                                    PathElement::new(
+                                        vec![(x, y), (x + 20, y)],
+                                        colour.stroke_width(2),
+                                    )
+                                });
+                        }
+                        Style::Points => {
+                            context
+                                .draw_series(points.map(|p| Circle::new(p, 4, colour.filled())))?
+                                .label(s.label.clone())
+                                .legend(move |(x, y)| Circle::new((x + 10, y), 4, colour.filled()));
+                        }
                     }
                 }
+                context
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.8))
+                    .border_style(BLACK)
+                    .draw()?;
+            }};
+        }
+        let mut builder = ChartBuilder::on(&root);
+        builder
+            .caption(chart.title, ("sans-serif", 20))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(65);
+        match (chart.x_scale, chart.y_scale) {
+            (Scale::Log, Scale::Log) => {
+                draw!(builder.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?)
             }
-            context
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()?;
-        }};
+            (Scale::Log, Scale::Linear) => {
+                draw!(builder.build_cartesian_2d((x0..x1).log_scale(), y0..y1)?)
+            }
+            (Scale::Linear, Scale::Log) => {
+                draw!(builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale())?)
+            }
+            (Scale::Linear, Scale::Linear) => draw!(builder.build_cartesian_2d(x0..x1, y0..y1)?),
+        }
+        root.present()
+            .with_context(|| format!("cannot draw {}", path.display()))?;
     }
-    let mut builder = ChartBuilder::on(&root);
-    builder
-        .caption(chart.title, ("sans-serif", 20))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(65);
-    match (chart.x_scale, chart.y_scale) {
-        (Scale::Log, Scale::Log) => {
-            draw!(builder.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?)
-        }
-        (Scale::Log, Scale::Linear) => {
-            draw!(builder.build_cartesian_2d((x0..x1).log_scale(), y0..y1)?)
-        }
-        (Scale::Linear, Scale::Log) => {
-            draw!(builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale())?)
-        }
-        (Scale::Linear, Scale::Linear) => draw!(builder.build_cartesian_2d(x0..x1, y0..y1)?),
-    }
-    root.present()
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    Ok(())
+    crate::files::write_atomic(path, svg.as_bytes())
+        .map_err(|e| anyhow::anyhow!(e.message().to_string()))
 }

@@ -114,3 +114,22 @@ fn bad_input_exits_with_2() {
         );
     }
 }
+
+#[test]
+fn a_module_that_is_a_device_is_refused_without_reading_it() {
+    let dir = common::temp_dir("transfer-device");
+    common::refused_cleanly(
+        &dir,
+        &[
+            "transfer",
+            "--module",
+            "/dev/zero",
+            "--robot",
+            "t",
+            "--trajectory",
+            "paper-1",
+        ],
+        2,
+        &["/dev/zero", "regular file"],
+    );
+}

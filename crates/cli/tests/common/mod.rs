@@ -49,3 +49,95 @@ pub fn refused(command: &mut Command, needles: &[&str]) {
     }
     assert!(!err.contains("panicked"), "{err}");
 }
+
+/// A digest of every file under `dir` (relative path, length and FNV-1a of the bytes), sorted: equal
+/// digests before and after a command mean that it changed no file there.
+#[allow(dead_code)]
+pub fn folder_digest(dir: &std::path::Path) -> Vec<(String, usize, u64)> {
+    fn walk(root: &std::path::Path, dir: &std::path::Path, out: &mut Vec<(String, usize, u64)>) {
+        let Ok(entries) = std::fs::read_dir(dir) else {
+            return;
+        };
+        for entry in entries.flatten() {
+            let path = entry.path();
+            if path.is_dir() {
+                walk(root, &path, out);
+            } else {
+                let bytes = std::fs::read(&path).unwrap_or_default();
+                let hash = bytes.iter().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| {
+                    (h ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3)
+                });
+                let name = path.strip_prefix(root).unwrap().display().to_string();
+                out.push((name, bytes.len(), hash));
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(dir, dir, &mut out);
+    out.sort();
+    out
+}
+
+/// Peak resident memory allowed to a refused command, kB (the hostile-input contract: 500 MB).
+#[allow(dead_code)]
+pub const REFUSAL_MEMORY_KB: u64 = 500_000;
+
+/// Runs `shareguard ARGS` in `dir` under GNU time and a 60 s kill (a hang guard, not a timing
+/// check) and requires: exit `code`, a one-line stderr containing every needle and no panic, a
+/// peak resident memory below [`REFUSAL_MEMORY_KB`], and no file under `dir` changed. Returns stderr.
+#[allow(dead_code)]
+pub fn refused_cleanly(
+    dir: &std::path::Path,
+    args: &[&str],
+    code: i32,
+    needles: &[&str],
+) -> String {
+    let before = folder_digest(dir);
+    let time_file = std::env::temp_dir().join(format!(
+        "shareguard-time-{}-{}",
+        std::process::id(),
+        before.len() ^ args.len() ^ (args.iter().map(|a| a.len()).sum::<usize>() << 8)
+    ));
+    let binary = assert_cmd::cargo::cargo_bin("shareguard");
+    // GNU time reports the peak of its waited-for descendants: timeout, then shareguard.
+    let out = std::process::Command::new("/usr/bin/time")
+        .args(["-f", "%M", "-o"])
+        .arg(&time_file)
+        .args(["timeout", "-s", "KILL", "60"])
+        .arg(&binary)
+        .args(args)
+        .current_dir(dir)
+        .stdin(std::process::Stdio::null())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    let peak_kb: u64 = std::fs::read_to_string(&time_file)
+        .ok()
+        .and_then(|t| t.lines().last().and_then(|l| l.trim().parse().ok()))
+        .unwrap_or(u64::MAX);
+    let _ = std::fs::remove_file(&time_file);
+    assert_eq!(out.status.code(), Some(code), "{args:?}: {err}");
+    assert!(
+        !err.contains("panicked") && !err.contains("internal error"),
+        "{args:?}: {err}"
+    );
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "{args:?}: not one line: {err}"
+    );
+    for needle in needles {
+        assert!(err.contains(needle), "{args:?}: `{needle}` not in: {err}");
+    }
+    assert!(
+        peak_kb < REFUSAL_MEMORY_KB,
+        "{args:?}: peak memory {peak_kb} kB"
+    );
+    assert_eq!(
+        folder_digest(dir),
+        before,
+        "{args:?} changed files in {}",
+        dir.display()
+    );
+    err
+}

@@ -3,6 +3,18 @@
 
 use serde::Serialize;
 
+use crate::limits::{
+    LimitError, MAX_FREQUENCY_RAD_S, MAX_SIGNAL_SAMPLES, MAX_SIGNAL_SECONDS,
+    MAX_TRAJECTORY_EVALUATIONS, MAX_TRAJECTORY_TERMS, MIN_SAMPLE_PERIOD_S,
+};
+
+/// The largest |aᵢ| of a term (m for a position): beyond it no robot flies, and sums of up to
+/// [`MAX_TRAJECTORY_TERMS`] such terms, their squares and their simulated responses stay finite.
+pub const MAX_TRAJECTORY_AMPLITUDE: f64 = 1e6;
+
+/// The largest |φᵢ| of a term, rad (beyond it sin(ωt + φ) has lost its digits).
+pub const MAX_TRAJECTORY_PHASE: f64 = 1e6;
+
 /// a·sin(ω t + φ); a cosine is stored with φ + π/2, a constant with ω = 0, φ = π/2.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct SinusoidTerm {
@@ -88,26 +100,49 @@ pub struct SumOfSinusoids {
     pub onset: Onset,
 }
 
-/// A trajectory that could not be read; `position` is the 1-based character column.
+/// A trajectory that could not be read or sampled; `position` is the 1-based character column.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum TrajectoryError {
     #[error("column {position}: {message} (expected terms like `0.25*sin(1.087*t)` or `0.1*cos(2*t + 0.3)` joined by + or -)")]
     Syntax { position: usize, message: String },
-    #[error("duration {0} s is invalid: give a finite, positive duration")]
+    #[error("column {position}: {what} {value} is out of range: give |{what}| ≤ {limit:e}")]
+    OutOfRange {
+        position: usize,
+        what: &'static str,
+        value: f64,
+        limit: f64,
+    },
+    #[error("more than {MAX_TRAJECTORY_TERMS} terms (the limit of one expression): split the trajectory or drop small terms")]
+    TooManyTerms,
+    #[error("duration {0} s is invalid: give a finite duration in (0, {MAX_SIGNAL_SECONDS}] s")]
     Duration(f64),
     #[error(
-        "sample period {0} s is invalid: give a finite, positive period shorter than the duration"
+        "sample period {0} s is invalid: give a finite period of at least {MIN_SAMPLE_PERIOD_S} s, shorter than the duration"
     )]
     SamplePeriod(f64),
+    #[error("{samples:.3e} samples ({duration_s} s every {sample_period_s} s) exceed the limit of {MAX_SIGNAL_SAMPLES} per signal: shorten the trajectory or lengthen the sample period")]
+    Samples {
+        samples: f64,
+        duration_s: f64,
+        sample_period_s: f64,
+    },
+    #[error("{terms} terms × {samples} samples = {evaluations:.3e} evaluations exceed the limit of {MAX_TRAJECTORY_EVALUATIONS:e}: use fewer terms, a shorter trajectory or a longer sample period")]
+    Evaluations {
+        terms: usize,
+        samples: usize,
+        evaluations: f64,
+    },
     #[error("onset {0} s is invalid: give finite, non-negative hold and ramp times")]
     Onset(f64),
 }
 
 impl SumOfSinusoids {
     /// Parses `expression` (terms `[a*]sin(w*t [± φ])`, `[a*]cos(...)` or constants, joined by
-    /// `+`/`-`) for a trajectory of `duration_s` seconds.
+    /// `+`/`-`) for a trajectory of `duration_s` seconds. Refused: a duration outside
+    /// (0, MAX_SIGNAL_SECONDS], more than MAX_TRAJECTORY_TERMS terms, |a| > MAX_TRAJECTORY_AMPLITUDE,
+    /// |ω| > MAX_FREQUENCY_RAD_S, |φ| > MAX_TRAJECTORY_PHASE.
     pub fn parse(expression: &str, duration_s: f64) -> Result<Self, TrajectoryError> {
-        if !(duration_s.is_finite() && duration_s > 0.0) {
+        if !(duration_s.is_finite() && duration_s > 0.0 && duration_s <= MAX_SIGNAL_SECONDS) {
             return Err(TrajectoryError::Duration(duration_s));
         }
         let terms = Parser::new(expression).expression()?;
@@ -132,12 +167,42 @@ impl SumOfSinusoids {
         self.onset.weight(t) * self.terms.iter().map(|term| term.value(t)).sum::<f64>()
     }
 
-    /// Samples y_d(kΔt) for k = 0 … ⌈T/Δt⌉ − 1.
-    pub fn sample(&self, sample_period: f64) -> Result<Vec<f64>, TrajectoryError> {
-        if !(sample_period.is_finite() && sample_period > 0.0 && sample_period < self.duration_s) {
+    /// The number of samples [`SumOfSinusoids::sample`] gives at `sample_period`, or why that
+    /// sampling is refused (before any allocation): Δt ≥ MIN_SAMPLE_PERIOD_S and below T, at most
+    /// MAX_SIGNAL_SAMPLES samples and MAX_TRAJECTORY_EVALUATIONS term evaluations.
+    pub fn sample_count(&self, sample_period: f64) -> Result<usize, TrajectoryError> {
+        if !(sample_period.is_finite()
+            && sample_period >= MIN_SAMPLE_PERIOD_S
+            && sample_period < self.duration_s)
+        {
             return Err(TrajectoryError::SamplePeriod(sample_period));
         }
+        crate::limits::checked_sample_count(self.duration_s, sample_period).map_err(
+            |e| match e {
+                LimitError::Duration(d) => TrajectoryError::Duration(d),
+                LimitError::SamplePeriod(p) => TrajectoryError::SamplePeriod(p),
+                LimitError::Samples(samples) => TrajectoryError::Samples {
+                    samples,
+                    duration_s: self.duration_s,
+                    sample_period_s: sample_period,
+                },
+            },
+        )?;
         let count = (self.duration_s / sample_period - 1e-9).ceil() as usize;
+        let evaluations = count as f64 * self.terms.len() as f64;
+        if evaluations > MAX_TRAJECTORY_EVALUATIONS as f64 {
+            return Err(TrajectoryError::Evaluations {
+                terms: self.terms.len(),
+                samples: count,
+                evaluations,
+            });
+        }
+        Ok(count)
+    }
+
+    /// Samples y_d(kΔt) for k = 0 … ⌈T/Δt⌉ − 1 (see [`SumOfSinusoids::sample_count`] for the limits).
+    pub fn sample(&self, sample_period: f64) -> Result<Vec<f64>, TrajectoryError> {
+        let count = self.sample_count(sample_period)?;
         Ok((0..count)
             .map(|k| self.value(k as f64 * sample_period))
             .collect())
@@ -251,6 +316,9 @@ impl Parser {
             1.0
         };
         loop {
+            if terms.len() == MAX_TRAJECTORY_TERMS {
+                return Err(TrajectoryError::TooManyTerms);
+            }
             terms.push(self.term(sign)?);
             match self.peek() {
                 None => break,
@@ -268,8 +336,30 @@ impl Parser {
         Ok(terms)
     }
 
+    /// Every number of a term finite and within its limit; `start` is the term's first column.
+    fn check_term(&self, term: &SinusoidTerm, start: usize) -> Result<(), TrajectoryError> {
+        let checks = [
+            ("amplitude", term.amplitude, MAX_TRAJECTORY_AMPLITUDE),
+            ("ω", term.omega_rad_s, MAX_FREQUENCY_RAD_S),
+            ("phase", term.phase_rad, MAX_TRAJECTORY_PHASE),
+        ];
+        for (what, value, limit) in checks {
+            if !(value.is_finite() && value.abs() <= limit) {
+                return Err(TrajectoryError::OutOfRange {
+                    position: start + 1,
+                    what,
+                    value,
+                    limit,
+                });
+            }
+        }
+        Ok(())
+    }
+
     /// `[a [*]] (sin|cos) ( [w [*]] t [± φ] )` or a constant `a`.
     fn term(&mut self, sign: f64) -> Result<SinusoidTerm, TrajectoryError> {
+        self.skip_spaces();
+        let term_start = self.index;
         let amplitude = self.number();
         let has_amplitude = amplitude.is_some();
         if has_amplitude {
@@ -282,11 +372,13 @@ impl Parser {
             "sin" => 0.0,
             "cos" => std::f64::consts::FRAC_PI_2,
             "" if has_amplitude => {
-                return Ok(SinusoidTerm {
+                let term = SinusoidTerm {
                     amplitude,
                     omega_rad_s: 0.0,
                     phase_rad: std::f64::consts::FRAC_PI_2,
-                })
+                };
+                self.check_term(&term, term_start)?;
+                return Ok(term);
             }
             "" => return self.error("expected a term"),
             other => {
@@ -316,12 +408,7 @@ impl Parser {
             omega_rad_s: omega.unwrap_or(1.0),
             phase_rad: phase + phase_offset,
         };
-        if !(term.amplitude.is_finite()
-            && term.omega_rad_s.is_finite()
-            && term.phase_rad.is_finite())
-        {
-            return self.error("numbers must be finite");
-        }
+        self.check_term(&term, term_start)?;
         Ok(term)
     }
 }
@@ -382,6 +469,78 @@ mod tests {
         assert_relative_eq!(y.value(4.0), 0.5 * raw.value(4.0), max_relative = 1e-12);
         assert_eq!(Onset::NONE.weight(0.0), 1.0);
         assert!(Onset::new(1.0, -1.0).is_err() && Onset::new(f64::NAN, 1.0).is_err());
+    }
+
+    #[test]
+    fn work_beyond_the_limits_is_refused_before_sampling() {
+        // Issue 11, items 2, 4 and 9: durations, sample periods and term counts.
+        assert_eq!(
+            SumOfSinusoids::parse("sin(t)", 1e9),
+            Err(TrajectoryError::Duration(1e9))
+        );
+        assert!(SumOfSinusoids::parse("sin(t)", MAX_SIGNAL_SECONDS).is_ok());
+        let y = SumOfSinusoids::parse("sin(t)", 10.0).unwrap();
+        assert_eq!(y.sample(1e-12), Err(TrajectoryError::SamplePeriod(1e-12)));
+        let long = SumOfSinusoids::parse("sin(t)", 3000.0).unwrap();
+        assert!(matches!(
+            long.sample(1e-3),
+            Err(TrajectoryError::Samples { .. })
+        ));
+        let many = vec!["0.001*sin(2*t)"; MAX_TRAJECTORY_TERMS + 1].join(" + ");
+        assert_eq!(
+            SumOfSinusoids::parse(&many, 10.0),
+            Err(TrajectoryError::TooManyTerms)
+        );
+        let most = vec!["0.001*sin(2*t)"; MAX_TRAJECTORY_TERMS].join(" + ");
+        let most = SumOfSinusoids::parse(&most, 2000.0).unwrap();
+        assert_eq!(most.sample_count(0.01), Ok(200_000));
+        assert!(matches!(
+            most.sample_count(0.005),
+            Err(TrajectoryError::Evaluations { terms: 1000, .. })
+        ));
+    }
+
+    #[test]
+    fn numbers_beyond_their_range_name_the_column() {
+        // Issue 11, items 18 and 22: amplitudes whose sums or squares overflow.
+        let err = SumOfSinusoids::parse("sin(t) + 1e200*sin(t)", 1.0).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                TrajectoryError::OutOfRange {
+                    position: 10,
+                    what: "amplitude",
+                    ..
+                }
+            ),
+            "{err}"
+        );
+        assert!(err.to_string().contains("1e6"), "{err}");
+        assert!(SumOfSinusoids::parse("1e308*sin(t)+1e308*sin(t)", 1.0).is_err());
+        assert!(SumOfSinusoids::parse("1e400", 1.0).is_err());
+        assert!(SumOfSinusoids::parse("sin(1e10*t)", 1.0).is_err());
+        assert!(SumOfSinusoids::parse("sin(t + 1e300)", 1.0).is_err());
+        assert!(SumOfSinusoids::parse("-1e6*cos(1e9*t - 3)", 1.0).is_ok());
+    }
+
+    proptest::proptest! {
+        /// Whatever the numbers, a parsed trajectory samples to finite values or refuses with a
+        /// typed error, and never allocates beyond MAX_SIGNAL_SAMPLES.
+        #[test]
+        fn parsed_trajectories_sample_finitely_or_refuse(
+            a in proptest::num::f64::ANY,
+            w in proptest::num::f64::ANY,
+            duration in proptest::num::f64::ANY,
+            dt in proptest::num::f64::ANY,
+        ) {
+            let text = format!("{a:e}*sin({:e}*t) - {a:e}", w.abs());
+            if let Ok(y) = SumOfSinusoids::parse(&text, duration) {
+                if let Ok(samples) = y.sample(dt) {
+                    proptest::prop_assert!(samples.len() <= MAX_SIGNAL_SAMPLES);
+                    proptest::prop_assert!(samples.iter().all(|v| v.is_finite()));
+                }
+            }
+        }
     }
 
     proptest::proptest! {

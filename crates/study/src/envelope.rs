@@ -7,6 +7,8 @@
 use serde::{Deserialize, Serialize};
 use shareguard::experiment::{DurationPolicy, ExperimentPlan};
 
+use crate::text::number;
+
 /// What one robot may be asked to fly on one axis. Units: the axis' (m), s.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -24,16 +26,16 @@ pub struct Envelope {
 /// Why no experiment can be planned.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum EnvelopeError {
-    #[error("envelope field `{field}` = {value} must be finite and > 0")]
+    #[error("envelope field `{field}` = {} must be finite and > 0", number(*.value))]
     Invalid { field: &'static str, value: f64 },
-    #[error("at {omega} rad/s the envelope allows an amplitude of {allowed:.4} only, below the minimum {minimum:.4} (limited by {limit}); raise the envelope, narrow the band or lower `min_amplitude`")]
+    #[error("at {} rad/s the envelope allows an amplitude of {} only, below the minimum {} (limited by {limit}); raise the envelope, narrow the band or lower `min_amplitude`", number(*.omega), number(*.allowed), number(*.minimum))]
     AmplitudeTooSmall {
         omega: f64,
         allowed: f64,
         minimum: f64,
         limit: &'static str,
     },
-    #[error("the experiment at {omega} rad/s lasts {duration:.1} s, longer than the envelope's {max:.1} s (its settle time and periods are set by the duration policy)")]
+    #[error("the experiment at {} rad/s lasts {} s, longer than the envelope's {} s (its settle time and periods are set by the duration policy)", number(*.omega), number(*.duration), number(*.max))]
     TooLong { omega: f64, duration: f64, max: f64 },
 }
 

@@ -3,6 +3,9 @@
 //! claims to be, resampled onto the plan's grid (linear interpolation) and fitted.
 
 use shareguard::experiment::{fit_response, ExperimentPlan, FrequencyResponseSample};
+use shareguard::limits::MAX_SIGNAL_SAMPLES;
+
+use crate::text::{number, quote, shorten_numbers};
 
 /// Which CSV columns hold the time, the reference and the output (header names).
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -22,6 +25,29 @@ impl Default for Columns {
     }
 }
 
+impl Columns {
+    /// The time, reference and output are three different columns.
+    pub fn check(&self) -> Result<(), LogError> {
+        let roles = [
+            ("time", &self.time),
+            ("reference", &self.reference),
+            ("output", &self.output),
+        ];
+        for (i, (first, a)) in roles.iter().enumerate() {
+            for (second, b) in &roles[i + 1..] {
+                if a == b {
+                    return Err(LogError::SameColumn {
+                        column: a.to_string(),
+                        first,
+                        second,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
 /// The largest relative error of the logged reference's fitted sinusoid against the planned one
 /// (amplitude and phase together, |r̂/r − 1|) for the log to count as that plan.
 pub const MAX_REFERENCE_ERROR: f64 = 0.02;
@@ -31,50 +57,67 @@ pub const MAX_HARMONIC_RATIO: f64 = 0.05;
 /// Time stamps may deviate from a steady rate by this fraction of the median step.
 const MAX_STEP_JITTER: f64 = 0.5;
 
-/// Why a log was rejected; `line` is the 1-based line of the CSV file.
+/// Why a log was rejected; `line` is the 1-based line of the CSV file. Inputs are quoted cut to
+/// [`crate::text::MAX_QUOTED_CHARS`] characters, numbers with a few significant digits.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum LogError {
     #[error("the log is empty: give a header row with columns {0}")]
     Empty(String),
     #[error(
-        "column `{missing}` is missing (header has: {header}); name it with the column options"
+        "column `{}` is missing (header has: {}); name it with the column options",
+        quote(.missing),
+        quote(.header)
     )]
     MissingColumn { missing: String, header: String },
+    #[error("line {line}: column `{}` appears twice in the header; give every column its own name", quote(.column))]
+    DuplicateColumn { line: usize, column: String },
+    #[error("`{}` is named as both the {first} and the {second} column: each needs its own (--{first}-column, --{second}-column)", quote(.column))]
+    SameColumn {
+        column: String,
+        first: &'static str,
+        second: &'static str,
+    },
     #[error("line {line}: expected {expected} fields, found {found}")]
     FieldCount {
         line: usize,
         expected: usize,
         found: usize,
     },
-    #[error("line {line}, column `{column}`: `{value}` is not a finite number")]
+    #[error("line {line}, column `{}`: `{}` is not a finite number", quote(.column), quote(.value))]
     NotANumber {
         line: usize,
         column: String,
         value: String,
     },
-    #[error("line {line}: time {time} s does not increase (previous {previous} s)")]
+    #[error("line {line}: the log has more than {limit} rows (the limit of one signal); log at a lower rate")]
+    TooManyRows { line: usize, limit: usize },
+    #[error("line {line}: time {} s does not increase (previous {} s)", number(*.time), number(*.previous))]
     NotMonotonic {
         line: usize,
         time: f64,
         previous: f64,
     },
-    #[error("line {line}: the time step {step} s is far from the log's median step {median} s (a gap or a stall in logging)")]
+    #[error("line {line}: the time step {} s is far from the log's median step {} s (a gap or a stall in logging)", number(*.step), number(*.median))]
     Gap { line: usize, step: f64, median: f64 },
-    #[error("the log lasts {got:.3} s but the plan needs {needed:.3} s (settle {settle:.3} s plus {periods} periods); fly the whole plan")]
+    #[error("the log lasts {} s but the plan needs {} s (settle {} s plus {} periods); fly the whole plan", number(*.got), number(*.needed), number(*.settle), number(*.periods))]
     TooShort {
         got: f64,
         needed: f64,
         settle: f64,
         periods: f64,
     },
-    #[error("the logged reference is not the planned {amplitude} sin({omega} t): its fitted sinusoid is off by {error:.1} % (was the plan flown from t = 0?)")]
+    #[error("the logged reference is not the planned {} sin({} t): its fitted sinusoid is off by {} % (was the plan flown from t = 0?)", number(*.amplitude), number(*.omega), number(*.error))]
     WrongReference {
         omega: f64,
         amplitude: f64,
         error: f64,
     },
-    #[error("the output is not a sinusoid at {omega} rad/s: harmonic content {ratio:.1} % (clipped or nonlinear; fly a smaller amplitude)")]
+    #[error("the output is not a sinusoid at {} rad/s: harmonic content {} % (clipped or nonlinear; fly a smaller amplitude)", number(*.omega), number(*.ratio))]
     Nonlinear { omega: f64, ratio: f64 },
+    #[error("the output does not respond at {} rad/s (no sinusoid in it: constant or zero); check the output column", number(*.omega))]
+    NoResponse { omega: f64 },
+    #[error("column `{}`: its values are too large for a finite ‖·‖₂ (not a position log in the axis' unit?)", quote(.column))]
+    Overflow { column: String },
     #[error("fitting the response: {0}")]
     Fit(String),
 }
@@ -87,23 +130,47 @@ pub struct FlightLog {
     pub output: Vec<f64>,
 }
 
+/// One CSV field: trimmed, and unquoted when written `"…"` (with `""` for a quote inside).
+fn field(raw: &str) -> std::borrow::Cow<'_, str> {
+    let trimmed = raw.trim();
+    match trimmed
+        .strip_prefix('"')
+        .and_then(|rest| rest.strip_suffix('"'))
+    {
+        Some(inner) if inner.contains("\"\"") => inner.replace("\"\"", "\"").into(),
+        Some(inner) => inner.into(),
+        None => trimmed.into(),
+    }
+}
+
 /// Reads the columns `names` (the first one the time, s) of a CSV with a header row: every value a
-/// finite number, time increasing at a steady rate. Blank lines are ignored; lines are 1-based.
+/// finite number, time increasing at a steady rate, at most [`MAX_SIGNAL_SAMPLES`] rows. A leading
+/// byte-order mark, blank lines and quotes around fields are ignored; lines are 1-based. The
+/// header names every column once.
 pub fn read_columns(text: &str, names: &[&str]) -> Result<Vec<Vec<f64>>, LogError> {
     let quoted = || {
         names
             .iter()
-            .map(|w| format!("`{w}`"))
+            .map(|w| format!("`{}`", quote(w)))
             .collect::<Vec<_>>()
             .join(", ")
     };
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut lines = text
         .lines()
         .enumerate()
         .map(|(i, l)| (i + 1, l.trim()))
         .filter(|(_, l)| !l.is_empty());
-    let (_, header) = lines.next().ok_or_else(|| LogError::Empty(quoted()))?;
-    let header: Vec<&str> = header.split(',').map(str::trim).collect();
+    let (header_line, header) = lines.next().ok_or_else(|| LogError::Empty(quoted()))?;
+    let header: Vec<std::borrow::Cow<'_, str>> = header.split(',').map(field).collect();
+    for (i, name) in header.iter().enumerate() {
+        if header[..i].contains(name) {
+            return Err(LogError::DuplicateColumn {
+                line: header_line,
+                column: name.to_string(),
+            });
+        }
+    }
     let index: Vec<usize> = names
         .iter()
         .map(|name| {
@@ -112,14 +179,24 @@ pub fn read_columns(text: &str, names: &[&str]) -> Result<Vec<Vec<f64>>, LogErro
                 .position(|h| h == name)
                 .ok_or_else(|| LogError::MissingColumn {
                     missing: name.to_string(),
-                    header: header.join(", "),
+                    header: header
+                        .join(", ")
+                        .chars()
+                        .take(crate::text::MAX_QUOTED_CHARS + 1)
+                        .collect(),
                 })
         })
         .collect::<Result<_, _>>()?;
     let mut columns = vec![Vec::new(); names.len()];
     let mut line_numbers = Vec::new();
     for (line, row) in lines {
-        let fields: Vec<&str> = row.split(',').map(str::trim).collect();
+        if line_numbers.len() == MAX_SIGNAL_SAMPLES {
+            return Err(LogError::TooManyRows {
+                line,
+                limit: MAX_SIGNAL_SAMPLES,
+            });
+        }
+        let fields: Vec<&str> = row.split(',').collect();
         if fields.len() != header.len() {
             return Err(LogError::FieldCount {
                 line,
@@ -128,14 +205,18 @@ pub fn read_columns(text: &str, names: &[&str]) -> Result<Vec<Vec<f64>>, LogErro
             });
         }
         for ((column, &i), name) in columns.iter_mut().zip(&index).zip(names) {
-            let value = fields[i]
+            let text = field(fields[i]);
+            let value = text
                 .parse::<f64>()
                 .ok()
                 .filter(|v| v.is_finite())
                 .ok_or_else(|| LogError::NotANumber {
                     line,
                     column: name.to_string(),
-                    value: fields[i].into(),
+                    value: text
+                        .chars()
+                        .take(crate::text::MAX_QUOTED_CHARS + 1)
+                        .collect(),
                 })?;
             column.push(value);
         }
@@ -186,27 +267,44 @@ pub fn tracking_errors(text: &str, axes: &[String]) -> Result<(Vec<f64>, Vec<f64
     let refs: Vec<&str> = names.iter().map(String::as_str).collect();
     let columns = read_columns(text, &refs)?;
     let dt = median_step(&columns[0]);
-    let norm = |v: &mut dyn Iterator<Item = f64>| (v.map(|x| x * x).sum::<f64>() * dt).sqrt();
-    Ok(columns[1..]
-        .chunks(2)
-        .map(|pair| {
-            (
-                norm(&mut pair[0].iter().zip(&pair[1]).map(|(d, a)| a - d)),
-                norm(&mut pair[0].iter().copied()),
-            )
-        })
-        .unzip())
+    // Scaled by the largest |value|, so that only a norm beyond f64 overflows.
+    let norm = |values: &[f64]| {
+        let largest = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if largest == 0.0 {
+            return 0.0;
+        }
+        largest * (values.iter().map(|v| (v / largest).powi(2)).sum::<f64>() * dt).sqrt()
+    };
+    let mut errors = Vec::with_capacity(axes.len());
+    let mut desired = Vec::with_capacity(axes.len());
+    for (axis, pair) in axes.iter().zip(columns[1..].chunks(2)) {
+        let error: Vec<f64> = pair[0].iter().zip(&pair[1]).map(|(d, a)| a - d).collect();
+        for (values, suffix, out) in [(&error, "a", &mut errors), (&pair[0], "d", &mut desired)] {
+            let value = norm(values);
+            if !value.is_finite() {
+                return Err(LogError::Overflow {
+                    column: format!("{axis}_{suffix}"),
+                });
+            }
+            out.push(value);
+        }
+    }
+    Ok((errors, desired))
 }
 
 impl FlightLog {
-    /// Reads a CSV (comma-separated, header row first, blank lines ignored).
+    /// Reads a CSV (comma-separated, header row first, blank lines ignored); the three columns
+    /// must be three different ones.
     pub fn parse(text: &str, columns: &Columns) -> Result<Self, LogError> {
-        let mut read =
-            read_columns(text, &[&columns.time, &columns.reference, &columns.output])?.into_iter();
+        columns.check()?;
+        let read = read_columns(text, &[&columns.time, &columns.reference, &columns.output])?;
+        let Ok([time_s, reference, output]) = <[Vec<f64>; 3]>::try_from(read) else {
+            unreachable!("read_columns returns one column per name")
+        };
         Ok(Self {
-            time_s: read.next().expect("three columns"),
-            reference: read.next().expect("three columns"),
-            output: read.next().expect("three columns"),
+            time_s,
+            reference,
+            output,
         })
     }
 
@@ -231,6 +329,12 @@ impl FlightLog {
     /// Checks the log against `plan` (long enough, the planned reference, a linear response) and
     /// fits the response on the plan's grid.
     pub fn fit(&self, plan: &ExperimentPlan) -> Result<FrequencyResponseSample, LogError> {
+        let n = self.time_s.len();
+        if n < 2 || self.reference.len() != n || self.output.len() != n {
+            return Err(LogError::Empty(
+                "time, reference and output, of equal lengths".into(),
+            ));
+        }
         let needed = plan.duration_s();
         let got = self.time_s[self.time_s.len() - 1] - self.time_s[0];
         // The plan's last sample is at (count − 1)·Δt.
@@ -245,7 +349,8 @@ impl FlightLog {
         let count = plan.sample_count();
         let dt = plan.sample_period_s;
         let reference = self.resample(&self.reference, dt, count);
-        let fitted = fit_response(plan, &reference).map_err(|e| LogError::Fit(e.to_string()))?;
+        let fitted = fit_response(plan, &reference)
+            .map_err(|e| LogError::Fit(shorten_numbers(&e.to_string())))?;
         let error = (fitted.response() - 1.0).norm();
         if error > MAX_REFERENCE_ERROR {
             return Err(LogError::WrongReference {
@@ -255,7 +360,17 @@ impl FlightLog {
             });
         }
         let output = self.resample(&self.output, dt, count);
-        let sample = fit_response(plan, &output).map_err(|e| LogError::Fit(e.to_string()))?;
+        let sample = fit_response(plan, &output)
+            .map_err(|e| LogError::Fit(shorten_numbers(&e.to_string())))?;
+        // A fundamental at the rounding level of the output's values is no response at all.
+        let [re, im] = sample.response;
+        let scale = output.iter().fold(0.0f64, |m, y| m.max(y.abs()));
+        let fundamental = re.hypot(im) * plan.amplitude;
+        if !(sample.harmonic_ratio.is_finite() && fundamental > 1e-9 * scale) {
+            return Err(LogError::NoResponse {
+                omega: plan.omega_rad_s,
+            });
+        }
         if sample.harmonic_ratio > MAX_HARMONIC_RATIO {
             return Err(LogError::Nonlinear {
                 omega: plan.omega_rad_s,

@@ -7,10 +7,13 @@ pub mod envelope;
 pub mod flight_log;
 pub mod store;
 pub mod study;
+pub mod text;
 
 pub use envelope::{Envelope, EnvelopeError};
 pub use flight_log::{tracking_errors, Columns, FlightLog, LogError};
-pub use store::{Ingested, Store, StoreError, StoredPlan};
+/// The SQLite binding the store uses, for tools and tests that inspect a study file.
+pub use rusqlite;
+pub use store::{Ingested, Store, StoreError, StoredPlan, APPLICATION_ID};
 pub use study::{
     AxisBound, AxisStatus, NextExperiment, Status, Study, StudyCertificate, StudyConfig, StudyError,
 };

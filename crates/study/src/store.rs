@@ -1,12 +1,22 @@
 //! The study's SQLite file: the configuration, every planned experiment, every raw log and every
 //! fitted sample. The schema is versioned by `PRAGMA user_version` and migrated forward on open;
 //! each ingest is one transaction, so a log and its sample are stored together or not at all.
+//!
+//! A file is only ever opened as a store once it is recognised as one: its SQLite header carries
+//! [`APPLICATION_ID`] (or, for the version-1 and version-2 stores made before it was set, no
+//! application id and exactly their tables, read without locking or writing anything). Any other
+//! file, an empty one included, is refused untouched. Commands that only read open the file
+//! read-only; stores use a rollback journal (`synchronous = FULL`), so that a reader creates no
+//! `-wal`/`-shm` files beside them.
 
-use std::collections::BTreeMap;
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
-use rusqlite::{params, Connection, OptionalExtension, Transaction, TransactionBehavior};
+use rusqlite::{
+    params, Connection, OpenFlags, OptionalExtension, Transaction, TransactionBehavior,
+};
 use shareguard::experiment::{ExperimentPlan, FrequencyResponseSample};
+use shareguard::limits::{checked_sample_count, MAX_ITERATIONS};
 
 /// Schema migrations: entry k takes the store from version k to k + 1.
 const MIGRATIONS: &[&str] = &[
@@ -48,11 +58,50 @@ const MIGRATIONS: &[&str] = &[
 ",
 ];
 
+/// `PRAGMA application_id` of a shareguard study: "SGst".
+pub const APPLICATION_ID: i32 = 0x5347_7374;
+
+/// How long a command waits for another one holding the store's lock.
+const BUSY_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(5);
+
+/// The tables (and their columns, in order) of schema version `version`.
+fn schema(version: usize) -> Vec<(&'static str, &'static [&'static str])> {
+    let mut tables: Vec<(&'static str, &'static [&'static str])> = vec![
+        ("logs", &["id", "plan_id", "hash", "content"]),
+        ("plans", &["id", "axis", "iteration", "robot", "plan"]),
+        ("samples", &["plan_id", "log_id", "sample"]),
+        ("study", &["key", "value"]),
+    ];
+    if version >= 2 {
+        tables.push((
+            "imports",
+            &[
+                "id",
+                "origin",
+                "robot",
+                "axis",
+                "iteration",
+                "plan",
+                "sample",
+                "content",
+            ],
+        ));
+    }
+    tables.sort();
+    tables
+}
+
 /// What went wrong with the store; every message names the file.
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {
     #[error("{path}: {message}")]
     Usage { path: String, message: String },
+    /// The file is not a shareguard study; it was not modified.
+    #[error("{path}: not a shareguard study ({reason}); give a file made by `shareguard study new` (this one is left untouched)")]
+    NotAStudy { path: String, reason: String },
+    /// The file could not be read or written (a failure of the machine, not of the input).
+    #[error("{path}: {message}")]
+    Io { path: String, message: String },
     #[error("{path}: SQLite: {source}")]
     Sqlite {
         path: String,
@@ -64,6 +113,26 @@ pub enum StoreError {
         record: String,
         message: String,
     },
+}
+
+impl StoreError {
+    /// True for a failure of the machine (disk full, I/O error, a lock held too long, no
+    /// permission) rather than of the input: the CLI exits with 1 for these, 2 for the others.
+    pub fn is_io(&self) -> bool {
+        match self {
+            Self::Io { .. } => true,
+            Self::Sqlite { source, .. } => !matches!(
+                source.sqlite_error_code(),
+                Some(
+                    rusqlite::ErrorCode::DatabaseCorrupt
+                        | rusqlite::ErrorCode::NotADatabase
+                        | rusqlite::ErrorCode::ConstraintViolation
+                        | rusqlite::ErrorCode::TooBig
+                ) | None
+            ),
+            _ => false,
+        }
+    }
 }
 
 /// A planned experiment as stored.
@@ -100,58 +169,373 @@ fn sqlite_at(path: &Path) -> impl Fn(rusqlite::Error) -> StoreError + Copy + '_ 
     }
 }
 
+/// The fields of a SQLite file's 100-byte header that say whose file it is.
+struct Header {
+    application_id: i32,
+    user_version: i32,
+}
+
+/// What the header says the file is.
+enum Kind {
+    /// Made by this or a later shareguard (application id set).
+    Current,
+    /// Schema version 1 or 2 from before the application id: recognised by its tables.
+    Legacy,
+}
+
+/// Reads the header of `path` with plain file reads (no SQLite, no lock, nothing written).
+fn read_header(path: &Path) -> Result<Header, StoreError> {
+    let at = || path.display().to_string();
+    let metadata = match std::fs::metadata(path) {
+        Ok(metadata) => metadata,
+        Err(error) if error.kind() == std::io::ErrorKind::NotFound => {
+            return Err(StoreError::Usage {
+                path: at(),
+                message: "no such study file: create one with `shareguard study new`".into(),
+            })
+        }
+        Err(error) => {
+            return Err(StoreError::Io {
+                path: at(),
+                message: format!("cannot read the study file: {error}"),
+            })
+        }
+    };
+    if !metadata.is_file() {
+        return Err(StoreError::NotAStudy {
+            path: at(),
+            reason: "not a regular file".into(),
+        });
+    }
+    let mut bytes = Vec::with_capacity(100);
+    std::fs::File::open(path)
+        .and_then(|file| file.take(100).read_to_end(&mut bytes))
+        .map_err(|error| StoreError::Io {
+            path: at(),
+            message: format!("cannot read the study file: {error}"),
+        })?;
+    let not_a_study = |reason: &str| StoreError::NotAStudy {
+        path: at(),
+        reason: reason.into(),
+    };
+    if bytes.is_empty() {
+        return Err(not_a_study("the file is empty"));
+    }
+    if bytes.len() < 100 || !bytes.starts_with(b"SQLite format 3\0") {
+        return Err(not_a_study("not an SQLite file"));
+    }
+    let word = |offset: usize| {
+        i32::from_be_bytes([
+            bytes[offset],
+            bytes[offset + 1],
+            bytes[offset + 2],
+            bytes[offset + 3],
+        ])
+    };
+    Ok(Header {
+        user_version: word(60),
+        application_id: word(68),
+    })
+}
+
+/// Whether `header` is a shareguard store's; refuses any other file.
+fn classify(path: &Path, header: &Header) -> Result<Kind, StoreError> {
+    let not_a_study = |reason: String| StoreError::NotAStudy {
+        path: path.display().to_string(),
+        reason,
+    };
+    match (header.application_id, header.user_version) {
+        (APPLICATION_ID, version) if version > MIGRATIONS.len() as i32 => Err(StoreError::Usage {
+            path: path.display().to_string(),
+            message: format!(
+                "schema version {version} is newer than this shareguard's {}: upgrade shareguard",
+                MIGRATIONS.len()
+            ),
+        }),
+        (APPLICATION_ID, version) if version >= 1 => Ok(Kind::Current),
+        (APPLICATION_ID, _) => Err(not_a_study("no schema version".into())),
+        (0, version @ 1..=2) => {
+            // A store from before the application id: its tables decide, read from the main
+            // file as it is (immutable: no lock taken, no journal or WAL file created).
+            let connection = Connection::open_with_flags(
+                immutable_uri(path),
+                OpenFlags::SQLITE_OPEN_READ_ONLY
+                    | OpenFlags::SQLITE_OPEN_URI
+                    | OpenFlags::SQLITE_OPEN_NO_MUTEX,
+            )
+            .map_err(sqlite_at(path))?;
+            match check_tables(&connection, version as usize) {
+                Ok(true) => Ok(Kind::Legacy),
+                Ok(false) | Err(_) => Err(not_a_study(
+                    "no shareguard application id, and its tables are not a study's".into(),
+                )),
+            }
+        }
+        (0, _) => Err(not_a_study(
+            "no shareguard application id and no study tables".into(),
+        )),
+        (other, _) => Err(not_a_study(format!(
+            "its application id {other:#010x} is another program's"
+        ))),
+    }
+}
+
+/// `file:PATH?immutable=1`, the path percent-encoded.
+fn immutable_uri(path: &Path) -> String {
+    let mut uri = String::from("file:");
+    for &byte in path.as_os_str().as_encoded_bytes() {
+        if byte.is_ascii_alphanumeric() || b"/-._~".contains(&byte) {
+            uri.push(char::from(byte));
+        } else {
+            uri.push_str(&format!("%{byte:02X}"));
+        }
+    }
+    uri.push_str("?immutable=1");
+    uri
+}
+
+/// True when the file's tables are exactly those of schema `version`.
+fn check_tables(connection: &Connection, version: usize) -> rusqlite::Result<bool> {
+    let mut statement = connection.prepare(
+        "SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite_%' ORDER BY name",
+    )?;
+    let names: Vec<String> = statement
+        .query_map([], |row| row.get(0))?
+        .collect::<rusqlite::Result<_>>()?;
+    let expected = schema(version);
+    if names.len() != expected.len() || names.iter().zip(&expected).any(|(n, (e, _))| n != e) {
+        return Ok(false);
+    }
+    let mut columns = connection.prepare("SELECT name FROM pragma_table_info(?1) ORDER BY cid")?;
+    for (table, expected) in expected {
+        let found: Vec<String> = columns
+            .query_map(params![table], |row| row.get(0))?
+            .collect::<rusqlite::Result<_>>()?;
+        if found != expected {
+            return Ok(false);
+        }
+    }
+    Ok(true)
+}
+
+/// Why a stored plan is not one a study could have made (out of range, or beyond the limits).
+fn check_plan(plan: &ExperimentPlan) -> Result<(), String> {
+    let positive = [
+        plan.omega_rad_s,
+        plan.amplitude,
+        plan.periods,
+        plan.sample_period_s,
+    ];
+    let valid = positive.iter().all(|v| v.is_finite() && *v > 0.0)
+        && plan.settle_s.is_finite()
+        && plan.settle_s >= 0.0;
+    if !valid {
+        return Err("a plan with a value that is not finite or out of range".into());
+    }
+    checked_sample_count(plan.duration_s(), plan.sample_period_s)
+        .map(|_| ())
+        .map_err(|e| format!("its experiment is beyond the limits: {e}"))
+}
+
+/// The schema version of an open store, its tables checked against it.
+fn checked_version(connection: &Connection, path: &Path) -> Result<usize, StoreError> {
+    let sqlite = sqlite_at(path);
+    let version: i64 = connection
+        .query_row("PRAGMA user_version", [], |row| row.get(0))
+        .map_err(sqlite)?;
+    if version > MIGRATIONS.len() as i64 {
+        return Err(StoreError::Usage {
+            path: path.display().to_string(),
+            message: format!(
+                "schema version {version} is newer than this shareguard's {}: upgrade shareguard",
+                MIGRATIONS.len()
+            ),
+        });
+    }
+    let tables_match =
+        version >= 1 && check_tables(connection, version as usize).map_err(sqlite)?;
+    if !tables_match {
+        return Err(StoreError::NotAStudy {
+            path: path.display().to_string(),
+            reason: format!("its tables are not those of a study of schema version {version}"),
+        });
+    }
+    Ok(version as usize)
+}
+
+/// True for the error of a read-only connection finding a hot journal (a write cut short).
+fn needs_rollback(error: &rusqlite::Error) -> bool {
+    error
+        .sqlite_error()
+        .is_some_and(|e| e.extended_code == rusqlite::ffi::SQLITE_READONLY_ROLLBACK)
+}
+
 pub struct Store {
     connection: Connection,
     path: PathBuf,
+    /// The schema version of the open file.
+    version: usize,
 }
 
 impl Store {
-    /// A new study file holding `config` (the study's TOML); refuses an existing file.
+    /// A new study file holding `config` (the study's TOML); refuses an existing file. The store is
+    /// built under a temporary name beside `path` and linked into place only if `path` still does
+    /// not exist, so that two commands creating the same study cannot both succeed or mix.
     pub fn create(path: &Path, config: &str) -> Result<Self, StoreError> {
-        if path.exists() {
-            return Err(StoreError::Usage {
-                path: path.display().to_string(),
-                message: "already exists: a study is never overwritten; choose another file".into(),
-            });
+        let exists = || StoreError::Usage {
+            path: path.display().to_string(),
+            message: "already exists: a study is never overwritten; choose another file".into(),
+        };
+        if path.symlink_metadata().is_ok() {
+            return Err(exists());
         }
-        let mut store = Self::connect(path)?;
-        store.migrate()?;
-        store
-            .connection
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let temporary = path.with_file_name(format!(".{name}.{}.creating", std::process::id()));
+        let remove_temporary = || {
+            for suffix in ["", "-journal"] {
+                let _ = std::fs::remove_file(format!("{}{suffix}", temporary.display()));
+            }
+        };
+        remove_temporary();
+        let built = Self::build(path, &temporary, config).and_then(|()| {
+            match std::fs::hard_link(&temporary, path) {
+                Ok(()) => Ok(()),
+                Err(error) if error.kind() == std::io::ErrorKind::AlreadyExists => Err(exists()),
+                // A file system without hard links: reserve the name, then rename over it.
+                Err(_) => std::fs::OpenOptions::new()
+                    .write(true)
+                    .create_new(true)
+                    .open(path)
+                    .map_err(|error| {
+                        if error.kind() == std::io::ErrorKind::AlreadyExists {
+                            exists()
+                        } else {
+                            StoreError::Io {
+                                path: path.display().to_string(),
+                                message: format!("cannot create the study file: {error}"),
+                            }
+                        }
+                    })
+                    .and_then(|_| {
+                        std::fs::rename(&temporary, path).map_err(|error| StoreError::Io {
+                            path: path.display().to_string(),
+                            message: format!("cannot create the study file: {error}"),
+                        })
+                    }),
+            }
+        });
+        remove_temporary();
+        built?;
+        if let Some(folder) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+            // The new name survives a power cut (best effort: not every system syncs folders).
+            let _ = std::fs::File::open(folder).and_then(|f| f.sync_all());
+        }
+        Self::open(path)
+    }
+
+    /// The whole schema and the configuration, in one transaction, into the new file `temporary`.
+    fn build(path: &Path, temporary: &Path, config: &str) -> Result<(), StoreError> {
+        let sqlite = sqlite_at(path);
+        let mut connection = Connection::open_with_flags(
+            temporary,
+            OpenFlags::SQLITE_OPEN_READ_WRITE
+                | OpenFlags::SQLITE_OPEN_CREATE
+                | OpenFlags::SQLITE_OPEN_NO_MUTEX,
+        )
+        .map_err(sqlite)?;
+        connection
+            .execute_batch("PRAGMA journal_mode = DELETE; PRAGMA synchronous = FULL;")
+            .map_err(sqlite)?;
+        let transaction = connection
+            .transaction_with_behavior(TransactionBehavior::Immediate)
+            .map_err(sqlite)?;
+        for migration in MIGRATIONS {
+            transaction.execute_batch(migration).map_err(sqlite)?;
+        }
+        transaction
+            .pragma_update(None, "user_version", MIGRATIONS.len())
+            .map_err(sqlite)?;
+        transaction
+            .pragma_update(None, "application_id", APPLICATION_ID)
+            .map_err(sqlite)?;
+        transaction
             .execute(
                 "INSERT INTO study (key, value) VALUES ('config', ?1)",
                 params![config],
             )
-            .map_err(|e| store.sqlite(e))?;
-        Ok(store)
-    }
-
-    /// An existing study file, migrated to the current schema.
-    pub fn open(path: &Path) -> Result<Self, StoreError> {
-        if !path.is_file() {
-            return Err(StoreError::Usage {
-                path: path.display().to_string(),
-                message: "no such study file: create one with `shareguard study new`".into(),
-            });
-        }
-        let mut store = Self::connect(path)?;
-        store.migrate()?;
-        Ok(store)
-    }
-
-    fn connect(path: &Path) -> Result<Self, StoreError> {
-        let sqlite = sqlite_at(path);
-        let connection = Connection::open(path).map_err(sqlite)?;
-        // Durable commits: a committed ingest survives a crash or a power cut.
-        connection
-            .execute_batch(
-                "PRAGMA journal_mode = WAL; PRAGMA synchronous = FULL; PRAGMA foreign_keys = ON;",
-            )
             .map_err(sqlite)?;
-        Ok(Self {
+        transaction.commit().map_err(sqlite)?;
+        connection.close().map_err(|(_, e)| sqlite(e))
+    }
+
+    /// An existing study file, migrated to the current schema (for commands that write).
+    pub fn open(path: &Path) -> Result<Self, StoreError> {
+        let kind = classify(path, &read_header(path)?)?;
+        let connection = Self::connect(path, true)?;
+        let mut store = Self {
             connection,
             path: path.to_path_buf(),
-        })
+            version: 0,
+        };
+        // The first read also rolls back a write that a crash cut short.
+        store.version = store.checked_version()?;
+        store.migrate()?;
+        if matches!(kind, Kind::Legacy) {
+            store.adopt()?;
+        }
+        Ok(store)
+    }
+
+    /// An existing study file opened read-only: nothing in it or beside it is changed (for
+    /// commands that only read). An older schema is read as it is, not migrated.
+    pub fn open_read_only(path: &Path) -> Result<Self, StoreError> {
+        let kind = classify(path, &read_header(path)?)?;
+        let mut store = Self {
+            connection: Self::connect(path, false)?,
+            path: path.to_path_buf(),
+            version: 0,
+        };
+        match store.checked_version() {
+            Ok(version) => store.version = version,
+            // A write cut short (a crash during an ingest) left a hot journal that only a writer
+            // may roll back: roll it back (restoring the last commit), then read.
+            Err(StoreError::Sqlite { source, .. })
+                if needs_rollback(&source) && matches!(kind, Kind::Current) =>
+            {
+                checked_version(&Self::connect(path, true)?, path)?;
+                store.connection = Self::connect(path, false)?;
+                store.version = store.checked_version()?;
+            }
+            Err(error) => return Err(error),
+        }
+        Ok(store)
+    }
+
+    fn connect(path: &Path, writable: bool) -> Result<Connection, StoreError> {
+        let sqlite = sqlite_at(path);
+        let access = if writable {
+            OpenFlags::SQLITE_OPEN_READ_WRITE
+        } else {
+            OpenFlags::SQLITE_OPEN_READ_ONLY
+        };
+        // Never SQLITE_OPEN_CREATE: a file removed meanwhile is not made again, empty.
+        let connection =
+            Connection::open_with_flags(path, access | OpenFlags::SQLITE_OPEN_NO_MUTEX)
+                .map_err(sqlite)?;
+        connection.busy_timeout(BUSY_TIMEOUT).map_err(sqlite)?;
+        // Durable commits: a committed ingest survives a crash or a power cut.
+        connection
+            .execute_batch("PRAGMA synchronous = FULL; PRAGMA foreign_keys = ON;")
+            .map_err(sqlite)?;
+        Ok(connection)
+    }
+
+    /// The schema version, with the tables checked against it.
+    fn checked_version(&self) -> Result<usize, StoreError> {
+        checked_version(&self.connection, &self.path)
     }
 
     fn sqlite(&self, source: rusqlite::Error) -> StoreError {
@@ -179,35 +563,53 @@ impl Store {
     fn corrupt(&self, record: &str, message: impl ToString) -> StoreError {
         StoreError::Corrupt {
             path: self.path.display().to_string(),
-            record: record.into(),
+            record: crate::text::quote(record),
             message: message.to_string(),
         }
     }
 
     /// Applies the migrations after the stored version, each in its own transaction.
     fn migrate(&mut self) -> Result<(), StoreError> {
-        let version: usize = self
-            .connection
-            .query_row("PRAGMA user_version", [], |row| row.get(0))
-            .map_err(|e| self.sqlite(e))?;
-        if version > MIGRATIONS.len() {
-            return Err(StoreError::Usage {
-                path: self.path.display().to_string(),
-                message: format!(
-                    "schema version {version} is newer than this shareguard's {}: upgrade shareguard",
-                    MIGRATIONS.len()
-                ),
-            });
-        }
-        for (k, migration) in MIGRATIONS.iter().enumerate().skip(version) {
+        for (k, migration) in MIGRATIONS.iter().enumerate().skip(self.version) {
             let (transaction, sqlite) = self.begin()?;
             transaction.execute_batch(migration).map_err(sqlite)?;
             transaction
                 .pragma_update(None, "user_version", k + 1)
                 .map_err(sqlite)?;
+            transaction
+                .pragma_update(None, "application_id", APPLICATION_ID)
+                .map_err(sqlite)?;
             transaction.commit().map_err(sqlite)?;
+            self.version = k + 1;
         }
         Ok(())
+    }
+
+    /// A store from before the application id, opened to write: marks it as a shareguard study and
+    /// moves it from WAL to the rollback journal (so that readers create no files beside it). The
+    /// journal switch needs the only connection: when another command has the file open it is left
+    /// for a later open.
+    fn adopt(&mut self) -> Result<(), StoreError> {
+        self.connection
+            .pragma_update(None, "application_id", APPLICATION_ID)
+            .map_err(|e| self.sqlite(e))?;
+        let switched =
+            self.connection
+                .pragma_update_and_check(None, "journal_mode", "DELETE", |row| {
+                    row.get::<_, String>(0)
+                });
+        match switched {
+            Ok(_) => Ok(()),
+            Err(error)
+                if matches!(
+                    error.sqlite_error_code(),
+                    Some(rusqlite::ErrorCode::DatabaseBusy | rusqlite::ErrorCode::DatabaseLocked)
+                ) =>
+            {
+                Ok(())
+            }
+            Err(error) => Err(self.sqlite(error)),
+        }
     }
 
     /// The schema version of the file.
@@ -223,27 +625,44 @@ impl Store {
             .query_row("SELECT value FROM study WHERE key = 'config'", [], |row| {
                 row.get(0)
             })
-            .map_err(|e| self.sqlite(e))
+            .optional()
+            .map_err(|e| self.sqlite(e))?
+            .ok_or_else(|| self.corrupt("config", "the study holds no configuration"))
     }
 
     /// Stores a plan under its id, or checks that the stored one is the same.
     pub fn ensure_plan(&self, plan: &StoredPlan) -> Result<(), StoreError> {
-        let text = serde_json::to_string(&plan.plan).map_err(|e| self.corrupt(&plan.id, e))?;
-        self.connection
-            .execute(
-                "INSERT OR IGNORE INTO plans (id, axis, iteration, robot, plan) VALUES (?1, ?2, ?3, ?4, ?5)",
-                params![plan.id, plan.axis, plan.iteration as i64, plan.robot, text],
-            )
-            .map_err(|e| self.sqlite(e))?;
-        match self.plan(&plan.id)? {
-            Some(stored) if stored == *plan => Ok(()),
-            _ => Err(self.corrupt(
-                &plan.id,
-                "a different experiment is stored under this plan id (was the study's configuration edited?)",
-            )),
-        }
+        self.ensure_plans(std::slice::from_ref(plan))
     }
 
+    /// Stores every plan under its id, or checks that the stored one is the same, in one
+    /// transaction: all are stored or none.
+    pub fn ensure_plans(&self, plans: &[StoredPlan]) -> Result<(), StoreError> {
+        let sqlite = sqlite_at(&self.path);
+        let transaction = self.connection.unchecked_transaction().map_err(sqlite)?;
+        for plan in plans {
+            let text = serde_json::to_string(&plan.plan).map_err(|e| self.corrupt(&plan.id, e))?;
+            transaction
+                .execute(
+                    "INSERT OR IGNORE INTO plans (id, axis, iteration, robot, plan) VALUES (?1, ?2, ?3, ?4, ?5)",
+                    params![plan.id, plan.axis, plan.iteration as i64, plan.robot, text],
+                )
+                .map_err(sqlite)?;
+            match self.plan(&plan.id)? {
+                Some(stored) if stored == *plan => {}
+                _ => {
+                    return Err(self.corrupt(
+                        &plan.id,
+                        "a different experiment is stored under this plan id (was the study's configuration edited?)",
+                    ))
+                }
+            }
+        }
+        transaction.commit().map_err(sqlite)
+    }
+
+    /// The plan stored under `id`, if any; `Corrupt` when the stored record is not a plan that
+    /// could have been made (an unreadable or out-of-range record is never used).
     pub fn plan(&self, id: &str) -> Result<Option<StoredPlan>, StoreError> {
         let row = self
             .connection
@@ -262,11 +681,17 @@ impl Store {
             .optional()
             .map_err(|e| self.sqlite(e))?;
         row.map(|(axis, iteration, robot, text)| {
-            let plan = serde_json::from_str(&text).map_err(|e| self.corrupt(id, e))?;
+            let plan: ExperimentPlan =
+                serde_json::from_str(&text).map_err(|e| self.corrupt(id, e))?;
+            check_plan(&plan).map_err(|message| self.corrupt(id, message))?;
+            let iteration = usize::try_from(iteration)
+                .ok()
+                .filter(|k| *k <= MAX_ITERATIONS)
+                .ok_or_else(|| self.corrupt(id, format!("iteration {iteration}")))?;
             Ok(StoredPlan {
                 id: id.into(),
                 axis,
-                iteration: iteration as usize,
+                iteration,
                 robot,
                 plan,
             })
@@ -276,7 +701,8 @@ impl Store {
 
     /// Stores the raw log and its fitted sample for plan `plan_id`, in one transaction. The same
     /// log again is a no-op; another log for a plan that has a sample is refused (nothing measured
-    /// is ever replaced).
+    /// is ever replaced), and so is a log already stored for another plan (one flight is one
+    /// plan's: the same log for two robots would make them look identical).
     pub fn ingest(
         &mut self,
         plan_id: &str,
@@ -286,6 +712,7 @@ impl Store {
         let hash = content_hash(content);
         let text = serde_json::to_string(sample).map_err(|e| self.corrupt(plan_id, e))?;
         let path = self.path.display().to_string();
+        let quoted = crate::text::quote(plan_id);
         let (transaction, sqlite) = self.begin()?;
         let existing: Option<(String, Vec<u8>)> = transaction
             .query_row(
@@ -303,11 +730,35 @@ impl Store {
                 Err(StoreError::Usage {
                     path,
                     message: format!(
-                        "plan `{plan_id}` already has a sample from another log; \
+                        "plan `{quoted}` already has a sample from another log; \
                          its measurement is kept (run `study next` for a new plan)"
                     ),
                 })
             };
+        }
+        let elsewhere: Option<String> = {
+            let mut statement = transaction
+                .prepare("SELECT plan_id, content FROM logs WHERE hash = ?1 AND plan_id != ?2")
+                .map_err(sqlite)?;
+            let mut rows = statement.query(params![hash, plan_id]).map_err(sqlite)?;
+            let mut found = None;
+            while let Some(row) = rows.next().map_err(sqlite)? {
+                let stored: Vec<u8> = row.get(1).map_err(sqlite)?;
+                if stored == content {
+                    found = Some(row.get(0).map_err(sqlite)?);
+                    break;
+                }
+            }
+            found
+        };
+        if let Some(other) = elsewhere {
+            return Err(StoreError::Usage {
+                path,
+                message: format!(
+                    "this log is already stored for plan `{}`: a flight serves one plan only; fly plan `{quoted}` and ingest its own log",
+                    crate::text::quote(&other)
+                ),
+            });
         }
         transaction
             .execute(
@@ -324,6 +775,27 @@ impl Store {
             .map_err(sqlite)?;
         transaction.commit().map_err(sqlite)?;
         Ok(Ingested::Stored)
+    }
+
+    /// A stored sample, checked to be one a fit could have given.
+    fn read_sample(&self, record: &str, text: &str) -> Result<FrequencyResponseSample, StoreError> {
+        let sample: FrequencyResponseSample =
+            serde_json::from_str(text).map_err(|e| self.corrupt(record, e))?;
+        let valid = sample.omega_rad_s.is_finite()
+            && sample.omega_rad_s > 0.0
+            && sample.response.iter().all(|v| v.is_finite())
+            && sample.standard_error.is_finite()
+            && sample.standard_error >= 0.0
+            && sample.harmonic_ratio.is_finite()
+            && sample.harmonic_ratio >= 0.0;
+        if valid {
+            Ok(sample)
+        } else {
+            Err(self.corrupt(
+                record,
+                "a sample with a value that is not finite or out of range",
+            ))
+        }
     }
 
     /// Every stored sample with its plan, in plan order (axis, iteration, robot).
@@ -345,7 +817,7 @@ impl Store {
                 let plan = self
                     .plan(&id)?
                     .ok_or_else(|| self.corrupt(&id, "sample without a plan"))?;
-                let sample = serde_json::from_str(&text).map_err(|e| self.corrupt(&id, e))?;
+                let sample = self.read_sample(&id, &text)?;
                 Ok((plan, sample))
             })
             .collect()
@@ -359,27 +831,25 @@ impl Store {
         let mut statement = self
             .connection
             .prepare(
-                "SELECT plans.id, logs.content FROM samples
+                "SELECT plans.id, samples.sample, logs.content FROM samples
                  JOIN plans ON plans.id = samples.plan_id JOIN logs ON logs.id = samples.log_id
                  WHERE plans.robot = ?1 ORDER BY plans.axis, plans.iteration",
             )
             .map_err(|e| self.sqlite(e))?;
-        let rows: Vec<(String, Vec<u8>)> = statement
-            .query_map(params![robot], |row| Ok((row.get(0)?, row.get(1)?)))
+        let rows: Vec<(String, String, Vec<u8>)> = statement
+            .query_map(params![robot], |row| {
+                Ok((row.get(0)?, row.get(1)?, row.get(2)?))
+            })
             .map_err(|e| self.sqlite(e))?
             .collect::<Result<_, _>>()
             .map_err(|e| self.sqlite(e))?;
-        let samples: BTreeMap<String, FrequencyResponseSample> = self
-            .samples()?
-            .into_iter()
-            .map(|(plan, sample)| (plan.id, sample))
-            .collect();
         rows.into_iter()
-            .map(|(id, content)| {
+            .map(|(id, text, content)| {
                 let plan = self
                     .plan(&id)?
                     .ok_or_else(|| self.corrupt(&id, "sample without a plan"))?;
-                Ok((plan, samples[&id], content))
+                let sample = self.read_sample(&id, &text)?;
+                Ok((plan, sample, content))
             })
             .collect()
     }
@@ -392,11 +862,17 @@ impl Store {
         origin: &str,
         samples: &[(StoredPlan, FrequencyResponseSample, Vec<u8>)],
     ) -> Result<usize, StoreError> {
+        let mut texts = Vec::with_capacity(samples.len());
+        for (plan, sample, _) in samples {
+            let plan_text =
+                serde_json::to_string(&plan.plan).map_err(|e| self.corrupt(&plan.id, e))?;
+            let sample_text =
+                serde_json::to_string(sample).map_err(|e| self.corrupt(&plan.id, e))?;
+            texts.push((plan_text, sample_text));
+        }
         let (transaction, sqlite) = self.begin()?;
         let mut added = 0;
-        for (plan, sample, content) in samples {
-            let plan_text = serde_json::to_string(&plan.plan).expect("a plan serialises");
-            let sample_text = serde_json::to_string(sample).expect("a sample serialises");
+        for ((plan, _, content), (plan_text, sample_text)) in samples.iter().zip(&texts) {
             added += transaction
                 .execute(
                     "INSERT OR IGNORE INTO imports (origin, robot, axis, iteration, plan, sample, content)
@@ -418,10 +894,14 @@ impl Store {
     }
 
     /// Imported samples of `axis`: (robot, sample), ordered by robot and the origin's iteration.
+    /// A version-1 store (opened read-only, so not migrated) has none.
     pub fn imported(
         &self,
         axis: &str,
     ) -> Result<Vec<(String, FrequencyResponseSample)>, StoreError> {
+        if self.version < 2 {
+            return Ok(Vec::new());
+        }
         let mut statement = self
             .connection
             .prepare("SELECT robot, sample FROM imports WHERE axis = ?1 ORDER BY robot, iteration")
@@ -432,10 +912,7 @@ impl Store {
             .collect::<Result<_, _>>()
             .map_err(|e| self.sqlite(e))?;
         rows.into_iter()
-            .map(|(robot, text)| {
-                let sample = serde_json::from_str(&text).map_err(|e| self.corrupt("imports", e))?;
-                Ok((robot, sample))
-            })
+            .map(|(robot, text)| Ok((robot, self.read_sample("imports", &text)?)))
             .collect()
     }
 

@@ -13,12 +13,16 @@ use shareguard::bound::residual_bound;
 use shareguard::estimator::{
     ConvergenceOptions, Estimator, EstimatorConfig, EstimatorError, Observation, SourceEstimate,
 };
-use shareguard::experiment::{DurationPolicy, FrequencyResponseSample};
+use shareguard::experiment::{DurationPolicy, ExperimentPlan, FrequencyResponseSample};
 use shareguard::Certificate;
+
+use shareguard::limits::MAX_ITERATIONS;
+use shareguard::names::{check_name, MAX_NAME_LENGTH};
 
 use crate::envelope::{Envelope, EnvelopeError};
 use crate::flight_log::{Columns, FlightLog, LogError};
 use crate::store::{Ingested, Store, StoreError, StoredPlan};
+use crate::text::{number, quote, shorten_numbers};
 
 /// The study's TOML configuration.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -36,12 +40,68 @@ pub struct StudyConfig {
     pub min_amplitude: f64,
     #[serde(default)]
     pub seed: u64,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "strict_convergence")]
     pub convergence: Option<ConvergenceOptions>,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "strict_duration")]
     pub duration: Option<DurationPolicy>,
     /// Per robot, per axis.
     pub envelope: BTreeMap<String, BTreeMap<String, Envelope>>,
+}
+
+/// `[convergence]` as written: every field of [`ConvergenceOptions`], and no other key.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ConvergenceSection {
+    relative_tolerance: f64,
+    consecutive: usize,
+    min_iterations: usize,
+    max_iterations: usize,
+}
+
+/// `[duration]` as written: every field of [`DurationPolicy`], and no other key.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DurationSection {
+    min_settle_s: f64,
+    settle_periods: f64,
+    periods: f64,
+    min_window_s: f64,
+    sample_period_s: f64,
+}
+
+fn strict_convergence<'de, D: serde::Deserializer<'de>>(
+    deserializer: D,
+) -> Result<Option<ConvergenceOptions>, D::Error> {
+    let section = ConvergenceSection::deserialize(deserializer)?;
+    Ok(Some(ConvergenceOptions {
+        relative_tolerance: section.relative_tolerance,
+        consecutive: section.consecutive,
+        min_iterations: section.min_iterations,
+        max_iterations: section.max_iterations,
+    }))
+}
+
+fn strict_duration<'de, D: serde::Deserializer<'de>>(
+    deserializer: D,
+) -> Result<Option<DurationPolicy>, D::Error> {
+    let section = DurationSection::deserialize(deserializer)?;
+    Ok(Some(DurationPolicy {
+        min_settle_s: section.min_settle_s,
+        settle_periods: section.settle_periods,
+        periods: section.periods,
+        min_window_s: section.min_window_s,
+        sample_period_s: section.sample_period_s,
+    }))
+}
+
+/// The study's TOML key of an [`EstimatorConfig`] field path as [`shareguard::settings::InvalidSetting`] names it:
+/// `duration.sample_period_s` is `[duration] sample_period_s`, `band` is `band`.
+pub fn toml_key(field: &str) -> String {
+    match field.split_once('.') {
+        Some((section, key)) => format!("[{section}] {key}"),
+        None if matches!(field, "duration" | "convergence") => format!("[{field}]"),
+        None => field.to_string(),
+    }
 }
 
 /// Everything that can go wrong with a study, naming the file, key or line.
@@ -65,8 +125,22 @@ pub enum StudyError {
     Usage(String),
 }
 
+/// A message from the TOML parser cut short: serde quotes the offending value, which may be huge.
+fn short_message(message: &str) -> String {
+    const MAX_CHARS: usize = 200;
+    if message.chars().count() <= MAX_CHARS {
+        return message.to_string();
+    }
+    let mut cut: String = message.chars().take(MAX_CHARS).collect();
+    cut.push('…');
+    cut
+}
+
 impl StudyConfig {
-    /// Parses and checks `text` (named `file` in messages: `FILE:LINE:COLUMN` for syntax errors).
+    /// Parses and checks `text` (named `file` in messages: `FILE:LINE:COLUMN` for syntax errors):
+    /// every setting in its range ([`EstimatorConfig::validate`]), names usable as file names,
+    /// no robot or axis twice, and exactly one envelope per robot and axis, each able to fly all
+    /// of W.
     pub fn parse(file: &str, text: &str) -> Result<Self, StudyError> {
         let config: Self = toml::from_str(text).map_err(|e| {
             let location = e
@@ -74,46 +148,80 @@ impl StudyConfig {
                 .map(|span| {
                     let before = &text[..span.start.min(text.len())];
                     let line = before.matches('\n').count() + 1;
-                    let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+                    let column = before.chars().count()
+                        - before
+                            .rfind('\n')
+                            .map_or(0, |i| before[..=i].chars().count())
+                        + 1;
                     format!(":{line}:{column}")
                 })
                 .unwrap_or_default();
-            StudyError::Config(format!(
-                "{file}{location}: {}",
-                e.message().replace('\n', " ")
-            ))
+            let message = e
+                .message()
+                .replace('\n', " ")
+                .replace("unknown field", "unknown key")
+                .replace("missing field", "missing key");
+            StudyError::Config(format!("{file}{location}: {}", short_message(&message)))
         })?;
         let bad = |message: String| Err(StudyError::Config(format!("{file}: {message}")));
-        let (low, high) = config.band;
-        if !(low.is_finite() && high.is_finite() && low > 0.0 && low < high) {
-            return bad(format!(
-                "band = [{low}, {high}]: need 0 < ω_min < ω_max, rad/s"
-            ));
-        }
         if config.sources.is_empty() {
             return bad("sources: give at least one source robot".into());
         }
         if config.axes.is_empty() {
             return bad("axes: give at least one axis, e.g. [\"x\"]".into());
         }
-        if !(config.amplitude.is_finite() && config.amplitude > 0.0) {
-            return bad(format!("amplitude = {}: must be > 0", config.amplitude));
+        // The axes' estimators differ in their seeds only.
+        if let Err(e) = config.estimator_config(0).validate() {
+            return bad(format!(
+                "{} = {}: {}",
+                toml_key(e.field),
+                shorten_numbers(&e.value),
+                shorten_numbers(&e.expected)
+            ));
         }
         if !(config.min_amplitude.is_finite()
             && config.min_amplitude > 0.0
             && config.min_amplitude <= config.amplitude)
         {
             return bad(format!(
-                "min_amplitude = {}: must be > 0 and at most amplitude",
-                config.min_amplitude
+                "min_amplitude = {}: must be > 0 and at most amplitude ({})",
+                number(config.min_amplitude),
+                number(config.amplitude)
             ));
         }
-        let mut names = vec![&config.target];
-        names.extend(&config.sources);
+        for (i, axis) in config.axes.iter().enumerate() {
+            if check_name(axis).is_err() || axis.contains('-') {
+                return bad(format!(
+                    "axes: `{}` is not an axis name: use 1 to {MAX_NAME_LENGTH} ASCII letters, digits, `_` or `.` (no `-`: plan ids are AXIS-ITERATION-ROBOT)",
+                    quote(axis)
+                ));
+            }
+            if config.axes[..i].contains(axis) {
+                return bad(format!("axes: `{axis}` is listed twice"));
+            }
+        }
+        let names = config.robots();
         for (i, name) in names.iter().enumerate() {
+            if let Err(error) = check_name(name) {
+                let key = if i == 0 { "target" } else { "sources" };
+                return bad(format!("{key}: robot {error}"));
+            }
             if names[..i].contains(name) {
                 return bad(format!("robot `{name}` is named twice"));
             }
+            for axis in &config.axes {
+                // The longest plan id this robot and axis can have becomes a file name too.
+                let longest = Self::longest_plan_id(axis, name);
+                if check_name(&longest).is_err() {
+                    return bad(format!(
+                        "robot `{name}` on axis `{axis}`: plan ids such as `{longest}` exceed {MAX_NAME_LENGTH} characters; use shorter names"
+                    ));
+                }
+            }
+        }
+        let (low, high) = config.band;
+        let policy = config.duration.unwrap_or_default();
+        for name in &names {
             for axis in &config.axes {
                 let envelope = config
                     .envelope
@@ -130,7 +238,6 @@ impl StudyConfig {
                 })?;
                 // Every frequency of W must be flyable, or a study could stall on a plan no robot
                 // may fly: the amplitude limits bind at ω_max, the duration at ω_min.
-                let policy = config.duration.unwrap_or_default();
                 for k in 0..=64 {
                     let omega = low * (high / low).powf(k as f64 / 64.0);
                     envelope
@@ -143,7 +250,28 @@ impl StudyConfig {
                 }
             }
         }
+        for (robot, axes) in &config.envelope {
+            if !names.contains(&robot.as_str()) {
+                return bad(format!(
+                    "[envelope.{}]: `{}` is neither the target nor a source; remove it or add the robot",
+                    quote(robot),
+                    quote(robot)
+                ));
+            }
+            if let Some(axis) = axes.keys().find(|a| !config.axes.contains(a)) {
+                return bad(format!(
+                    "[envelope.{robot}.{}]: `{}` is not one of the axes ({})",
+                    quote(axis),
+                    quote(axis),
+                    config.axes.join(", ")
+                ));
+            }
+        }
         Ok(config)
+    }
+
+    fn longest_plan_id(axis: &str, robot: &str) -> String {
+        Study::plan_id(axis, MAX_ITERATIONS, robot)
     }
 
     /// The target first, then the sources.
@@ -179,6 +307,19 @@ pub struct NextExperiment {
     pub periods: f64,
     pub duration_s: f64,
     pub sample_period_s: f64,
+}
+
+impl NextExperiment {
+    /// The experiment as planned.
+    pub fn plan(&self) -> ExperimentPlan {
+        ExperimentPlan {
+            omega_rad_s: self.omega_rad_s,
+            amplitude: self.amplitude,
+            settle_s: self.settle_s,
+            periods: self.periods,
+            sample_period_s: self.sample_period_s,
+        }
+    }
 }
 
 /// One axis' share of a bound: Ê* ‖y_d,axis‖₂, or Ê* ‖y_d,axis‖₂ + (1 + Ê*) ‖e_s,s,axis‖₂ when
@@ -230,6 +371,21 @@ pub struct Status {
     pub samples: usize,
 }
 
+/// True when `a` and `b` name the same file (through links or different spellings).
+fn same_file(a: &Path, b: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        if let (Ok(a), Ok(b)) = (std::fs::metadata(a), std::fs::metadata(b)) {
+            return a.dev() == b.dev() && a.ino() == b.ino();
+        }
+    }
+    matches!(
+        (std::fs::canonicalize(a), std::fs::canonicalize(b)),
+        (Ok(a), Ok(b)) if a == b
+    )
+}
+
 /// An axis' estimator after its complete iterations, the samples of the next iteration (by robot),
 /// and that iteration's imported frequency, if any.
 type Replayed = (Estimator, Vec<Option<FrequencyResponseSample>>, Option<f64>);
@@ -243,6 +399,7 @@ struct ImportedSamples {
 pub struct Study {
     pub config: StudyConfig,
     store: Store,
+    path: std::path::PathBuf,
     file: String,
 }
 
@@ -254,18 +411,29 @@ impl Study {
         Ok(Self {
             config,
             store,
+            path: path.to_path_buf(),
             file: path.display().to_string(),
         })
     }
 
+    /// The study at `path`, for commands that write (`next`, `ingest`, `import`).
     pub fn open(path: &Path) -> Result<Self, StudyError> {
-        let store = Store::open(path)?;
+        Self::with_store(path, Store::open(path)?)
+    }
+
+    /// The study at `path` opened read-only (`status`, `certify`): nothing is written.
+    pub fn open_read_only(path: &Path) -> Result<Self, StudyError> {
+        Self::with_store(path, Store::open_read_only(path)?)
+    }
+
+    fn with_store(path: &Path, store: Store) -> Result<Self, StudyError> {
         let file = path.display().to_string();
         let config =
             StudyConfig::parse(&format!("{file} (stored configuration)"), &store.config()?)?;
         Ok(Self {
             config,
             store,
+            path: path.to_path_buf(),
             file,
         })
     }
@@ -337,16 +505,24 @@ impl Study {
             if found.iter().any(Option::is_none) || estimator.suggest().is_none() {
                 return Ok((estimator, found, imported));
             }
+            let target_id = Self::plan_id(axis, iteration, &self.config.target);
             let target_plan = self
                 .store
-                .plan(&Self::plan_id(axis, iteration, &self.config.target))?
-                .expect("a stored sample has its plan")
+                .plan(&target_id)?
+                .ok_or_else(|| StoreError::Corrupt {
+                    path: self.file.clone(),
+                    record: target_id.clone(),
+                    message: "a sample without its plan".into(),
+                })?
                 .plan;
-            let mut found = found.into_iter().map(|s| s.expect("all present"));
+            let mut found = found.into_iter().flatten();
+            let Some(target) = found.next() else {
+                unreachable!("every robot's sample is present")
+            };
             estimator
                 .observe(Observation {
                     plan: target_plan,
-                    target: found.next().expect("the target"),
+                    target,
                     sources: found.collect(),
                 })
                 .map_err(estimator_error)?;
@@ -359,13 +535,20 @@ impl Study {
     pub fn import(&mut self, other: &Path, robot: &str) -> Result<usize, StudyError> {
         if !self.config.sources.iter().any(|s| s == robot) {
             return Err(StudyError::Usage(format!(
-                "{}: `{robot}` is not a source of this study (sources: {}); only sources' samples serve another target",
+                "{}: `{}` is not a source of this study (sources: {}); only sources' samples serve another target",
                 self.file,
+                quote(robot),
                 self.config.sources.join(", ")
             )));
         }
+        if same_file(&self.path, other) {
+            return Err(StudyError::Usage(format!(
+                "{}: the study to import from is this study itself: give another study's file",
+                other.display()
+            )));
+        }
         let (low, high) = self.config.band;
-        let samples: Vec<_> = Store::open(other)?
+        let samples: Vec<_> = Store::open_read_only(other)?
             .robot_samples(robot)?
             .into_iter()
             .filter(|(plan, _, _)| {
@@ -388,6 +571,14 @@ impl Study {
     /// The experiments still to fly in the current iteration of every unfinished axis (their plans
     /// are stored, so that a log can be ingested against them).
     pub fn next(&self) -> Result<Vec<NextExperiment>, StudyError> {
+        let next = self.planned()?;
+        self.store_plans(&next)?;
+        Ok(next)
+    }
+
+    /// What [`Study::next`] returns, without storing anything: a caller can check the plans (the
+    /// CLI checks `--rate` against them) before [`Study::store_plans`] stores them.
+    pub fn planned(&self) -> Result<Vec<NextExperiment>, StudyError> {
         let samples = self.stored_samples()?;
         let mut next = Vec::new();
         for (a, axis) in self.config.axes.iter().enumerate() {
@@ -414,16 +605,20 @@ impl Study {
                         axis: axis.clone(),
                         error,
                     })?;
-                let stored = StoredPlan {
-                    id: Self::plan_id(axis, iteration, robot),
-                    axis: axis.clone(),
-                    iteration,
-                    robot: robot.into(),
-                    plan,
-                };
-                self.store.ensure_plan(&stored)?;
+                let id = Self::plan_id(axis, iteration, robot);
+                // A plan stored before must be this one (the configuration is never edited).
+                if let Some(stored) = self.store.plan(&id)? {
+                    if stored.plan != plan || stored.robot != robot || stored.axis != *axis {
+                        return Err(StoreError::Corrupt {
+                            path: self.file.clone(),
+                            record: id,
+                            message: "a different experiment is stored under this plan id (was the study's configuration edited?)".into(),
+                        }
+                        .into());
+                    }
+                }
                 next.push(NextExperiment {
-                    plan_id: stored.id,
+                    plan_id: id,
                     robot: robot.into(),
                     axis: axis.clone(),
                     iteration,
@@ -439,6 +634,21 @@ impl Study {
         Ok(next)
     }
 
+    /// Stores the plans of `experiments` (from [`Study::planned`]), all in one transaction.
+    pub fn store_plans(&self, experiments: &[NextExperiment]) -> Result<(), StudyError> {
+        let plans: Vec<StoredPlan> = experiments
+            .iter()
+            .map(|e| StoredPlan {
+                id: e.plan_id.clone(),
+                axis: e.axis.clone(),
+                iteration: e.iteration,
+                robot: e.robot.clone(),
+                plan: e.plan(),
+            })
+            .collect();
+        Ok(self.store.ensure_plans(&plans)?)
+    }
+
     /// Checks the log `log_file` (its text `content`) against plan `plan_id` of `robot`, fits it and
     /// stores log and sample together. The store is unchanged when anything is wrong.
     pub fn ingest(
@@ -451,14 +661,17 @@ impl Study {
     ) -> Result<Ingested, StudyError> {
         let stored = self.store.plan(plan_id)?.ok_or_else(|| {
             StudyError::Usage(format!(
-                "{}: no plan `{plan_id}`; `shareguard study next` lists the planned experiments",
-                self.file
+                "{}: no plan `{}`; `shareguard study next` lists the planned experiments",
+                self.file,
+                quote(plan_id)
             ))
         })?;
         if stored.robot != robot {
             return Err(StudyError::Usage(format!(
-                "{}: plan `{plan_id}` is for robot `{}`, not `{robot}`",
-                self.file, stored.robot
+                "{}: plan `{plan_id}` is for robot `{}`, not `{}`",
+                self.file,
+                stored.robot,
+                quote(robot)
             )));
         }
         let log_error = |error| StudyError::Log {
@@ -525,8 +738,9 @@ impl Study {
         for (source, residual) in source_residuals {
             if !self.config.sources.contains(source) {
                 return Err(StudyError::Usage(format!(
-                    "{}: `{source}` is not a source of this study (its sources: {})",
+                    "{}: `{}` is not a source of this study (its sources: {})",
                     self.file,
+                    quote(source),
                     self.config.sources.join(", ")
                 )));
             }

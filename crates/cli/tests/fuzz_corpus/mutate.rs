@@ -7,9 +7,20 @@
 
 #![allow(dead_code)]
 
-/// Numbers at and beyond the edges of f64, u64 and i64, and a few spellings TOML, JSON and Rust's
-/// parsers treat differently.
+/// Numbers at and beyond the edges of f64, u64 and i64, a few spellings TOML, JSON and Rust's
+/// parsers treat differently, and ordinary values (so that many mutated inputs stay valid and reach
+/// the work behind the parser).
 pub const EXTREMES: &[&str] = &[
+    "1",
+    "2",
+    "3",
+    "8",
+    "0.5",
+    "0.1",
+    "20",
+    "100",
+    "2.5",
+    "1000",
     "1e308",
     "-1e308",
     "1.7976931348623157e308",

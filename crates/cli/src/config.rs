@@ -45,8 +45,8 @@ pub struct AnalyzeSpec {
 pub struct CertifySpec {
     pub target: String,
     pub sources: Vec<String>,
-    /// W = [ω_min, ω_max], rad/s.
-    pub band: [f64; 2],
+    /// W = [ω_min, ω_max], rad/s: exactly two numbers (checked by `certify`, which names the key).
+    pub band: Vec<f64>,
     /// Standard deviation of the measurement noise of every robot's output.
     pub noise_std: f64,
     /// Amplitude of the excitation sinusoid.

@@ -131,8 +131,22 @@ pub enum EstimatorError {
     Frequency { planned: f64, got: f64 },
     #[error("source {source_index}: the measured response is zero at ω = {omega} rad/s; its inverse does not exist")]
     ZeroResponse { source_index: usize, omega: f64 },
+    #[error("source {source_index}: the measured |Ĝ_s⁻¹ Ĝ_t − 1| or its deviation is not finite at ω = {omega} rad/s")]
+    NonFiniteObjective { source_index: usize, omega: f64 },
     #[error("source {source_index}: Gaussian process: {error}")]
     Gp { source_index: usize, error: GpError },
+}
+
+impl EstimatorError {
+    /// The source (its index among the estimator's sources) the error is about, if any.
+    pub fn source_index(&self) -> Option<usize> {
+        match self {
+            Self::ZeroResponse { source_index, .. }
+            | Self::NonFiniteObjective { source_index, .. }
+            | Self::Gp { source_index, .. } => Some(*source_index),
+            _ => None,
+        }
+    }
 }
 
 /// One iteration's measurements: the plan and the fitted responses of the target and the sources.
@@ -303,6 +317,8 @@ impl Estimator {
             }
         }
         let u = self.config.transform.forward(planned);
+        // Every sample is checked before any is stored: a refused observation changes nothing.
+        let mut new_samples = Vec::with_capacity(self.source_count);
         for (n, source) in observation.sources.iter().enumerate() {
             if source.response().norm() == 0.0 {
                 return Err(EstimatorError::ZeroResponse {
@@ -311,7 +327,16 @@ impl Estimator {
                 });
             }
             let (f, std) = objective(&observation.target, source);
-            self.samples[n].push((u, f, std));
+            if !(f.is_finite() && std.is_finite()) {
+                return Err(EstimatorError::NonFiniteObjective {
+                    source_index: n,
+                    omega: planned,
+                });
+            }
+            new_samples.push((u, f, std));
+        }
+        for (samples, sample) in self.samples.iter_mut().zip(new_samples) {
+            samples.push(sample);
         }
         let count = self.observations.len() + 1;
         let grid = self.grid();
@@ -638,5 +663,42 @@ mod tests {
             }),
             Err(EstimatorError::Frequency { .. })
         ));
+    }
+
+    #[test]
+    fn unusable_responses_name_the_source_and_change_nothing() {
+        let mut e = Estimator::new(EstimatorConfig::default(), 2).unwrap();
+        let plan = e.suggest().unwrap();
+        let w = plan.omega_rad_s;
+        let one = shareguard_lti::Complex64::new(1.0, 0.0);
+        let tiny = shareguard_lti::Complex64::new(1e-310, 0.0);
+        let error = e
+            .observe(Observation {
+                plan,
+                target: sample(w, one),
+                sources: vec![sample(w, one), sample(w, tiny)],
+            })
+            .unwrap_err();
+        assert!(
+            matches!(
+                error,
+                EstimatorError::NonFiniteObjective {
+                    source_index: 1,
+                    ..
+                }
+            ),
+            "{error:?}"
+        );
+        assert_eq!(error.source_index(), Some(1));
+        let zero = shareguard_lti::Complex64::new(0.0, 0.0);
+        let error = e
+            .observe(Observation {
+                plan,
+                target: sample(w, one),
+                sources: vec![sample(w, one), sample(w, zero)],
+            })
+            .unwrap_err();
+        assert_eq!(error.source_index(), Some(1));
+        assert!(e.samples(0).is_empty() && e.iterations() == 0);
     }
 }

@@ -19,6 +19,11 @@ pub const MAX_AMPLITUDE: f64 = 1e6;
 pub const MIN_AMPLITUDE: f64 = 1e-9;
 /// The largest `settle_periods` and `periods`.
 pub const MAX_PERIODS: f64 = 1_000.0;
+/// The fewest grid points over W (the estimator's grid never has fewer).
+pub const MIN_GRID_POINTS: usize = 8;
+/// Sources of one estimator run: the paper's fleet has five; every iteration refits one Gaussian
+/// process per source and flies every source once.
+pub const MAX_SOURCES: usize = 64;
 
 /// A setting outside its documented range: `field` as in [`EstimatorConfig`], and what is valid.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -41,6 +46,15 @@ fn invalid(
     }
 }
 
+/// A number in a message: `1e300` and `1e-9`, not hundreds of digits; `0.01` and `5.0` as written.
+pub fn number(value: f64) -> String {
+    if value.is_finite() && value != 0.0 && !(1e-4..1e6).contains(&value.abs()) {
+        format!("{value:e}")
+    } else {
+        format!("{value:?}")
+    }
+}
+
 fn check_range(
     field: &'static str,
     value: f64,
@@ -59,8 +73,12 @@ fn check_range(
     let bracket = if low_inclusive { '[' } else { '(' };
     Err(invalid(
         field,
-        value,
-        format!("give a finite number in {bracket}{low}, {high}]"),
+        number(value),
+        format!(
+            "give a finite number in {bracket}{}, {}]",
+            number(low),
+            number(high)
+        ),
     ))
 }
 
@@ -94,8 +112,12 @@ pub fn check_band(band: (f64, f64)) -> Result<(), InvalidSetting> {
     } else {
         Err(invalid(
             "band",
-            format!("[{low}, {high}]"),
-            format!("give {MIN_FREQUENCY_RAD_S} ≤ ω_min < ω_max ≤ {MAX_FREQUENCY_RAD_S} rad/s"),
+            format!("[{}, {}]", number(low), number(high)),
+            format!(
+                "give {} ≤ ω_min < ω_max ≤ {} rad/s",
+                number(MIN_FREQUENCY_RAD_S),
+                number(MAX_FREQUENCY_RAD_S)
+            ),
         ))
     }
 }
@@ -167,10 +189,11 @@ impl DurationPolicy {
         {
             return Err(invalid(
                 "duration.sample_period_s",
-                self.sample_period_s,
+                number(self.sample_period_s),
                 format!(
-                    "give a period from {MIN_SAMPLE_PERIOD_S} s to {finest_period:.4e} s \
-                     ({MIN_SAMPLE_PERIOD_S:e} s at least, {MIN_SAMPLES_PER_PERIOD} samples per period at ω_max = {high} rad/s)"
+                    "give a period from {} s to {finest_period:.4e} s (at least {MIN_SAMPLES_PER_PERIOD} samples per period at ω_max = {} rad/s)",
+                    number(MIN_SAMPLE_PERIOD_S),
+                    number(high)
                 ),
             ));
         }
@@ -178,7 +201,7 @@ impl DurationPolicy {
         if longest > MAX_SIGNAL_SECONDS {
             return Err(invalid(
                 "duration",
-                format!("{longest:.4e} s at ω_min = {low} rad/s"),
+                format!("{longest:.4e} s at ω_min = {} rad/s", number(low)),
                 format!(
                     "one experiment may last at most {MAX_SIGNAL_SECONDS} s: raise ω_min or lower \
                      min_settle_s, settle_periods, periods or min_window_s"
@@ -189,7 +212,7 @@ impl DurationPolicy {
         if samples > MAX_SIGNAL_SAMPLES as f64 {
             return Err(invalid(
                 "duration.sample_period_s",
-                self.sample_period_s,
+                number(self.sample_period_s),
                 format!(
                     "the longest experiment ({longest:.4} s) would have {samples:.3e} samples, \
                      beyond the limit of {MAX_SIGNAL_SAMPLES}: lengthen the sample period"
@@ -220,9 +243,48 @@ impl EstimatorConfig {
             MAX_AMPLITUDE,
             true,
         )?;
-        check_count("grid_points", self.grid_points, 2, MAX_GRID_POINTS)?;
+        check_count(
+            "grid_points",
+            self.grid_points,
+            MIN_GRID_POINTS,
+            MAX_GRID_POINTS,
+        )?;
         self.convergence.validate()?;
         self.duration.validate(self.band)
+    }
+}
+
+/// Simulated samples one run may fly at most, counted for the worst case before it starts (every
+/// iteration at the longest experiment on the target and every source, plus any other flights):
+/// about three minutes of simulation at the measured 180 ns per sample and robot.
+pub const MAX_RUN_SAMPLES: f64 = 1e9;
+
+impl EstimatorConfig {
+    /// An upper bound on the samples Algorithm 1 flies with `sources` sources: `max_iterations`
+    /// experiments, each at most `longest_duration_s(ω_min)` long, on the target and every source.
+    pub fn worst_case_samples(&self, sources: usize) -> f64 {
+        let longest = self.duration.longest_duration_s(self.band.0);
+        let per_experiment = (longest / self.duration.sample_period_s).ceil() + 1.0;
+        self.convergence.max_iterations as f64 * (sources as f64 + 1.0) * per_experiment
+    }
+}
+
+/// The measurement noise of simulated robots against the excitation: a standard deviation
+/// 0 ≤ `noise_std` ≤ `amplitude`, i.e. a per-sample signal-to-noise ratio of at least 1 before the
+/// robot's gain. Beyond it the fits of Algorithm 1 see mostly noise; such a run cannot converge
+/// within [`MAX_ITERATIONS`] and would only report the noise (`noise_std` is its field).
+pub fn check_noise_std(noise_std: f64, amplitude: f64) -> Result<(), InvalidSetting> {
+    if noise_std.is_finite() && noise_std >= 0.0 && noise_std <= amplitude {
+        Ok(())
+    } else {
+        Err(invalid(
+            "noise_std",
+            number(noise_std),
+            format!(
+                "give a finite standard deviation in [0, amplitude = {}] (a signal-to-noise ratio of at least 1 per sample)",
+                number(amplitude)
+            ),
+        ))
     }
 }
 
@@ -245,6 +307,7 @@ mod tests {
             ("amplitude", Box::new(|c| c.amplitude = 1e300)),
             ("amplitude", Box::new(|c| c.amplitude = 1e-300)),
             ("grid_points", Box::new(|c| c.grid_points = 1_000_000_000)),
+            ("grid_points", Box::new(|c| c.grid_points = 7)),
             (
                 "convergence.max_iterations",
                 Box::new(|c| c.convergence.max_iterations = 0),
@@ -301,6 +364,21 @@ mod tests {
                 "{config:?}"
             );
         }
+    }
+
+    #[test]
+    fn noise_is_at_most_the_excitation_amplitude() {
+        assert_eq!(check_noise_std(0.0, 1.0), Ok(()));
+        assert_eq!(check_noise_std(1.0, 1.0), Ok(()));
+        for (noise, amplitude) in [(-0.01, 1.0), (100.0, 1.0), (1e300, 1.0), (f64::NAN, 1.0)] {
+            let error = check_noise_std(noise, amplitude).unwrap_err();
+            assert_eq!(error.field, "noise_std");
+        }
+        assert_eq!(check_noise_std(1e300, 1.0).unwrap_err().value, "1e300");
+        assert_eq!(number(1e9), "1e9");
+        assert_eq!(number(0.01), "0.01");
+        assert_eq!(number(5.0), "5.0");
+        assert_eq!(number(f64::NAN), "NaN");
     }
 
     #[test]

@@ -4,12 +4,18 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
 use serde_json::{json, Value};
-use shareguard::certify::{baseline_error, certificates, run_algorithm1, TrajectoryCertificate};
-use shareguard::estimator::{ConvergenceOptions, Estimator, EstimatorConfig, SourceEstimate};
+use shareguard::certify::{
+    baseline_error, certificates, run_algorithm1, DriverError, TrajectoryCertificate,
+};
+use shareguard::estimator::{
+    ConvergenceOptions, Estimator, EstimatorConfig, EstimatorError, SourceEstimate,
+};
 use shareguard::experiment::DurationPolicy;
-use shareguard::robot::{LtiRobot, Robot};
+use shareguard::limits::MAX_SIGNAL_SECONDS;
+use shareguard::names::check_name;
+use shareguard::robot::{LtiRobot, Robot, RobotError};
+use shareguard::settings::{check_noise_std, number, InvalidSetting, MAX_RUN_SAMPLES, MAX_SOURCES};
 use shareguard_lti::{ErrorSystem, FrequencyResponse, TransferFunction};
 
 use crate::config::{CertifySpec, SystemsFile};
@@ -29,109 +35,79 @@ pub struct CertifyArgs {
     pub plot: Option<PathBuf>,
 }
 
-/// The estimator's configuration from `[certify]`, every key checked.
+/// `[certify]`'s key for a field of [`EstimatorConfig`] as [`InvalidSetting`] names it: the one
+/// place that maps them.
+fn certify_key(field: &str) -> &str {
+    match field {
+        "convergence.relative_tolerance" => "relative_tolerance",
+        "convergence.consecutive" => "consecutive",
+        "convergence.min_iterations" => "min_iterations",
+        "convergence.max_iterations" => "max_iterations",
+        "duration.min_settle_s" => "min_settle",
+        "duration.settle_periods" => "settle_periods",
+        "duration.periods" => "periods",
+        "duration.min_window_s" => "min_window",
+        "duration.sample_period_s" => "sample_period",
+        // The longest experiment, at ω_min: the band's lower end and the duration keys set it.
+        "duration" => "band",
+        // band, amplitude, grid_points, noise_std: the same name.
+        other => other,
+    }
+}
+
+/// `FILE: [certify] KEY = VALUE: range` for a setting out of its range.
+fn setting_error(path: &str, config: &EstimatorConfig, error: InvalidSetting) -> CliError {
+    let key = certify_key(error.field);
+    if error.field == "duration" {
+        let (low, high) = config.band;
+        return CliError::Input(format!(
+            "{path}: [certify] {key} = [{}, {}]: the longest experiment (settle time plus fit window at ω_min = {} rad/s) would last {:.4e} s, beyond {MAX_SIGNAL_SECONDS} s: raise ω_min or lower min_settle, settle_periods, periods or min_window",
+            number(low),
+            number(high),
+            number(low),
+            config.duration.longest_duration_s(low)
+        ));
+    }
+    CliError::Input(format!(
+        "{path}: [certify] {key} = {}: {}",
+        error.value, error.expected
+    ))
+}
+
+/// The estimator's configuration from `[certify]`, every key checked by
+/// [`EstimatorConfig::validate`] (and the noise against the amplitude) before any work.
 fn estimator_config(spec: &CertifySpec, path: &str) -> CliResult<EstimatorConfig> {
-    let at = |key: &str| format!("{path}: [certify] {key}");
-    let [low, high] = spec.band;
-    if !(low.is_finite() && high.is_finite() && low > 0.0 && low < high) {
+    let [low, high] = spec.band[..] else {
         return input(format!(
-            "{} = [{low}, {high}]: need 0 < ω_min < ω_max in rad/s, e.g. band = [0.1, 20.0]",
-            at("band")
+            "{path}: [certify] band = [{}]: give exactly two numbers [ω_min, ω_max] in rad/s, e.g. band = [0.1, 20.0]",
+            spec.band.iter().map(|&v| number(v)).collect::<Vec<_>>().join(", ")
         ));
-    }
-    if !(spec.noise_std.is_finite() && spec.noise_std >= 0.0) {
-        return input(format!(
-            "{} = {}: give a standard deviation ≥ 0",
-            at("noise_std"),
-            spec.noise_std
-        ));
-    }
-    if !(spec.amplitude.is_finite() && spec.amplitude > 0.0) {
-        return input(format!(
-            "{} = {}: give a positive amplitude",
-            at("amplitude"),
-            spec.amplitude
-        ));
-    }
+    };
     let defaults = EstimatorConfig::default();
-    let mut convergence = ConvergenceOptions::default();
-    if let Some(v) = spec.relative_tolerance {
-        if !(v.is_finite() && v > 0.0) {
-            return input(format!(
-                "{} = {v}: give a positive fraction, e.g. 0.005",
-                at("relative_tolerance")
-            ));
-        }
-        convergence.relative_tolerance = v;
-    }
-    for (key, value, target) in [
-        (
-            "consecutive",
-            spec.consecutive,
-            &mut convergence.consecutive,
-        ),
-        (
-            "min_iterations",
-            spec.min_iterations,
-            &mut convergence.min_iterations,
-        ),
-        (
-            "max_iterations",
-            spec.max_iterations,
-            &mut convergence.max_iterations,
-        ),
-    ] {
-        if let Some(v) = value {
-            if v == 0 {
-                return input(format!("{} = 0: give at least 1", at(key)));
-            }
-            *target = v;
-        }
-    }
-    let mut duration = DurationPolicy::default();
-    for (key, value, target) in [
-        ("min_settle", spec.min_settle, &mut duration.min_settle_s),
-        (
-            "settle_periods",
-            spec.settle_periods,
-            &mut duration.settle_periods,
-        ),
-        ("periods", spec.periods, &mut duration.periods),
-        ("min_window", spec.min_window, &mut duration.min_window_s),
-        (
-            "sample_period",
-            spec.sample_period,
-            &mut duration.sample_period_s,
-        ),
-    ] {
-        if let Some(v) = value {
-            let ok = v.is_finite()
-                && (v > 0.0 || (v == 0.0 && key != "periods" && key != "sample_period"));
-            if !ok {
-                return input(format!(
-                    "{} = {v}: give a positive number of seconds or periods",
-                    at(key)
-                ));
-            }
-            *target = v;
-        }
-    }
-    if duration.sample_period_s * high > std::f64::consts::PI / 4.0 {
-        return input(format!(
-            "{} = {} s is too coarse for ω_max = {high} rad/s: keep at least 8 samples per period (≤ {:.4} s)",
-            at("sample_period"),
-            duration.sample_period_s,
-            std::f64::consts::PI / 4.0 / high
-        ));
-    }
-    let grid_points = spec.grid_points.unwrap_or(defaults.grid_points);
-    if grid_points < 8 {
-        return input(format!(
-            "{} = {grid_points}: use at least 8",
-            at("grid_points")
-        ));
-    }
-    Ok(EstimatorConfig {
+    let convergence = ConvergenceOptions {
+        relative_tolerance: spec
+            .relative_tolerance
+            .unwrap_or(defaults.convergence.relative_tolerance),
+        consecutive: spec.consecutive.unwrap_or(defaults.convergence.consecutive),
+        min_iterations: spec
+            .min_iterations
+            .unwrap_or(defaults.convergence.min_iterations),
+        max_iterations: spec
+            .max_iterations
+            .unwrap_or(defaults.convergence.max_iterations),
+    };
+    let duration = DurationPolicy {
+        min_settle_s: spec.min_settle.unwrap_or(defaults.duration.min_settle_s),
+        settle_periods: spec
+            .settle_periods
+            .unwrap_or(defaults.duration.settle_periods),
+        periods: spec.periods.unwrap_or(defaults.duration.periods),
+        min_window_s: spec.min_window.unwrap_or(defaults.duration.min_window_s),
+        sample_period_s: spec
+            .sample_period
+            .unwrap_or(defaults.duration.sample_period_s),
+    };
+    let config = EstimatorConfig {
         band: (low, high),
         kernel: spec.kernel.unwrap_or(defaults.kernel),
         transform: spec.input.unwrap_or(defaults.transform),
@@ -139,8 +115,127 @@ fn estimator_config(spec: &CertifySpec, path: &str) -> CliResult<EstimatorConfig
         duration,
         amplitude: spec.amplitude,
         fit: defaults.fit,
-        grid_points,
+        grid_points: spec.grid_points.unwrap_or(defaults.grid_points),
         seed: spec.seed,
+    };
+    config
+        .validate()
+        .and_then(|()| check_noise_std(spec.noise_std, spec.amplitude))
+        .map_err(|e| setting_error(path, &config, e))?;
+    Ok(config)
+}
+
+/// What `[certify]` asks for, checked before any robot flies: the configuration, the systems of
+/// the target and of the sources in order.
+struct Checked {
+    config: EstimatorConfig,
+    target: TransferFunction,
+    sources: Vec<TransferFunction>,
+}
+
+/// Every key of `[certify]` and every flight it implies, within their ranges and the limits:
+/// distinct sources other than the target, Theorem 1 applicable, delays shorter than the settle
+/// time, every baseline trajectory samplable, the whole run within [`MAX_RUN_SAMPLES`].
+fn check(spec: &CertifySpec, file: &SystemsFile, plot: bool) -> CliResult<Checked> {
+    let path = &file.path;
+    let config = estimator_config(spec, path)?;
+    let target = file
+        .system(&spec.target)
+        .map_err(|e| CliError::Input(format!("[certify] target: {}", e.message())))?
+        .clone();
+    if spec.sources.is_empty() {
+        return input(format!(
+            "{path}: [certify] sources is empty: list at least one system"
+        ));
+    }
+    if spec.sources.len() > MAX_SOURCES {
+        return input(format!(
+            "{path}: [certify] sources lists {} systems: give at most {MAX_SOURCES}",
+            spec.sources.len()
+        ));
+    }
+    for (i, name) in spec.sources.iter().enumerate() {
+        if name == &spec.target {
+            return input(format!(
+                "{path}: [certify] sources: `{name}` is the target: a robot is not its own source, remove it"
+            ));
+        }
+        if spec.sources[..i].contains(name) {
+            return input(format!(
+                "{path}: [certify] sources: `{name}` is listed twice: list each source once"
+            ));
+        }
+    }
+    if plot {
+        // The plots are named posterior_TARGET_SOURCE.svg.
+        for (key, name) in std::iter::once(("target", &spec.target))
+            .chain(spec.sources.iter().map(|s| ("sources", s)))
+        {
+            check_name(name)
+                .map_err(|e| CliError::Input(format!("{path}: [certify] {key}: {e}")))?;
+        }
+    }
+    let mut sources = Vec::new();
+    for name in &spec.sources {
+        let system = file
+            .system(name)
+            .map_err(|e| CliError::Input(format!("[certify] sources: {}", e.message())))?;
+        let check = ErrorSystem::new(&target, system)
+            .map_err(|e| CliError::Input(format!("{path}: [systems.{name}]: {e}")))?
+            .theorem1();
+        if !check.applies {
+            let reasons: Vec<String> = check.reasons.iter().map(|r| r.to_string()).collect();
+            return input(format!(
+                "{path}: [certify] source `{name}` on target `{}`: Theorem 1 does not apply, so no certificate could hold: {}",
+                spec.target,
+                reasons.join("; ")
+            ));
+        }
+        sources.push(system.clone());
+    }
+    // The fit window must follow the delay: the shortest settle time is the one at ω_max.
+    let settle = config
+        .duration
+        .plan(config.band.1, config.amplitude)
+        .settle_s;
+    for (name, system) in
+        std::iter::once((&spec.target, &target)).chain(spec.sources.iter().zip(&sources))
+    {
+        if system.delay() >= settle {
+            return input(format!(
+                "{path}: [systems.{name}] delay = {} s is not shorter than the settle time of certify's experiments ({} s at ω_max): raise [certify] min_settle above the delay",
+                number(system.delay()),
+                number(settle)
+            ));
+        }
+    }
+    let sample_period = config.duration.sample_period_s;
+    let mut baseline_samples = 0.0;
+    for (i, trajectory) in file.trajectories.iter().enumerate() {
+        let samples = trajectory.sample_count(sample_period).map_err(|e| {
+            CliError::Input(format!(
+                "{path}: [[trajectories]] entry {} (duration = {} s) at [certify] sample_period = {} s: {e}",
+                i + 1,
+                number(trajectory.duration_s),
+                number(sample_period)
+            ))
+        })?;
+        baseline_samples += samples as f64;
+    }
+    let worst = config.worst_case_samples(sources.len()) + baseline_samples;
+    if worst > MAX_RUN_SAMPLES {
+        return input(format!(
+            "{path}: [certify] max_iterations = {}: with {} source(s), experiments up to {:.4e} s at ω_min and sample_period = {} s the run could fly {worst:.3e} samples, beyond the limit of {MAX_RUN_SAMPLES:e}: lower max_iterations, raise ω_min or sample_period, or list fewer sources or trajectories",
+            config.convergence.max_iterations,
+            sources.len(),
+            config.duration.longest_duration_s(config.band.0),
+            number(sample_period)
+        ));
+    }
+    Ok(Checked {
+        config,
+        target,
+        sources,
     })
 }
 
@@ -159,6 +254,9 @@ struct Run {
     truths: Vec<Option<f64>>,
 }
 
+/// The verdict of every certificate of a run that did not converge: no guarantee is given.
+const NOT_CONVERGED_VERDICT: &str = "not certified (Algorithm 1 did not converge)";
+
 pub fn run(args: &CertifyArgs) -> CliResult<()> {
     let file = SystemsFile::load(&args.config)?;
     let Some(spec) = file.certify.clone() else {
@@ -167,58 +265,77 @@ pub fn run(args: &CertifyArgs) -> CliResult<()> {
             file.path
         ));
     };
-    let config = estimator_config(&spec, &file.path)?;
-    let target_system = file
-        .system(&spec.target)
-        .map_err(|e| CliError::Input(format!("[certify] target: {}", e.message())))?
-        .clone();
-    if spec.sources.is_empty() {
-        return input(format!(
-            "{}: [certify] sources is empty: list at least one system",
-            file.path
-        ));
-    }
-    let mut source_systems = Vec::new();
-    for name in &spec.sources {
-        let system = file
-            .system(name)
-            .map_err(|e| CliError::Input(format!("[certify] sources: {}", e.message())))?;
-        let check = ErrorSystem::new(&target_system, system)
-            .map_err(|e| CliError::Input(format!("{}: [systems.{name}]: {e}", file.path)))?
-            .theorem1();
-        if !check.applies {
-            let reasons: Vec<String> = check.reasons.iter().map(|r| r.to_string()).collect();
-            return input(format!(
-                "{}: [certify] source `{name}` on target `{}`: Theorem 1 does not apply, so no certificate could hold: {}",
-                file.path,
-                spec.target,
-                reasons.join("; ")
-            ));
-        }
-        source_systems.push(system.clone());
-    }
-    let run = certify(&spec, config, &target_system, &source_systems, &file)?;
+    let checked = check(&spec, &file, args.plot.is_some())?;
+    let run = certify(&spec, &checked, &file)?;
     if args.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&json_report(&spec, &file.path, &run)).expect("JSON")
-        );
+        let text = serde_json::to_string_pretty(&json_report(&spec, &file.path, &run))
+            .map_err(|e| CliError::Runtime(format!("cannot write the JSON report: {e}")))?;
+        println!("{text}");
     } else {
         print!("{}", text_report(&spec, &file.path, &run));
     }
     if let Some(dir) = &args.plot {
-        write_plots(dir, &spec, &run, &target_system, &source_systems)?;
+        write_plots(dir, &spec, &run, &checked.target, &checked.sources)?;
+    }
+    let e = &run.estimator;
+    if !e.converged() {
+        return Err(CliError::Runtime(format!(
+            "{}: Algorithm 1 did not converge in {} iterations ([certify] max_iterations), so no certificate is given: lower noise_std (now {}), raise amplitude or max_iterations",
+            file.path,
+            e.iterations(),
+            number(spec.noise_std)
+        )));
     }
     Ok(())
 }
 
-fn certify(
-    spec: &CertifySpec,
-    config: EstimatorConfig,
-    target_system: &TransferFunction,
-    source_systems: &[TransferFunction],
-    file: &SystemsFile,
-) -> CliResult<Run> {
+/// A failure while flying: every robot is one of the file's systems, every source one of
+/// `[certify] sources`, so each error names the system or the source, not an index.
+fn driver_error(error: DriverError, spec: &CertifySpec, path: &str) -> CliError {
+    match error {
+        DriverError::Robot(RobotError::Refused { robot, message }) => {
+            CliError::Input(format!("{path}: [systems.{robot}]: {message}"))
+        }
+        DriverError::Robot(RobotError::Simulation { robot, source }) => CliError::Input(format!(
+            "{path}: [systems.{robot}]: cannot be simulated: {source}"
+        )),
+        DriverError::Fit {
+            robot,
+            omega,
+            error,
+        } => CliError::Input(format!(
+            "{path}: [systems.{robot}]: the experiment at ω = {} rad/s gave no usable response ({error}): check its gain, poles and delay",
+            number(omega)
+        )),
+        DriverError::Trajectory(e) => CliError::Input(format!("{path}: [[trajectories]]: {e}")),
+        DriverError::Estimator(e) => {
+            let Some(name) = e.source_index().and_then(|i| spec.sources.get(i)) else {
+                return CliError::Runtime(format!("{path}: Algorithm 1: {e}"));
+            };
+            match e {
+                EstimatorError::ZeroResponse { omega, .. } => CliError::Input(format!(
+                    "{path}: [certify] sources: `{name}` measured a zero response at ω = {} rad/s, which has no inverse: check [systems.{name}]",
+                    number(omega)
+                )),
+                EstimatorError::NonFiniteObjective { omega, .. } => CliError::Input(format!(
+                    "{path}: [certify] sources: `{name}`: |Ĝ_s⁻¹ Ĝ_t − 1| is not finite at ω = {} rad/s: the gains of [systems.{name}] and [systems.{}] are too far apart",
+                    number(omega),
+                    spec.target
+                )),
+                EstimatorError::Gp { error, .. } => CliError::Runtime(format!(
+                    "{path}: [certify] source `{name}`: Gaussian process: {error}"
+                )),
+                other => CliError::Runtime(format!(
+                    "{path}: [certify] source `{name}`: Algorithm 1: {other}"
+                )),
+            }
+        }
+    }
+}
+
+fn certify(spec: &CertifySpec, checked: &Checked, file: &SystemsFile) -> CliResult<Run> {
+    let path = &file.path;
+    let config = checked.config.clone();
     let robot = |name: &str, system: &TransferFunction, index: u64| {
         LtiRobot::new(
             name,
@@ -226,29 +343,28 @@ fn certify(
             spec.noise_std,
             robot_seed(spec.seed, index),
         )
-        .map_err(|e| CliError::Input(format!("{}: {e}", file.path)))
+        .map_err(|e| CliError::Input(format!("{path}: [certify] noise_std: {e}")))
     };
-    let mut target = robot(&spec.target, target_system, 0)?;
+    let mut target = robot(&spec.target, &checked.target, 0)?;
     let mut sources = Vec::new();
-    for (i, (name, system)) in spec.sources.iter().zip(source_systems).enumerate() {
+    for (i, (name, system)) in spec.sources.iter().zip(&checked.sources).enumerate() {
         sources.push(robot(name, system, i as u64 + 1)?);
     }
     let (band_low, band_high) = config.band;
     let sample_period = config.duration.sample_period_s;
     let max_iterations = config.convergence.max_iterations;
     let mut estimator = Estimator::new(config, sources.len())
-        .map_err(|e| CliError::Input(format!("{}: [certify]: {e}", file.path)))?;
+        .map_err(|e| CliError::Input(format!("{path}: [certify]: {e}")))?;
     let progress = indicatif::ProgressBar::new(max_iterations as u64);
-    progress.set_style(
-        indicatif::ProgressStyle::with_template(
-            "Algorithm 1 {bar:30} {pos}/{len} iterations {msg}",
-        )
-        .expect("template"),
-    );
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("Algorithm 1 {bar:30} {pos}/{len} iterations {msg}")
+    {
+        progress.set_style(style);
+    }
     {
         let mut refs: Vec<&mut dyn Robot> =
             sources.iter_mut().map(|r| r as &mut dyn Robot).collect();
-        run_algorithm1(&mut estimator, &mut target, &mut refs, &mut |e| {
+        let result = run_algorithm1(&mut estimator, &mut target, &mut refs, &mut |e| {
             progress.set_position(e.iterations() as u64);
             let last = e
                 .observations()
@@ -256,33 +372,59 @@ fn certify(
                 .map(|o| o.plan.omega_rad_s)
                 .unwrap_or(0.0);
             progress.set_message(format!("(last ω = {last:.3} rad/s)"));
-        })
-        .map_err(|e| CliError::Runtime(format!("Algorithm 1: {e}")))?;
+        });
+        progress.finish_and_clear();
+        result.map_err(|e| driver_error(e, spec, path))?;
     }
-    progress.finish_and_clear();
     let target_seconds = target.seconds_flown();
     let source_seconds: Vec<f64> = sources.iter().map(|s| s.seconds_flown()).collect();
     let estimates = named_estimates(spec, &estimator);
+    for (name, estimate) in &estimates {
+        let values = [
+            estimate.e_hat,
+            estimate.mean,
+            estimate.sigma,
+            estimate.omega_star_rad_s,
+        ];
+        if !values.iter().all(|v| v.is_finite()) {
+            return Err(CliError::Runtime(format!(
+                "{path}: [certify] source `{name}`: the estimate of ‖E‖∞ is not finite (Ê* = {}): no certificate can be given",
+                number(estimate.e_hat)
+            )));
+        }
+    }
     let mut certificates_all = Vec::new();
     let mut baselines = Vec::new();
-    for trajectory in &file.trajectories {
+    for (i, trajectory) in file.trajectories.iter().enumerate() {
+        let entry = i + 1;
         let (baseline, desired_norm) = baseline_error(&mut target, trajectory, sample_period)
-            .map_err(|e| {
-                CliError::Input(format!(
-                    "{}: trajectory `{}`: {e}",
-                    file.path, trajectory.expression
-                ))
+            .map_err(|e| match e {
+                DriverError::Trajectory(e) => CliError::Input(format!(
+                    "{path}: [[trajectories]] entry {entry} at [certify] sample_period = {} s: {e}",
+                    number(sample_period)
+                )),
+                other => driver_error(other, spec, path),
             })?;
+        if !(baseline.is_finite() && desired_norm.is_finite()) {
+            return input(format!(
+                "{path}: [[trajectories]] entry {entry}: flown on [systems.{}] its norms are not finite (‖y_d‖₂ = {}, ‖e_t,b‖₂ = {}): lower its amplitudes",
+                spec.target,
+                number(desired_norm),
+                number(baseline)
+            ));
+        }
         baselines.push((trajectory.expression.clone(), desired_norm, baseline));
         certificates_all.extend(certificates(trajectory, desired_norm, baseline, &estimates));
     }
-    let truths = source_systems
+    let truths = checked
+        .sources
         .iter()
         .map(|s| {
-            ErrorSystem::new(target_system, s)
+            ErrorSystem::new(&checked.target, s)
                 .and_then(|e| e.band_supremum(band_low, band_high))
                 .ok()
                 .map(|b| b.value)
+                .filter(|v| v.is_finite())
         })
         .collect();
     Ok(Run {
@@ -327,7 +469,8 @@ fn json_report(spec: &CertifySpec, path: &str, run: &Run) -> Value {
             })
         })
         .collect();
-    json!({
+    let converged = run.estimator.converged();
+    let mut report = json!({
         "config": path,
         "target": spec.target,
         "band_rad_s": spec.band,
@@ -348,9 +491,20 @@ fn json_report(spec: &CertifySpec, path: &str, run: &Run) -> Value {
             "bound": c.certificate.bound,
             "baseline_error": c.certificate.baseline_error,
             "margin": c.certificate.margin,
-            "verdict": c.certificate.verdict,
+            "verdict": if converged {
+                json!(c.certificate.verdict)
+            } else {
+                json!("not_certified")
+            },
         })).collect::<Vec<_>>(),
-    })
+    });
+    if !converged {
+        report["not_certified_because"] = json!(format!(
+            "Algorithm 1 did not converge in {} iterations: no certificate is given",
+            run.estimator.iterations()
+        ));
+    }
+    report
 }
 
 fn text_report(spec: &CertifySpec, path: &str, run: &Run) -> String {
@@ -401,7 +555,9 @@ fn text_report(spec: &CertifySpec, path: &str, run: &Run) -> String {
                 .unwrap_or_else(|| "—".into()),
         );
     }
-    for (expression, desired_norm, baseline) in &run.baselines {
+    // One certificate per source with an estimate, trajectory after trajectory.
+    let per_trajectory = run.certificates.len() / run.baselines.len().max(1);
+    for (i, (expression, desired_norm, baseline)) in run.baselines.iter().enumerate() {
         let _ = writeln!(out);
         let _ = writeln!(
             out,
@@ -412,15 +568,23 @@ fn text_report(spec: &CertifySpec, path: &str, run: &Run) -> String {
         for c in run
             .certificates
             .iter()
-            .filter(|c| &c.trajectory == expression)
+            .skip(i * per_trajectory)
+            .take(per_trajectory)
         {
+            let verdict = if e.converged() {
+                format!(
+                    "{} (margin {})",
+                    c.certificate.verdict,
+                    significant(c.certificate.margin, 4)
+                )
+            } else {
+                NOT_CONVERGED_VERDICT.to_string()
+            };
             let _ = writeln!(
                 out,
-                "  {:<18} bound ē = Ê*‖y_d‖₂ = {:<10} {} (margin {})",
+                "  {:<18} bound ē = Ê*‖y_d‖₂ = {:<10} {verdict}",
                 c.source,
                 significant(c.certificate.bound, 5),
-                c.certificate.verdict,
-                significant(c.certificate.margin, 4)
             );
         }
     }
@@ -440,9 +604,8 @@ fn write_plots(
     target: &TransferFunction,
     sources: &[TransferFunction],
 ) -> CliResult<()> {
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("cannot create the plot directory {}", dir.display()))?;
-    let [low, high] = spec.band;
+    crate::files::create_folder(dir)?;
+    let (low, high) = run.estimator.config().band;
     let grid: Vec<f64> = (0..400)
         .map(|i| low + (high - low) * i as f64 / 399.0)
         .collect();

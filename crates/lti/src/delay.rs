@@ -36,6 +36,11 @@ pub fn pade(tau: f64, order: usize) -> Result<(Polynomial, Polynomial), LtiError
         .rev()
         .map(|(k, c)| if k % 2 == 1 { -c / lead } else { c / lead })
         .collect();
+    if !(lead.is_finite() && lead != 0.0 && den.iter().chain(&num).all(|c| c.is_finite())) {
+        return Err(LtiError::NonFiniteResult {
+            what: format!("the Padé approximant of order {order} of the delay {tau} s"),
+        });
+    }
     Ok((Polynomial::new(&num), Polynomial::new(&den)))
 }
 
@@ -80,5 +85,18 @@ mod tests {
     fn orders_out_of_range_are_refused() {
         assert!(pade(0.1, 0).is_err());
         assert!(pade(0.1, 11).is_err());
+    }
+
+    #[test]
+    fn delays_beyond_double_precision_are_refused_not_returned_as_infinities() {
+        assert!(matches!(
+            pade(1e-300, 10),
+            Err(LtiError::NonFiniteResult { .. })
+        ));
+        assert!(matches!(
+            pade(1e300, 10),
+            Err(LtiError::NonFiniteResult { .. })
+        ));
+        assert!(pade(1e3, 10).is_ok() && pade(1e-13, 10).is_ok());
     }
 }

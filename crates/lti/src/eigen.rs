@@ -16,6 +16,10 @@ pub fn eigenvalues(matrix: &DMatrix<f64>) -> Vec<Complex64> {
     if n == 1 {
         return vec![Complex64::new(matrix[(0, 0)], 0.0)];
     }
+    // Non-finite entries have no eigenvalues worth computing: NaNs, which callers reject.
+    if matrix.iter().any(|x| !x.is_finite()) {
+        return vec![Complex64::new(f64::NAN, f64::NAN); n];
+    }
     let balanced = balance(matrix);
     let faer_matrix = faer::Mat::<f64>::from_fn(n, n, |i, j| balanced[(i, j)]);
     match faer_matrix.eigenvalues() {

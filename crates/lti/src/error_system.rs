@@ -100,9 +100,15 @@ fn outside_left_half_plane(roots: Vec<Complex64>) -> Vec<Complex64> {
 }
 
 impl ErrorSystem {
-    /// E_{t,s} for a target and a source; the source must not be identically zero.
+    /// E_{t,s} for a target and a source; the source must not be identically zero. R is formed
+    /// from both systems scaled by powers of two ([`TransferFunction::normalized`]): the same R,
+    /// exactly, with coefficients far from overflow.
     pub fn new(target: &TransferFunction, source: &TransferFunction) -> Result<Self, LtiError> {
-        let ratio = source.inverse()?.series(target);
+        let ratio = source
+            .normalized()
+            .inverse()?
+            .series(&target.normalized())
+            .normalized();
         Ok(Self {
             target: target.clone(),
             source: source.clone(),
@@ -174,6 +180,7 @@ impl ErrorSystem {
     pub fn rational(&self, pade_order: usize) -> Result<TransferFunction, LtiError> {
         self.ratio
             .with_pade(pade_order)?
+            .normalized()
             .difference(&TransferFunction::gain(1.0))
     }
 

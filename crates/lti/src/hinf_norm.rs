@@ -97,6 +97,11 @@ pub fn linf_norm(tf: &TransferFunction, options: NormOptions) -> Result<LinfNorm
             denominator_degree: tf.den().degree(),
         });
     }
+    if !(tf.num().is_finite() && tf.den().is_finite()) {
+        return Err(LtiError::NonFiniteResult {
+            what: "a coefficient of the rational model".into(),
+        });
+    }
     // Poles and zeros are computed once: each is an eigenvalue problem.
     let poles = tf.poles();
     if poles.iter().any(|p| !p.re.is_finite() || !p.im.is_finite()) {
@@ -107,7 +112,10 @@ pub fn linf_norm(tf: &TransferFunction, options: NormOptions) -> Result<LinfNorm
     }
     let zeros = tf.zeros();
     let stable = poles.iter().all(|p| p.re < 0.0);
-    let d = tf.high_frequency_gain().expect("proper");
+    let d = tf.high_frequency_gain().unwrap_or(f64::NAN);
+    if !d.is_finite() {
+        return Err(non_finite_norm());
+    }
     let magnitude = |w: f64| tf.rational_response(w).norm();
 
     if tf.is_zero() || tf.den().degree() == 0 {
@@ -122,10 +130,12 @@ pub fn linf_norm(tf: &TransferFunction, options: NormOptions) -> Result<LinfNorm
     // Initial lower bound: ω = 0, ω = ∞, and a coarse logarithmic scan (with the pole
     // frequencies) spanning a decade beyond every pole and zero. Starting near the peak keeps γ
     // away from |D|, where R = D² − γ² vanishes and the Hamiltonian is ill-conditioned.
+    // Candidates that are not numbers (a removable 0/0) are never offered: `offer` ignores NaN.
     let mut best = Candidate {
-        value: magnitude(0.0),
+        value: 0.0,
         peak: PeakFrequency::Zero,
     };
+    best.offer(magnitude(0.0), PeakFrequency::Zero);
     best.offer(d.abs(), PeakFrequency::Infinite);
     let mut scan = scan_frequencies(&poles, &zeros);
     scan.sort_by(f64::total_cmp);
@@ -147,6 +157,9 @@ pub fn linf_norm(tf: &TransferFunction, options: NormOptions) -> Result<LinfNorm
         best.offer(value, PeakFrequency::Finite(w));
     }
 
+    if !best.value.is_finite() {
+        return Err(non_finite_norm());
+    }
     let ss = StateSpace::from_roots(tf, &poles, &zeros);
     let epsilon = options.relative_tolerance.max(1e-15);
     let mut iterations = 0;
@@ -182,12 +195,21 @@ pub fn linf_norm(tf: &TransferFunction, options: NormOptions) -> Result<LinfNorm
         let (w_refined, value) = climb_to_local_maximum(&magnitude, w);
         best.offer(value, PeakFrequency::Finite(w_refined));
     }
+    if !best.value.is_finite() {
+        return Err(non_finite_norm());
+    }
     Ok(LinfNorm {
         value: best.value,
         peak: best.peak,
         stable,
         iterations,
     })
+}
+
+fn non_finite_norm() -> LtiError {
+    LtiError::NonFiniteResult {
+        what: "sup |G(jω)|".into(),
+    }
 }
 
 /// Points per decade of the initial scan.
@@ -213,8 +235,13 @@ fn scan_frequencies(poles: &[Complex64], zeros: &[Complex64]) -> Vec<f64> {
     }
     let low = characteristic.iter().copied().fold(f64::INFINITY, f64::min) / 10.0;
     let high = characteristic.iter().copied().fold(0.0, f64::max) * 10.0;
-    let count = ((high / low).log10() * SCAN_POINTS_PER_DECADE).ceil() as usize + 1;
-    characteristic.extend(crate::log_space(low, high, count.min(2000)));
+    let (low, high) = (low.max(f64::MIN_POSITIVE), high.min(f64::MAX));
+    let count = ((high / low).log10() * SCAN_POINTS_PER_DECADE).ceil() + 1.0;
+    characteristic.extend(crate::log_space(
+        low,
+        high,
+        count.clamp(2.0, 2000.0) as usize,
+    ));
     characteristic
 }
 

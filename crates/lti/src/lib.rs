@@ -63,4 +63,12 @@ pub enum LtiError {
     NonFiniteSignal { index: usize },
     #[error("eigenvalue computation failed to converge on a {size}×{size} matrix")]
     EigenvalueFailure { size: usize },
+    #[error("|G(jω)| is infinite at ω = {omega} rad/s (a pole on the imaginary axis): the supremum is infinite")]
+    UnboundedResponse { omega: f64 },
+    #[error("|G(jω)| is not a finite number anywhere on [{low}, {high}] rad/s: the coefficients are beyond double precision there")]
+    NonFiniteResponse { low: f64, high: f64 },
+    #[error("{what} is not a finite number: the system's coefficients span more than double precision can carry")]
+    NonFiniteResult { what: String },
+    #[error("the ν-gap's winding number could not be decided (the phase of 1 + G₂(−jω)G₁(jω) changes too fast to follow: {detail})")]
+    WindingUndecided { detail: String },
 }

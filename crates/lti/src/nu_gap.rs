@@ -32,19 +32,37 @@ pub struct NuGap {
 /// δ_ν(G₁, G₂) of the rational models (delays replaced by Padé approximants of `pade_order`):
 /// sup_ω ψ(G₁(jω), G₂(jω)) when the winding-number condition holds, 1 otherwise.
 /// Poles on the imaginary axis are refused.
+///
+/// The winding number of f = 1 + G₂(−s)G₁(s) is counted from the phase of f(jω) itself (the
+/// argument principle along the axis), not from the roots of its numerator: that polynomial has
+/// twice the order of the systems, and for repeated poles its roots are ill-conditioned (for
+/// (s+1)³⁰ against itself, root counting found a spurious right-half-plane root and δ_ν = 1).
+/// Identical rational models have δ_ν = 0 exactly (f = 1 + |G|² > 0 does not wind).
 pub fn nu_gap(
     g1: &TransferFunction,
     g2: &TransferFunction,
     pade_order: usize,
 ) -> Result<NuGap, LtiError> {
     let uses_pade = g1.delay() != 0.0 || g2.delay() != 0.0;
-    let (p1, p2) = (g1.with_pade(pade_order)?, g2.with_pade(pade_order)?);
+    let (p1, p2) = (
+        g1.with_pade(pade_order)?.normalized(),
+        g2.with_pade(pade_order)?.normalized(),
+    );
     for system in [&p1, &p2] {
         if let Some(pole) = system.imaginary_axis_poles().first() {
             return Err(LtiError::PoleOnImaginaryAxis { pole: *pole });
         }
     }
     let pade = uses_pade.then_some(pade_order);
+    if p1 == p2 {
+        return Ok(NuGap {
+            value: 0.0,
+            omega_rad_s: Some(0.0),
+            winding_condition: true,
+            winding_index: 0,
+            pade_order: pade,
+        });
+    }
     // 1 + G₂(−s) G₁(s) = [D₂(−s) D₁(s) + N₂(−s) N₁(s)] / [D₂(−s) D₁(s)].
     let den = p2.den().mirror().multiply(p1.den());
     let num = den.add(&p2.num().mirror().multiply(p1.num()));
@@ -55,20 +73,15 @@ pub fn nu_gap(
         winding_index,
         pade_order: pade,
     };
-    if num.is_zero() {
+    if num.is_zero() || degree_drop_at_infinity(&num, &den) {
         return Ok(not_one(0));
     }
-    let num_roots = num.roots();
-    if num_roots
-        .iter()
-        .any(|z| crate::transfer_function::on_imaginary_axis(*z))
-        || degree_drop_at_infinity(&num, &den)
-    {
-        return Ok(not_one(0));
-    }
-    let right = |roots: &[Complex64]| roots.iter().filter(|z| z.re > 0.0).count() as i64;
     // Counter-clockwise winding along the imaginary axis = RHP poles − RHP zeros of f.
-    let wno = right(&den.roots()) - right(&num_roots);
+    let Some(wno) = winding_number(&p1, &p2)? else {
+        // f vanishes on the axis.
+        return Ok(not_one(0));
+    };
+    let right = |roots: &[Complex64]| roots.iter().filter(|z| z.re > 0.0).count() as i64;
     let index = wno + right(&p1.poles()) - right(&p2.poles());
     if index != 0 {
         return Ok(not_one(index));
@@ -92,6 +105,142 @@ pub fn nu_gap(
     })
 }
 
+/// Points per decade of the winding number's grid, before refinement.
+const WINDING_POINTS_PER_DECADE: f64 = 200.0;
+/// The largest phase step between neighbouring points that is followed without refinement.
+const WINDING_MAX_STEP: f64 = std::f64::consts::FRAC_PI_4;
+/// Bisections of one grid interval, at most.
+const WINDING_MAX_DEPTH: usize = 48;
+/// |f(jω)| below this fraction of 1 + |G₁||G₂| counts as a zero of f on the axis.
+const WINDING_ZERO: f64 = 1e-13;
+
+/// wno(f) for f(jω) = 1 + conj(G₂(jω)) G₁(jω) (real coefficients): the phase change of f over
+/// ω ∈ [0, ∞) divided by π (f(−jω) is the conjugate, and f(0), f(∞) are real). `None` when f
+/// vanishes on the axis. The phase is followed on a logarithmic grid spanning three decades
+/// beyond every pole and zero, each step bisected (on ln ω) until it turns by less than π/4.
+fn winding_number(p1: &TransferFunction, p2: &TransferFunction) -> Result<Option<i64>, LtiError> {
+    let f = |w: f64| {
+        let (a, b) = (p1.rational_response(w), p2.rational_response(w));
+        (1.0 + b.conj() * a, 1.0 + a.norm() * b.norm())
+    };
+    let (low, high) = characteristic_range(p1, p2);
+    let count = ((high / low).log10() * WINDING_POINTS_PER_DECADE).ceil() + 1.0;
+    let mut grid = vec![0.0];
+    grid.extend(crate::log_space(
+        low,
+        high,
+        count.clamp(16.0, 100_000.0) as usize,
+    ));
+    let at_infinity = {
+        let (d1, d2) = (
+            p1.high_frequency_gain().unwrap_or(0.0),
+            p2.high_frequency_gain().unwrap_or(0.0),
+        );
+        (Complex64::new(1.0 + d1 * d2, 0.0), 1.0 + (d1 * d2).abs())
+    };
+    let mut values: Vec<(Complex64, f64)> = grid.iter().map(|&w| f(w)).collect();
+    values.push(at_infinity);
+    if values.iter().any(|&v| vanishes(v)) {
+        return Ok(None);
+    }
+    let step = |a: Complex64, b: Complex64| (b / a).arg();
+    let mut total = 0.0;
+    for k in 0..values.len() - 1 {
+        let (a, b) = (values[k].0, values[k + 1].0);
+        if k + 1 == grid.len() {
+            // From the top of the grid to ∞: settled three decades beyond every root.
+            total += step(a, b);
+            continue;
+        }
+        let turn = step(a, b);
+        if turn.abs() <= WINDING_MAX_STEP {
+            total += turn;
+            continue;
+        }
+        match refine(&f, grid[k], grid[k + 1], a, b, 0) {
+            Refined::Turn(turn) => total += turn,
+            Refined::Zero => return Ok(None),
+            Refined::Undecided(w) => {
+                return Err(LtiError::WindingUndecided {
+                    detail: format!("near ω = {w:.6e} rad/s"),
+                })
+            }
+        }
+    }
+    let turns = total / std::f64::consts::PI;
+    let rounded = turns.round();
+    if (turns - rounded).abs() > 0.25 {
+        return Err(LtiError::WindingUndecided {
+            detail: format!("the phase changes by {turns:.3}π, not a whole multiple of π"),
+        });
+    }
+    Ok(Some(rounded as i64))
+}
+
+/// |f| at most [`WINDING_ZERO`] of its scale, or not a number.
+fn vanishes((z, scale): (Complex64, f64)) -> bool {
+    let magnitude = z.norm();
+    magnitude.is_nan() || magnitude <= WINDING_ZERO * scale
+}
+
+enum Refined {
+    Turn(f64),
+    Zero,
+    Undecided(f64),
+}
+
+/// The phase change of f from `a` (at ω = lo) to `b` (at ω = hi), bisecting on ln ω (or
+/// linearly from 0) until each step turns by less than [`WINDING_MAX_STEP`].
+fn refine(
+    f: &dyn Fn(f64) -> (Complex64, f64),
+    lo: f64,
+    hi: f64,
+    a: Complex64,
+    b: Complex64,
+    depth: usize,
+) -> Refined {
+    let turn = (b / a).arg();
+    if turn.abs() <= WINDING_MAX_STEP {
+        return Refined::Turn(turn);
+    }
+    if depth >= WINDING_MAX_DEPTH {
+        return Refined::Undecided(lo);
+    }
+    let mid = if lo > 0.0 { (lo * hi).sqrt() } else { 0.5 * hi };
+    let value = f(mid);
+    if vanishes(value) {
+        return Refined::Zero;
+    }
+    let first = refine(f, lo, mid, a, value.0, depth + 1);
+    let Refined::Turn(left) = first else {
+        return first;
+    };
+    match refine(f, mid, hi, value.0, b, depth + 1) {
+        Refined::Turn(right) => Refined::Turn(left + right),
+        other => other,
+    }
+}
+
+/// [10⁻³ × the slowest, 10³ × the fastest] |p| and |Im p| of the poles and zeros of both.
+fn characteristic_range(g1: &TransferFunction, g2: &TransferFunction) -> (f64, f64) {
+    let characteristic = characteristic_frequencies(g1, g2);
+    let low = characteristic.iter().copied().fold(1.0, f64::min) * 1e-3;
+    let high = characteristic.iter().copied().fold(1.0, f64::max) * 1e3;
+    (low, high)
+}
+
+fn characteristic_frequencies(g1: &TransferFunction, g2: &TransferFunction) -> Vec<f64> {
+    let mut characteristic: Vec<f64> = Vec::new();
+    for g in [g1, g2] {
+        for z in g.poles().into_iter().chain(g.zeros()) {
+            characteristic.push(z.norm());
+            characteristic.push(z.im.abs());
+        }
+    }
+    characteristic.retain(|w| w.is_finite() && *w > 0.0);
+    characteristic
+}
+
 /// f(∞) = 0 (the numerator of f has lower degree than its denominator): f vanishes at ω = ∞.
 fn degree_drop_at_infinity(num: &Polynomial, den: &Polynomial) -> bool {
     num.degree() < den.degree()
@@ -102,16 +251,8 @@ fn chordal_supremum(
     g1: &TransferFunction,
     g2: &TransferFunction,
 ) -> Result<BandSupremum, LtiError> {
-    let mut characteristic: Vec<f64> = Vec::new();
-    for g in [g1, g2] {
-        for z in g.poles().into_iter().chain(g.zeros()) {
-            characteristic.push(z.norm());
-            characteristic.push(z.im.abs());
-        }
-    }
-    characteristic.retain(|w| w.is_finite() && *w > 0.0);
-    let low = characteristic.iter().copied().fold(1.0, f64::min) * 1e-3;
-    let high = characteristic.iter().copied().fold(1.0, f64::max) * 1e3;
+    let characteristic = characteristic_frequencies(g1, g2);
+    let (low, high) = characteristic_range(g1, g2);
     let distance = |w: f64| {
         Complex64::new(
             chordal_distance(g1.frequency_response(w), g2.frequency_response(w)),

@@ -103,6 +103,60 @@ impl Polynomial {
         Complex64::new(chain(0), chain(1) * omega)
     }
 
+    /// p(jω)/(jω)ⁿ = Σ cᵢ (jω)^(−i) (n the degree), by Horner in 1/(jω): finite for every large
+    /// ω, where p(jω) itself overflows.
+    pub fn evaluate_imaginary_axis_reversed(&self, omega: f64) -> Complex64 {
+        let x = Complex64::new(0.0, -1.0 / omega);
+        self.coefficients
+            .iter()
+            .rev()
+            .fold(Complex64::new(0.0, 0.0), |acc, &c| acc * x + c)
+    }
+
+    /// The largest |cᵢ| (0 for the zero polynomial).
+    pub fn max_abs_coefficient(&self) -> f64 {
+        self.coefficients.iter().fold(0.0, |m, c| m.max(c.abs()))
+    }
+
+    /// An estimate of the relative error of a computed root `z` caused by rounding the
+    /// coefficients (relative perturbations of size ε): min over m of
+    /// (ε Σ|cᵢ||z|ⁱ / |p⁽ᵐ⁾(z)/m!|)^(1/m), the radius within which m roots may lie for such a
+    /// perturbation. A simple, well-separated root gives about ε·κ; a root of multiplicity m about
+    /// ε^(1/m). Relative to max(|z|, 1e-300); 0 for an exact zero root of trailing zeros.
+    pub fn root_accuracy(&self, z: Complex64) -> f64 {
+        let n = self.degree();
+        if n == 0 || z == Complex64::new(0.0, 0.0) {
+            return 0.0;
+        }
+        let r = z.norm();
+        // Σ|cᵢ| rⁱ and the Taylor coefficients p⁽ᵐ⁾(z)/m! by repeated synthetic division.
+        let scale = self
+            .coefficients
+            .iter()
+            .fold(0.0f64, |acc, c| acc * r + c.abs());
+        let mut taylor: Vec<Complex64> = self
+            .coefficients
+            .iter()
+            .map(|&c| Complex64::new(c, 0.0))
+            .collect();
+        let mut best = f64::INFINITY;
+        for m in 0..=n {
+            // After pass m, taylor[n − m] holds p⁽ᵐ⁾(z)/m!.
+            for i in 1..=n - m {
+                taylor[i] = taylor[i] + taylor[i - 1] * z;
+            }
+            if m == 0 {
+                continue;
+            }
+            let coefficient = taylor[n - m].norm();
+            if coefficient > 0.0 {
+                let radius = (f64::EPSILON * scale / coefficient).powf(1.0 / m as f64);
+                best = best.min(radius);
+            }
+        }
+        best / r.max(1e-300)
+    }
+
     pub fn scale(&self, factor: f64) -> Self {
         Self::new(
             &self

@@ -112,9 +112,69 @@ impl TransferFunction {
         }
     }
 
-    /// N(jω)/D(jω), without the delay.
+    /// N(jω)/D(jω), without the delay. Where N(jω) or D(jω) overflows (large ω, high degree), the
+    /// ratio is evaluated as (jω)^(deg N − deg D) · Ñ(1/jω)/D̃(1/jω) with the reversed polynomials,
+    /// which stays finite.
     pub fn rational_response(&self, omega: f64) -> Complex64 {
-        self.num.evaluate_imaginary_axis(omega) / self.den.evaluate_imaginary_axis(omega)
+        let (n, d) = (
+            self.num.evaluate_imaginary_axis(omega),
+            self.den.evaluate_imaginary_axis(omega),
+        );
+        if d == Complex64::new(0.0, 0.0) && n != d {
+            // A pole exactly at jω: |G| is infinite (n / d would be NaN).
+            return Complex64::new(f64::INFINITY, 0.0);
+        }
+        if (n.is_finite() && d.is_finite()) || !omega.is_finite() || omega == 0.0 {
+            return n / d;
+        }
+        let ratio = self.num.evaluate_imaginary_axis_reversed(omega)
+            / self.den.evaluate_imaginary_axis_reversed(omega);
+        let r = self.num.degree() as i32 - self.den.degree() as i32;
+        // j^r with r mod 4, times ω^r.
+        let j_power = match r.rem_euclid(4) {
+            0 => Complex64::new(1.0, 0.0),
+            1 => Complex64::new(0.0, 1.0),
+            2 => Complex64::new(-1.0, 0.0),
+            _ => Complex64::new(0.0, -1.0),
+        };
+        ratio * j_power * omega.powi(r)
+    }
+
+    /// The same system with numerator and denominator scaled by one power of two so that the
+    /// largest coefficient lies in [0.5, 1): G is unchanged, exactly (no rounding), and products
+    /// of several such systems stay far from overflow.
+    pub fn normalized(&self) -> Self {
+        let largest = self
+            .num
+            .max_abs_coefficient()
+            .max(self.den.max_abs_coefficient());
+        if !(largest.is_finite() && largest > 0.0) {
+            return self.clone();
+        }
+        let exponent = largest.log2().floor() as i32 + 1;
+        if exponent == 0 {
+            return self.clone();
+        }
+        let factor = 2f64.powi(-exponent);
+        if factor == 0.0 || !factor.is_finite() {
+            return self.clone();
+        }
+        Self::from_polynomials(self.num.scale(factor), self.den.scale(factor), self.delay)
+    }
+
+    /// The worst estimated relative accuracy of the computed poles (see
+    /// [`Polynomial::root_accuracy`]): about ε for simple, well-separated poles, ε^(1/m) for a
+    /// pole of multiplicity m.
+    pub fn pole_accuracy(&self) -> f64 {
+        worst_accuracy(&self.den, &self.poles())
+    }
+
+    /// As [`TransferFunction::pole_accuracy`], for the zeros (0 without zeros).
+    pub fn zero_accuracy(&self) -> f64 {
+        if self.is_zero() {
+            return 0.0;
+        }
+        worst_accuracy(&self.num, &self.zeros())
     }
 
     /// Relative degree r = deg D − deg N (negative when improper). The zero system counts deg N = 0.
@@ -300,6 +360,19 @@ pub fn format_polynomial(p: &Polynomial) -> String {
 /// Whether a root lies on the imaginary axis, relative to its magnitude.
 pub fn on_imaginary_axis(z: Complex64) -> bool {
     z.re.abs() <= IMAGINARY_AXIS_TOLERANCE * z.norm().max(1e-300) || z.norm() == 0.0
+}
+
+fn worst_accuracy(p: &Polynomial, roots: &[Complex64]) -> f64 {
+    roots
+        .iter()
+        .map(|z| p.root_accuracy(*z))
+        .fold(0.0, |worst, a| {
+            if a.is_nan() {
+                f64::INFINITY
+            } else {
+                worst.max(a)
+            }
+        })
 }
 
 /// Roots sorted by real part, then imaginary part, for stable output.

@@ -747,3 +747,122 @@ proptest! {
         }
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// Hostile input (issue 11): no panic, no infinity or NaN as a value
+// ---------------------------------------------------------------------------------------------
+
+/// The winding index by root counting (the method nu_gap used before issue 11), for systems whose
+/// roots are well conditioned: RHP poles − RHP zeros of f = 1 + G₂(−s)G₁(s), plus η(P₁) − η(P₂);
+/// `None` when a root of f is on the imaginary axis (to 1e-6 relative).
+fn winding_index_by_roots(p1: &TransferFunction, p2: &TransferFunction) -> Option<i64> {
+    let den = p2.den().mirror().multiply(p1.den());
+    let num = den.add(&p2.num().mirror().multiply(p1.num()));
+    let roots = num.roots();
+    if roots
+        .iter()
+        .any(|z| z.re.abs() <= 1e-6 * z.norm().max(1e-6))
+    {
+        return None;
+    }
+    let right = |r: &[Complex64]| r.iter().filter(|z| z.re > 0.0).count() as i64;
+    Some(right(&den.roots()) - right(&roots) + right(&p1.poles()) - right(&p2.poles()))
+}
+
+proptest! {
+    #![proptest_config(config(64))]
+
+    /// The winding condition decided from the phase of f(jω) agrees with root counting wherever
+    /// root counting is reliable (random systems of order ≤ 6 with separated roots).
+    #[test]
+    fn winding_by_phase_agrees_with_root_counting(a in nu_system(), b in nu_system()) {
+        let (g1, g2) = (a.tf(), b.tf());
+        let gap = nu_gap(&g1, &g2, 3).unwrap();
+        let (p1, p2) = (g1.with_pade(3).unwrap(), g2.with_pade(3).unwrap());
+        if let Some(index) = winding_index_by_roots(&p1, &p2) {
+            prop_assert_eq!(gap.winding_condition, index == 0, "{} vs {}: {:?}, roots say {}", g1, g2, gap, index);
+        }
+    }
+
+    /// G against k·G: f = 1 + k|G(jω)|² > 0 never winds, so the condition holds for every order
+    /// up to the degree cap, however clustered the poles; δ_ν = sup ψ(G, kG) ≤ |1 − k|/(1 + k)·…
+    #[test]
+    fn scaled_copies_of_high_order_systems_satisfy_the_winding_condition(
+        order in 1usize..=40,
+        pole in 0.1..10.0f64,
+        k in 0.5..2.0f64,
+    ) {
+        let den = Polynomial::from_roots(&vec![Complex64::new(-pole, 0.0); order]);
+        let g = TransferFunction::new(&[den.constant_term()], den.coefficients(), 0.0).unwrap();
+        let scaled = TransferFunction::new(&[k * den.constant_term()], den.coefficients(), 0.0).unwrap();
+        let same = nu_gap(&g, &g, 3).unwrap();
+        prop_assert!(same.winding_condition && same.value == 0.0, "{:?}", same);
+        let gap = nu_gap(&g, &scaled, 3).unwrap();
+        prop_assert!(gap.winding_condition, "order {}: {:?}", order, gap);
+        // |G| runs over (0, 1]: sup_x |1 − k| x / √((1 + x²)(1 + k²x²)) on (0, 1].
+        let expected = (1..=100_000)
+            .map(|i| {
+                let x = i as f64 / 100_000.0;
+                (1.0 - k).abs() * x / ((1.0 + x * x) * (1.0 + k * k * x * x)).sqrt()
+            })
+            .fold(0.0, f64::max);
+        prop_assert!((gap.value - expected).abs() <= 1e-6, "order {}: {} vs {}", order, gap.value, expected);
+    }
+
+    /// For any valid band (1e-6 ≤ low < high ≤ 1e9 rad/s) and any system whose coefficients span
+    /// up to 1e±150, the band supremum never panics: a finite value, or a typed error.
+    #[test]
+    fn band_supremum_is_finite_or_a_typed_error(
+        num in prop::collection::vec(prop_oneof![Just(0.0), -150.0..150.0f64], 1..6),
+        den in prop::collection::vec(-150.0..150.0f64, 1..8),
+        signs in prop::collection::vec(any::<bool>(), 8),
+        delay in prop_oneof![Just(0.0), 1e-3..10.0f64],
+        low in -6.0..9.0f64,
+        width in 1e-6..15.0f64,
+    ) {
+        let coefficient = |e: f64, i: usize| {
+            let c = if e == 0.0 { 0.0 } else { 10f64.powf(e) };
+            if signs[i % signs.len()] { -c } else { c }
+        };
+        let num: Vec<f64> = num.iter().enumerate().map(|(i, &e)| coefficient(e, i)).collect();
+        let den: Vec<f64> = den.iter().enumerate().map(|(i, &e)| coefficient(e, i + 3)).collect();
+        let (low, high) = (10f64.powf(low), 10f64.powf((low + width).min(9.0)));
+        prop_assume!(low < high);
+        if let Ok(g) = TransferFunction::new(&num, &den, delay) {
+            match shareguard_lti::band_supremum(&g, low, high, 4000, &[]) {
+                Ok(b) => prop_assert!(b.value.is_finite() && b.value >= 0.0, "{:?}", b),
+                Err(e) => prop_assert!(!e.to_string().is_empty()),
+            }
+            if let Ok(source) = TransferFunction::new(&[1.0], &[0.2, 1.0], 0.0) {
+                if let Ok(e) = ErrorSystem::new(&g, &source) {
+                    if let Ok(b) = e.band_supremum(low, high) {
+                        prop_assert!(b.value.is_finite(), "{:?}", b);
+                    }
+                    if let Ok(n) = e.linf_norm(3, NormOptions::default()) {
+                        prop_assert!(n.value.is_finite(), "{:?}", n);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// (s+1)^m against itself: δ_ν = 0 with the winding condition, for every order up to the cap
+/// (issue 11, item 19: root counting found a spurious right-half-plane root and said 1).
+#[test]
+fn identical_high_order_systems_are_at_nu_gap_zero() {
+    for m in [10, 20, 30, 40] {
+        let den = Polynomial::from_roots(&vec![Complex64::new(-1.0, 0.0); m]);
+        let g = TransferFunction::new(&[1.0], den.coefficients(), 0.05).unwrap();
+        let h = TransferFunction::new(&[1.0], den.coefficients(), 0.05).unwrap();
+        let gap = nu_gap(&g, &h, 3).unwrap();
+        assert!(
+            gap.winding_condition && gap.value == 0.0,
+            "m = {m}: {gap:?}"
+        );
+        // Their poles are computed to about ε^(1/m) only, and say so.
+        assert!(g.pole_accuracy() > 1e-3, "m = {m}: {}", g.pole_accuracy());
+    }
+    let simple = TransferFunction::new(&[16.0], &[1.0, 2.4, 16.0], 0.0).unwrap();
+    assert!(simple.pole_accuracy() < 1e-12, "{}", simple.pole_accuracy());
+}

@@ -243,6 +243,24 @@ fn item26_sources_are_distinct_and_not_the_target() {
         "sources",
     );
     assert!(e.contains("`target`") && e.contains("target"), "{e}");
+    // A long name is quoted short.
+    let long = "n".repeat(10_000);
+    let e = refused_key(
+        &config(
+            "long-twice",
+            "sources = [",
+            &format!("sources = [\"{long}\", \"{long}\", "),
+        ),
+        "sources",
+    );
+    assert!(e.len() < 400, "{} bytes", e.len());
+    // At most 64 sources.
+    let many = vec!["\"light\""; 65].join(", ");
+    let e = refused_key(
+        &config("many", "sources = [", &format!("sources = [{many}, ")),
+        "sources",
+    );
+    assert!(e.contains("64"), "{e}");
     // The band is exactly two numbers, not the first two of three.
     refused_key(
         &config(

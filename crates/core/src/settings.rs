@@ -256,7 +256,7 @@ impl EstimatorConfig {
 
 /// Simulated samples one run may fly at most, counted for the worst case before it starts (every
 /// iteration at the longest experiment on the target and every source, plus any other flights):
-/// about three minutes of simulation at the measured 180 ns per sample and robot.
+/// about four minutes of simulation at the 220 ns per sample measured (fly, fit, noise).
 pub const MAX_RUN_SAMPLES: f64 = 1e9;
 
 impl EstimatorConfig {

@@ -125,6 +125,14 @@ fn estimator_config(spec: &CertifySpec, path: &str) -> CliResult<EstimatorConfig
     Ok(config)
 }
 
+/// A name as messages quote it: at most 64 characters.
+fn shown(name: &str) -> String {
+    match name.char_indices().nth(64) {
+        Some((end, _)) => format!("{}…", &name[..end]),
+        None => name.to_string(),
+    }
+}
+
 /// What `[certify]` asks for, checked before any robot flies: the configuration, the systems of
 /// the target and of the sources in order.
 struct Checked {
@@ -157,12 +165,14 @@ fn check(spec: &CertifySpec, file: &SystemsFile, plot: bool) -> CliResult<Checke
     for (i, name) in spec.sources.iter().enumerate() {
         if name == &spec.target {
             return input(format!(
-                "{path}: [certify] sources: `{name}` is the target: a robot is not its own source, remove it"
+                "{path}: [certify] sources: `{}` is the target: a robot is not its own source, remove it",
+                shown(name)
             ));
         }
         if spec.sources[..i].contains(name) {
             return input(format!(
-                "{path}: [certify] sources: `{name}` is listed twice: list each source once"
+                "{path}: [certify] sources: `{}` is listed twice: list each source once",
+                shown(name)
             ));
         }
     }
@@ -305,7 +315,7 @@ fn driver_error(error: DriverError, spec: &CertifySpec, path: &str) -> CliError 
             error,
         } => CliError::Input(format!(
             "{path}: [systems.{robot}]: the experiment at ω = {} rad/s gave no usable response ({error}): check its gain, poles and delay",
-            number(omega)
+            significant(omega, 5)
         )),
         DriverError::Trajectory(e) => CliError::Input(format!("{path}: [[trajectories]]: {e}")),
         DriverError::Estimator(e) => {
@@ -315,11 +325,11 @@ fn driver_error(error: DriverError, spec: &CertifySpec, path: &str) -> CliError 
             match e {
                 EstimatorError::ZeroResponse { omega, .. } => CliError::Input(format!(
                     "{path}: [certify] sources: `{name}` measured a zero response at ω = {} rad/s, which has no inverse: check [systems.{name}]",
-                    number(omega)
+                    significant(omega, 5)
                 )),
                 EstimatorError::NonFiniteObjective { omega, .. } => CliError::Input(format!(
                     "{path}: [certify] sources: `{name}`: |Ĝ_s⁻¹ Ĝ_t − 1| is not finite at ω = {} rad/s: the gains of [systems.{name}] and [systems.{}] are too far apart",
-                    number(omega),
+                    significant(omega, 5),
                     spec.target
                 )),
                 EstimatorError::Gp { error, .. } => CliError::Runtime(format!(

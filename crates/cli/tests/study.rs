@@ -379,10 +379,11 @@ fn bad_study_input_exits_with_2_and_names_it() {
         .args(["study", "import", db_arg, "--from", db_arg, "--robot", "t"])
         .assert()
         .code(2);
-    let imported = json_of(&[
-        "study", "import", db_arg, "--from", db_arg, "--robot", "s1", "--json",
-    ]);
-    assert_eq!(imported["imported"], 0);
+    // A study importing from itself is refused (it used to import 0 samples).
+    common::refused(
+        shareguard().args(["study", "import", db_arg, "--from", db_arg, "--robot", "s1"]),
+        &["this study itself"],
+    );
 }
 
 /// Flies experiment `e` of `study next --json` with `shareguard fly`; returns the log's path.

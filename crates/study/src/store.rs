@@ -493,25 +493,26 @@ impl Store {
     /// commands that only read). An older schema is read as it is, not migrated.
     pub fn open_read_only(path: &Path) -> Result<Self, StoreError> {
         let kind = classify(path, &read_header(path)?)?;
-        let mut store = Self {
-            connection: Self::connect(path, false)?,
-            path: path.to_path_buf(),
-            version: 0,
+        let open = || -> Result<Self, StoreError> {
+            let mut store = Self {
+                connection: Self::connect(path, false)?,
+                path: path.to_path_buf(),
+                version: 0,
+            };
+            store.version = store.checked_version()?;
+            Ok(store)
         };
-        match store.checked_version() {
-            Ok(version) => store.version = version,
+        match open() {
             // A write cut short (a crash during an ingest) left a hot journal that only a writer
             // may roll back: roll it back (restoring the last commit), then read.
             Err(StoreError::Sqlite { source, .. })
                 if needs_rollback(&source) && matches!(kind, Kind::Current) =>
             {
                 checked_version(&Self::connect(path, true)?, path)?;
-                store.connection = Self::connect(path, false)?;
-                store.version = store.checked_version()?;
+                open()
             }
-            Err(error) => return Err(error),
+            opened => opened,
         }
-        Ok(store)
     }
 
     fn connect(path: &Path, writable: bool) -> Result<Connection, StoreError> {

@@ -7,8 +7,11 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use serde_json::json;
+use shareguard::limits::{checked_sample_count, MAX_SIGNAL_SAMPLES, MIN_SAMPLE_PERIOD_S};
+use shareguard::settings::MIN_SAMPLES_PER_PERIOD;
 use shareguard_lti::signal::two_norm;
-use shareguard_study::{tracking_errors, Columns, Ingested, Study, StudyError};
+use shareguard_study::text::quote;
+use shareguard_study::{tracking_errors, Columns, Ingested, NextExperiment, Study, StudyError};
 
 use crate::commands::fly;
 use crate::error::{CliError, CliResult};
@@ -99,15 +102,48 @@ pub enum StudyCommand {
     },
 }
 
+/// Exit 1 for a failure of the machine (disk full, I/O, a lock held too long) or of the
+/// numerics, 2 for bad input.
 fn study_error(error: StudyError) -> CliError {
-    match error {
+    match &error {
         StudyError::Estimator { .. } => CliError::Runtime(error.to_string()),
+        StudyError::Store(store) if store.is_io() => CliError::Runtime(error.to_string()),
         _ => CliError::Input(error.to_string()),
     }
 }
 
+/// A flight log (CSV).
 fn read(path: &Path) -> CliResult<String> {
-    files::read_text(path, "file", files::MAX_LOG_BYTES)
+    files::read_text(path, "log", files::MAX_LOG_BYTES)
+}
+
+/// The highest `--rate`, Hz: the shortest sample period any input may set.
+pub const MAX_RATE_HZ: f64 = 1.0 / MIN_SAMPLE_PERIOD_S;
+
+/// Checks `--rate` against every experiment before anything is stored or written: at least
+/// MIN_SAMPLES_PER_PERIOD samples per period at the plan's ω, at most [`MAX_RATE_HZ`] and
+/// MAX_SIGNAL_SAMPLES samples per reference.
+fn check_rate(rate: Option<f64>, experiments: &[NextExperiment]) -> CliResult<()> {
+    for e in experiments {
+        let dt = rate.map_or(e.sample_period_s, |r| 1.0 / r);
+        let lowest = MIN_SAMPLES_PER_PERIOD * e.omega_rad_s / (2.0 * std::f64::consts::PI);
+        let highest = MAX_RATE_HZ.min((MAX_SIGNAL_SAMPLES - 1) as f64 / e.duration_s);
+        let fits = rate.is_none_or(|r| r.is_finite() && r >= lowest && r <= highest);
+        if !fits || checked_sample_count(e.duration_s, dt).is_err() {
+            return Err(CliError::Input(format!(
+                "--rate {}: plan `{}` (ω = {} rad/s, {} s) needs a rate from {} to {} Hz \
+                 ({MIN_SAMPLES_PER_PERIOD} samples per period at least; at most {} Hz and {MAX_SIGNAL_SAMPLES} samples per reference)",
+                rate.map_or("(the plan's)".into(), |r| significant(r, 4)),
+                e.plan_id,
+                significant(e.omega_rad_s, 4),
+                significant(e.duration_s, 4),
+                significant(lowest, 4),
+                significant(highest, 4),
+                significant(MAX_RATE_HZ, 4)
+            )));
+        }
+    }
+    Ok(())
 }
 
 pub fn run(args: &StudyArgs) -> CliResult<()> {
@@ -117,7 +153,7 @@ pub fn run(args: &StudyArgs) -> CliResult<()> {
             config,
             json,
         } => {
-            let text = read(config)?;
+            let text = files::read_text(config, "configuration", files::MAX_CONFIG_BYTES)?;
             let created =
                 Study::create(study, &config.display().to_string(), &text).map_err(study_error)?;
             if *json {
@@ -145,8 +181,8 @@ pub fn run(args: &StudyArgs) -> CliResult<()> {
                 created.config.target,
                 created.config.sources.len(),
                 created.config.axes.join(", "),
-                created.config.band.0,
-                created.config.band.1
+                significant(created.config.band.0, 6),
+                significant(created.config.band.1, 6)
             );
             Ok(())
         }
@@ -166,13 +202,16 @@ pub fn run(args: &StudyArgs) -> CliResult<()> {
             output_column,
             json,
         } => {
-            let content = read(log)?;
-            let mut opened = Study::open(study).map_err(study_error)?;
             let columns = Columns {
                 time: time_column.clone(),
                 reference: reference_column.clone(),
                 output: output_column.clone(),
             };
+            columns
+                .check()
+                .map_err(|e| CliError::Input(e.to_string()))?;
+            let content = read(log)?;
+            let mut opened = Study::open(study).map_err(study_error)?;
             let outcome = opened
                 .ingest(robot, plan, &log.display().to_string(), &content, &columns)
                 .map_err(study_error)?;
@@ -235,19 +274,26 @@ fn next(study: &Path, out: Option<&PathBuf>, rate: Option<f64>, json: bool) -> C
     if let Some(rate) = rate {
         if !(rate.is_finite() && rate > 0.0) {
             return Err(CliError::Input(format!(
-                "--rate {rate}: give a positive sample rate in Hz"
+                "--rate {}: give a positive sample rate in Hz",
+                significant(rate, 4)
             )));
         }
     }
     let opened = Study::open(study).map_err(study_error)?;
-    let experiments = opened.next().map_err(study_error)?;
+    // Checked before the plans are stored or a file written: a refused `--rate` changes nothing.
+    let experiments = opened.planned().map_err(study_error)?;
+    check_rate(rate, &experiments)?;
+    opened.store_plans(&experiments).map_err(study_error)?;
     let mut files = Vec::new();
     if let Some(dir) = out {
         files::create_folder(dir)?;
         for e in &experiments {
             let dt = rate.map_or(e.sample_period_s, |r| 1.0 / r);
-            let count = (e.duration_s / dt).ceil() as usize + 1;
-            let mut csv = String::from("t,reference\n");
+            let count = checked_sample_count(e.duration_s, dt).map_err(|error| {
+                CliError::Input(format!("--rate: plan `{}`: {error}", e.plan_id))
+            })? + 1;
+            let mut csv = String::with_capacity(count * 32);
+            csv.push_str("t,reference\n");
             for k in 0..count {
                 let t = k as f64 * dt;
                 let _ = writeln!(csv, "{t},{}", e.amplitude * (e.omega_rad_s * t).sin());
@@ -310,7 +356,7 @@ fn next(study: &Path, out: Option<&PathBuf>, rate: Option<f64>, json: bool) -> C
 }
 
 fn status(study: &Path, json: bool) -> CliResult<()> {
-    let opened = Study::open(study).map_err(study_error)?;
+    let opened = Study::open_read_only(study).map_err(study_error)?;
     let status = opened.status().map_err(study_error)?;
     if json {
         let axes: Vec<serde_json::Value> = status
@@ -384,7 +430,7 @@ fn certify(
     source_residuals: &[String],
     json: bool,
 ) -> CliResult<()> {
-    let opened = Study::open(study).map_err(study_error)?;
+    let opened = Study::open_read_only(study).map_err(study_error)?;
     let axes = &opened.config.axes;
     let reference = trajectory.sample()?;
     let mut desired = Vec::new();
@@ -417,20 +463,26 @@ fn certify(
         Ok(errors)
     };
     let baseline = match baseline_log {
-        Some(path) => Some(log_errors(path)?.iter().map(|e| e * e).sum::<f64>().sqrt()),
+        Some(path) => Some(
+            log_errors(path)?
+                .iter()
+                .fold(0.0, |sum: f64, e| sum.hypot(*e)),
+        ),
         None => None,
     };
     let mut residuals = std::collections::BTreeMap::new();
     for spec in source_residuals {
         let (source, path) = spec.split_once('=').ok_or_else(|| {
             CliError::Input(format!(
-                "--source-residual `{spec}`: write SOURCE=LOG.csv, e.g. s1=s1_with_module.csv"
+                "--source-residual `{}`: write SOURCE=LOG.csv, e.g. s1=s1_with_module.csv",
+                quote(spec)
             ))
         })?;
         let errors = log_errors(Path::new(path))?;
         if residuals.insert(source.to_string(), errors).is_some() {
             return Err(CliError::Input(format!(
-                "--source-residual: source `{source}` given twice"
+                "--source-residual: source `{}` given twice",
+                quote(source)
             )));
         }
     }

@@ -48,13 +48,12 @@ const MAX_MESSAGE_BYTES: usize = 4096;
 struct Run {
     args: Vec<OsString>,
     code: Option<i32>,
-    stdout: String,
     stderr: String,
     peak_kb: u64,
 }
 
 impl Run {
-    /// The exit code, or -SIGNAL (GNU time and timeout report a kill as 128 + SIGNAL).
+    /// The exit code as text, or `signal` (GNU time and timeout report a kill as 128 + SIGNAL).
     fn label(&self) -> String {
         match self.code {
             Some(c) => c.to_string(),
@@ -112,7 +111,6 @@ fn run(dir: &Path, args: &[OsString]) -> Run {
     Run {
         args: args.to_vec(),
         code: out.status.code(),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
         stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
         peak_kb,
     }
@@ -518,9 +516,14 @@ fn study_config() {
 
 /// Runs a setup command, which must succeed; returns its stdout.
 fn setup(dir: &Path, list: &[&str]) -> String {
-    let run = run(dir, &args(list));
-    assert_eq!(run.code, Some(0), "setup {list:?}: {}", run.stderr);
-    run.stdout
+    let out = common::shareguard()
+        .current_dir(dir)
+        .args(list)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "setup {list:?}: {err}");
+    String::from_utf8(out.stdout).unwrap()
 }
 
 /// Flies plan `e` (from `study next --json`) on its robot with `fly` and writes the log to `out`.

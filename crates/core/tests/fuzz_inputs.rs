@@ -125,10 +125,9 @@ proptest! {
             if count.saturating_mul(y.terms.len()) > MAX_TRAJECTORY_EVALUATIONS {
                 return;
             }
-            match y.sample(dt) {
-                Ok(samples) => assert!(samples.len() <= count, "{shown}: {} samples", samples.len()),
-                // A typed refusal (period, duration or a cap on the work) is within the contract.
-                Err(_) => {}
+            // A typed refusal (period, duration or a cap on the work) is within the contract.
+            if let Ok(samples) = y.sample(dt) {
+                assert!(samples.len() <= count, "{shown}: {} samples", samples.len());
             }
         });
     }

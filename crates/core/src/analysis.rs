@@ -8,7 +8,128 @@ use shareguard_lti::{
     NormOptions, NuGap, Theorem1Check, TransferFunction,
 };
 
+use crate::limits::{MAX_DELAY_S, MAX_POLYNOMIAL_DEGREE};
 use crate::{Certificate, SumOfSinusoids};
+
+/// The smallest |c| of a non-zero coefficient of a system as written.
+pub const MIN_COEFFICIENT_MAGNITUDE: f64 = 1e-150;
+/// The largest |c| of a coefficient of a system as written.
+pub const MAX_COEFFICIENT_MAGNITUDE: f64 = 1e150;
+/// The largest ratio of the largest to the smallest non-zero |c| over a system's numerator and
+/// denominator together: it bounds the gain and the root magnitudes, and the products the analysis
+/// forms (E, the Padé models, the ν-gap's 1 + G₂~G₁) then stay far from overflow and underflow.
+pub const MAX_COEFFICIENT_SPREAD: f64 = 1e60;
+/// Estimated relative accuracy of computed poles or zeros above which a system is reported as
+/// ill-conditioned (its roots print with six digits).
+pub const ROOT_ACCURACY_WARNING: f64 = 1e-6;
+
+/// A system refused at the boundary: `key` is `num`, `den` or `delay`, `message` says why and
+/// what is valid.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{key}: {message}")]
+pub struct InvalidSystem {
+    pub key: &'static str,
+    pub message: String,
+}
+
+fn invalid_system<T>(key: &'static str, message: impl Into<String>) -> Result<T, InvalidSystem> {
+    Err(InvalidSystem {
+        key,
+        message: message.into(),
+    })
+}
+
+/// A baseline system as a user writes it (coefficients highest power first, delay in s), checked
+/// against the documented ranges before any analysis: at most MAX_POLYNOMIAL_DEGREE + 1
+/// coefficients each; every coefficient finite and 0 or of magnitude in
+/// [MIN_COEFFICIENT_MAGNITUDE, MAX_COEFFICIENT_MAGNITUDE]; the non-zero ones of num and den
+/// together within MAX_COEFFICIENT_SPREAD of each other; num not identically zero (the source's
+/// module is its inverse); den's leading coefficient non-zero; proper; 0 ≤ delay ≤ MAX_DELAY_S.
+pub fn check_system(
+    num: &[f64],
+    den: &[f64],
+    delay: f64,
+) -> Result<TransferFunction, InvalidSystem> {
+    let mut smallest = f64::INFINITY;
+    let mut largest = 0.0f64;
+    for (key, coefficients) in [("num", num), ("den", den)] {
+        if coefficients.is_empty() {
+            return invalid_system(
+                key,
+                "no coefficients: give at least one, highest power first",
+            );
+        }
+        if coefficients.len() > MAX_POLYNOMIAL_DEGREE + 1 {
+            return invalid_system(
+                key,
+                format!(
+                    "{} coefficients: the degree may be at most {MAX_POLYNOMIAL_DEGREE} ({} coefficients)",
+                    coefficients.len(),
+                    MAX_POLYNOMIAL_DEGREE + 1
+                ),
+            );
+        }
+        for (i, &c) in coefficients.iter().enumerate() {
+            let magnitude = c.abs();
+            let valid = c.is_finite()
+                && (c == 0.0
+                    || (MIN_COEFFICIENT_MAGNITUDE..=MAX_COEFFICIENT_MAGNITUDE)
+                        .contains(&magnitude));
+            if !valid {
+                return invalid_system(
+                    key,
+                    format!(
+                        "coefficient {} ({c:e}) is out of range: give 0 or a finite number of magnitude {MIN_COEFFICIENT_MAGNITUDE:e} to {MAX_COEFFICIENT_MAGNITUDE:e}",
+                        i + 1
+                    ),
+                );
+            }
+            if c != 0.0 {
+                smallest = smallest.min(magnitude);
+                largest = largest.max(magnitude);
+            }
+        }
+    }
+    if num.iter().all(|&c| c == 0.0) {
+        return invalid_system(
+            "num",
+            "the system is identically zero: it has no inverse and no output; give a non-zero numerator",
+        );
+    }
+    if den[0] == 0.0 {
+        return invalid_system(
+            "den",
+            "the leading coefficient is zero: remove it or give the intended highest-power coefficient",
+        );
+    }
+    if largest / smallest > MAX_COEFFICIENT_SPREAD {
+        return invalid_system(
+            "den",
+            format!(
+                "the non-zero coefficients of num and den span {:.1e} (largest/smallest), beyond {MAX_COEFFICIENT_SPREAD:e}: rescale the time unit or the gain",
+                largest / smallest
+            ),
+        );
+    }
+    if !(delay.is_finite() && (0.0..=MAX_DELAY_S).contains(&delay)) {
+        return invalid_system(
+            "delay",
+            format!(
+                "{delay} s is not a valid delay: give a finite delay from 0 to {MAX_DELAY_S} s"
+            ),
+        );
+    }
+    TransferFunction::new(num, den, delay).map_err(|e| {
+        let key = match e {
+            LtiError::Improper { .. } => "num",
+            _ => "den",
+        };
+        InvalidSystem {
+            key,
+            message: e.to_string(),
+        }
+    })
+}
 
 /// Settings of a pair analysis.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -46,12 +167,23 @@ pub struct SystemSummary {
     pub delay_s: f64,
     /// G(0), `None` with a pole at the origin.
     pub dc_gain: Option<f64>,
+    /// Ill-conditioned poles or zeros (repeated or clustered roots), one sentence each.
+    pub warnings: Vec<String>,
 }
 
 impl SystemSummary {
     pub fn new(name: &str, g: &TransferFunction) -> Self {
         let pairs =
             |roots: Vec<shareguard_lti::Complex64>| roots.iter().map(|z| [z.re, z.im]).collect();
+        let mut warnings = Vec::new();
+        for (what, accuracy) in [("poles", g.pole_accuracy()), ("zeros", g.zero_accuracy())] {
+            if !(accuracy <= ROOT_ACCURACY_WARNING) {
+                warnings.push(format!(
+                    "the {what} of `{name}` are ill-conditioned (repeated or clustered roots): computed to about {} relative only, so their printed digits, stability and phase properties may be wrong; a root of multiplicity m is known only to about ε^(1/m)",
+                    if accuracy.is_finite() { format!("{accuracy:.0e}") } else { "no digit".into() }
+                ));
+            }
+        }
         Self {
             name: name.to_string(),
             poles: pairs(g.poles()),
@@ -60,7 +192,8 @@ impl SystemSummary {
             stable: g.is_stable(),
             minimum_phase: g.is_minimum_phase(),
             delay_s: g.delay(),
-            dc_gain: g.dc_gain(),
+            dc_gain: g.dc_gain().filter(|v| v.is_finite()),
+            warnings,
         }
     }
 }
@@ -81,7 +214,10 @@ pub enum NormOutcome {
 impl NormOutcome {
     fn from_result(result: Result<LinfNorm, LtiError>) -> Self {
         match result {
-            Ok(norm) => Self::Finite { norm },
+            Ok(norm) if norm.value.is_finite() => Self::Finite { norm },
+            Ok(norm) => Self::Infinite {
+                reason: format!("the computed value ({}) is not a finite number", norm.value),
+            },
             Err(error) => Self::Infinite {
                 reason: error.to_string(),
             },
@@ -119,14 +255,17 @@ pub struct TrajectoryCheck {
     /// The ‖E‖∞ used in the bound: exact when there is no net delay; with one, the larger of the
     /// Padé model's norm and the exact-delay supremum over a wide band.
     pub error_norm: Option<f64>,
-    /// ‖e_{t,b}‖₂ = ‖(G_t − 1) y_d‖₂ on [0, T], simulated.
-    pub baseline_error: f64,
+    /// ‖e_{t,b}‖₂ = ‖(G_t − 1) y_d‖₂ on [0, T], simulated; `None` when the simulated error is
+    /// not a finite number (see `unrepresentable`).
+    pub baseline_error: Option<f64>,
     /// ‖e_{t,s}‖₂ with the exact source inverse, simulated (needs r_t ≥ r_s).
     pub exact_inverse_error: Option<f64>,
     /// Bound e* = ‖E‖∞ ‖y_d‖₂ against the baseline (none when ‖E‖∞ is infinite).
     pub certificate: Option<Certificate>,
     /// Whether Theorem 1's preconditions hold, so the certificate is a guarantee.
     pub theorem_applies: bool,
+    /// Why a value above is missing although it was asked for (a simulation that overflowed).
+    pub unrepresentable: Vec<String>,
 }
 
 /// Everything `shareguard analyze` reports for a source against the target.
@@ -140,9 +279,14 @@ pub struct PairAnalysis {
     pub reverse: Direction,
     /// sup over the band of |E_{t,s}(jω)| with the exact delay.
     pub band_sup: Option<BandSupremum>,
+    /// Why the band supremum asked for is missing (infinite, or not representable).
+    pub band_sup_error: Option<String>,
     /// δ_ν(G_t, G_s), or why it could not be computed.
     pub nu_gap: Result<NuGap, String>,
     pub trajectories: Vec<TrajectoryCheck>,
+    /// Everything the reader should know before trusting the numbers (ill-conditioned systems,
+    /// an exact-delay norm that could not be formed), one sentence each.
+    pub warnings: Vec<String>,
 }
 
 fn direction(e: &ErrorSystem, options: &PairOptions) -> Direction {
@@ -189,23 +333,52 @@ pub fn analyze_pair(
     let reverse_system = ErrorSystem::new(source, target)?;
     let forward = direction(&forward_system, options);
     let reverse = direction(&reverse_system, options);
-    let band_sup = match options.band {
+    let target_summary = SystemSummary::new(target_name, target);
+    let source_summary = SystemSummary::new(source_name, source);
+    let mut warnings: Vec<String> = target_summary
+        .warnings
+        .iter()
+        .chain(&source_summary.warnings)
+        .cloned()
+        .collect();
+    let (band_sup, band_sup_error) = match options.band {
         Some((low, high))
             if forward.theorem1.reasons.iter().all(|r| {
                 !matches!(r, shareguard_lti::Theorem1Violation::RelativeDegree { .. })
             }) =>
         {
-            Some(forward_system.band_supremum(low, high)?)
+            match forward_system.band_supremum(low, high) {
+                Ok(b) => (Some(b), None),
+                Err(e @ LtiError::InvalidBand { .. }) => return Err(e),
+                Err(e) => (None, Some(e.to_string())),
+            }
         }
         Some((low, high)) => {
             band_sup::check_band(low, high)?;
-            None
+            (
+                None,
+                Some("E is improper (relative degree of the target below the source's): the supremum is infinite".into()),
+            )
         }
-        None => None,
+        None => (None, None),
     };
     let nu_gap = nu_gap(target, source, options.pade_order).map_err(|e| e.to_string());
     let error_norm = match forward.hinf_norm.value() {
-        Some(value) => Some(exact_delay_norm(&forward_system, value)?),
+        Some(value) => match exact_delay_norm(&forward_system, value) {
+            Ok(norm) if norm.is_finite() => Some(norm),
+            Ok(_) => {
+                warnings.push(
+                    "the exact-delay ‖E_t,s‖∞ is infinite (|R(∞)| unbounded): no bound".into(),
+                );
+                None
+            }
+            Err(e) => {
+                warnings.push(format!(
+                    "the exact-delay ‖E_t,s‖∞ could not be formed: {e}; no bound"
+                ));
+                None
+            }
+        },
         None => None,
     };
     let proper = target.relative_degree() >= source.relative_degree();
@@ -216,16 +389,53 @@ pub fn analyze_pair(
             .sample(dt)
             .map_err(|_| LtiError::InvalidSamplePeriod { sample_period: dt })?;
         let desired_norm = two_norm(&desired, dt);
-        let baseline: Vec<f64> = simulate(target, &desired, dt)?
-            .iter()
-            .zip(&desired)
-            .map(|(y, d)| y - d)
-            .collect();
-        let baseline_error = two_norm(&baseline, dt);
+        let mut unrepresentable = Vec::new();
+        let finite_norm = |signal: Result<Vec<f64>, LtiError>,
+                           what: &str,
+                           notes: &mut Vec<String>|
+         -> Result<Option<f64>, LtiError> {
+            match signal {
+                Ok(values) => {
+                    let norm = two_norm(&values, dt);
+                    if norm.is_finite() {
+                        Ok(Some(norm))
+                    } else {
+                        notes.push(format!(
+                            "{what} exceeds the range of double precision (its ℓ₂ norm overflows)"
+                        ));
+                        Ok(None)
+                    }
+                }
+                Err(LtiError::NonFiniteSignal { index }) => {
+                    notes.push(format!(
+                        "{what} exceeds the range of double precision at t = {} s (the response grows without bound)",
+                        index as f64 * dt
+                    ));
+                    Ok(None)
+                }
+                Err(e) => Err(e),
+            }
+        };
+        let baseline = simulate(target, &desired, dt).map(|y| {
+            y.iter()
+                .zip(&desired)
+                .map(|(y, d)| y - d)
+                .collect::<Vec<f64>>()
+        });
+        let baseline_error =
+            finite_norm(baseline, "the baseline error e_t,b", &mut unrepresentable)?;
         let exact_inverse_error = if proper {
-            Some(two_norm(&forward_system.simulate_error(&desired, dt)?, dt))
+            finite_norm(
+                forward_system.simulate_error(&desired, dt),
+                "the error with the exact inverse e_t,s",
+                &mut unrepresentable,
+            )?
         } else {
             None
+        };
+        let certificate = match (error_norm, baseline_error) {
+            (Some(n), Some(b)) => Certificate::finite(n * desired_norm, b),
+            _ => None,
         };
         checks.push(TrajectoryCheck {
             expression: trajectory.expression.clone(),
@@ -235,18 +445,21 @@ pub fn analyze_pair(
             error_norm,
             baseline_error,
             exact_inverse_error,
-            certificate: error_norm.map(|n| Certificate::new(n * desired_norm, baseline_error)),
+            certificate,
             theorem_applies: forward.theorem1.applies,
+            unrepresentable,
         });
     }
     Ok(PairAnalysis {
-        target: SystemSummary::new(target_name, target),
-        source: SystemSummary::new(source_name, source),
+        target: target_summary,
+        source: source_summary,
         forward,
         reverse,
         band_sup,
+        band_sup_error,
         nu_gap,
         trajectories: checks,
+        warnings,
     })
 }
 
@@ -280,7 +493,7 @@ mod tests {
         assert!(check.exact_inverse_error.unwrap() <= certificate.bound);
         assert_relative_eq!(
             check.exact_inverse_error.unwrap(),
-            0.6 * check.baseline_error,
+            0.6 * check.baseline_error.unwrap(),
             max_relative = 1e-9
         );
         assert_eq!(certificate.verdict, crate::Verdict::GuaranteedPositive);
@@ -299,5 +512,83 @@ mod tests {
         let check = &a.trajectories[0];
         assert!(check.error_norm.unwrap() >= a.forward.hinf_norm.value().unwrap());
         assert!(check.exact_inverse_error.unwrap() <= check.certificate.unwrap().bound);
+    }
+
+    #[test]
+    fn systems_beyond_the_documented_ranges_name_their_key() {
+        // Issue 11, items 18, 19 and 20.
+        let key = |num: &[f64], den: &[f64], delay: f64| {
+            check_system(num, den, delay).map(|_| ()).map_err(|e| e.key)
+        };
+        assert_eq!(key(&[1.0], &[0.5, 1.0], 0.05), Ok(()));
+        assert_eq!(key(&[1e300], &[1e-300, 1.0], 0.0), Err("num"));
+        assert_eq!(key(&[1.0], &[1e-300, 1.0], 0.0), Err("den"));
+        assert_eq!(
+            key(&[1e100], &[1e-100, 1.0], 0.0),
+            Err("den"),
+            "spread 1e200"
+        );
+        assert_eq!(key(&[1.0], &[0.5, 1.0], 1e300), Err("delay"));
+        assert_eq!(key(&[1.0], &[0.5, 1.0], -0.1), Err("delay"));
+        assert_eq!(key(&[1.0], &[0.5, 1.0], f64::NAN), Err("delay"));
+        assert_eq!(key(&[0.0], &[0.5, 1.0], 0.0), Err("num"));
+        assert_eq!(key(&[0.0, 0.0], &[0.5, 1.0], 0.0), Err("num"));
+        assert_eq!(key(&[1.0, 2.0, 3.0], &[0.5, 1.0], 0.0), Err("num"));
+        assert_eq!(key(&[1.0], &[0.0, 1.0], 0.0), Err("den"));
+        assert_eq!(key(&[], &[1.0], 0.0), Err("num"));
+        assert_eq!(key(&[f64::INFINITY], &[1.0], 0.0), Err("num"));
+        let degree = |n: usize| {
+            let den = shareguard_lti::Polynomial::from_roots(&vec![
+                shareguard_lti::Complex64::new(
+                    -1.0, 0.0
+                );
+                n
+            ]);
+            key(&[1.0], den.coefficients(), 0.0)
+        };
+        assert_eq!(degree(MAX_POLYNOMIAL_DEGREE), Ok(()));
+        assert_eq!(degree(MAX_POLYNOMIAL_DEGREE + 1), Err("den"));
+    }
+
+    #[test]
+    fn identical_high_order_systems_warn_and_are_at_nu_gap_zero() {
+        // Issue 11, item 19: (s+1)^30 against itself.
+        let den =
+            shareguard_lti::Polynomial::from_roots(&vec![
+                shareguard_lti::Complex64::new(-1.0, 0.0);
+                30
+            ]);
+        let g = check_system(&[1.0], den.coefficients(), 0.0).unwrap();
+        let a = analyze_pair("t", &g, "s", &g, &[], &PairOptions::default()).unwrap();
+        let gap = a.nu_gap.as_ref().unwrap();
+        assert!(gap.winding_condition && gap.value == 0.0, "{gap:?}");
+        assert!(
+            a.warnings
+                .iter()
+                .any(|w| w.contains("poles of `t`") && w.contains("ill-conditioned")),
+            "{:?}",
+            a.warnings
+        );
+        assert_eq!(a.forward.hinf_norm.value(), Some(0.0));
+        let simple = TransferFunction::new(&[1.0], &[0.5, 1.0], 0.0).unwrap();
+        assert!(SystemSummary::new("a", &simple).warnings.is_empty());
+    }
+
+    #[test]
+    fn an_unstable_target_over_a_long_trajectory_reports_why_values_are_missing() {
+        // e^{3600 t} overflows: no inf reaches the check, a reason does.
+        let target = TransferFunction::new(&[1.0], &[1.0, -1.0], 0.0).unwrap();
+        let source = TransferFunction::new(&[1.0], &[1.0, 1.0], 0.0).unwrap();
+        let y = SumOfSinusoids::parse("sin(t)", 3600.0).unwrap();
+        let options = PairOptions {
+            sample_period: 0.01,
+            ..PairOptions::default()
+        };
+        let a = analyze_pair("t", &target, "s", &source, &[y], &options).unwrap();
+        let check = &a.trajectories[0];
+        assert_eq!(check.baseline_error, None);
+        assert!(check.certificate.is_none());
+        assert!(!check.unrepresentable.is_empty(), "{check:?}");
+        assert!(check.desired_norm.is_finite());
     }
 }

@@ -49,6 +49,14 @@ impl Certificate {
     }
 }
 
+impl Certificate {
+    /// [`Certificate::new`] when both norms are finite numbers, `None` otherwise: an infinite or
+    /// NaN bound or baseline certifies nothing and must not be printed as a value.
+    pub fn finite(bound: f64, baseline_error: f64) -> Option<Self> {
+        (bound.is_finite() && baseline_error.is_finite()).then(|| Self::new(bound, baseline_error))
+    }
+}
+
 /// e* = (Σ_axes (E*_axis ‖y_d,axis‖₂)²)^½, the bound on the combined 3-D error.
 pub fn combined_bound(per_axis: &[(f64, f64)]) -> f64 {
     per_axis
@@ -86,5 +94,8 @@ mod tests {
         assert!((c.margin - 0.2).abs() < 1e-15);
         assert_eq!(Certificate::new(0.5, 0.5).verdict, Verdict::NotGuaranteed);
         assert_eq!(combined_bound(&[(1.0, 3.0), (2.0, 2.0)]), 5.0);
+        assert_eq!(Certificate::finite(0.3, 0.5), Some(c));
+        assert_eq!(Certificate::finite(f64::INFINITY, 0.5), None);
+        assert_eq!(Certificate::finite(0.3, f64::NAN), None);
     }
 }

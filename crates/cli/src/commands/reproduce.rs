@@ -29,7 +29,7 @@ use crate::commands::train::inverse_error;
 use crate::error::{CliError, CliResult};
 use crate::format::significant;
 use crate::report::markdown;
-use crate::report::plots::{write_svg, Chart, Scale, Series};
+use crate::report::plots::{render_svg, Chart, Scale, Series};
 
 /// Algorithm 1's band W, rad/s: the test trajectories' frequencies reach 2 rad/s, "the maximal range
 /// for the target quadrotor to track" (paper, Sec. V-B). Below 0.3 rad/s every pair's |E| is
@@ -289,8 +289,64 @@ fn mean(v: impl Iterator<Item = f64>) -> f64 {
     s / n.max(1) as f64
 }
 
-fn write(path: &Path, text: &str) -> CliResult<()> {
-    crate::files::write_atomic(path, text.as_bytes())
+/// The files of one run, by path relative to DIR, gathered before any is written.
+#[derive(Default)]
+struct Outputs {
+    files: Vec<(PathBuf, Vec<u8>)>,
+}
+
+impl Outputs {
+    fn add(&mut self, name: impl Into<PathBuf>, bytes: impl Into<Vec<u8>>) {
+        self.files.push((name.into(), bytes.into()));
+    }
+
+    /// Writes every file into a staging folder inside `dir` (each through
+    /// [`crate::files::write_atomic`]), then renames them into place once all are written: a full
+    /// disk or any failed write leaves `dir` as it was, with no partial file.
+    fn publish(&self, dir: &Path) -> CliResult<()> {
+        crate::files::create_folder(dir)?;
+        let staging = dir.join(format!(".reproduce.{}.partial", std::process::id()));
+        let _ = std::fs::remove_dir_all(&staging);
+        let result = self
+            .stage(dir, &staging)
+            .and_then(|()| self.rename(dir, &staging));
+        let _ = std::fs::remove_dir_all(&staging);
+        result
+    }
+
+    fn stage(&self, dir: &Path, staging: &Path) -> CliResult<()> {
+        for (name, bytes) in &self.files {
+            let staged = staging.join(name);
+            let written = staged
+                .parent()
+                .map_or(Ok(()), crate::files::create_folder)
+                .and_then(|()| crate::files::write_atomic(&staged, bytes));
+            if let Err(e) = written {
+                // The staging path means nothing to the user: name the file of DIR instead.
+                let prefix = format!("cannot write {}: ", staged.display());
+                let reason = e.message().strip_prefix(&prefix).unwrap_or(e.message());
+                return Err(CliError::Runtime(format!(
+                    "cannot write {}: {reason} (nothing in {} was changed)",
+                    dir.join(name).display(),
+                    dir.display()
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    fn rename(&self, dir: &Path, staging: &Path) -> CliResult<()> {
+        for (name, _) in &self.files {
+            let target = dir.join(name);
+            if let Some(parent) = target.parent() {
+                crate::files::create_folder(parent)?;
+            }
+            std::fs::rename(staging.join(name), &target).map_err(|e| {
+                CliError::Runtime(format!("cannot move {} into place: {e}", target.display()))
+            })?;
+        }
+        Ok(())
+    }
 }
 
 fn pretty(v: &Value) -> String {
@@ -298,8 +354,9 @@ fn pretty(v: &Value) -> String {
 }
 
 pub fn run(args: &ReproduceArgs) -> CliResult<()> {
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create the output directory {}", args.out.display()))?;
+    // Fails before the hours of work if DIR cannot be created; the files come at the end.
+    crate::files::create_folder(&args.out)?;
+    let mut outputs = Outputs::default();
     let wall = Instant::now();
     let mut stages: Vec<(&str, f64)> = Vec::new();
     let specs = fleet::fleet();
@@ -323,13 +380,10 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
         .collect::<CliResult<_>>()?;
     pb.finish_and_clear();
     for m in &modules {
-        crate::commands::train::write_module(
-            &args
-                .out
-                .join("modules")
-                .join(format!("{}.safetensors", m.header.robot)),
-            m,
-        )?;
+        outputs.add(
+            Path::new("modules").join(format!("{}.safetensors", m.header.robot)),
+            shareguard_inverse::module_file::to_bytes(m),
+        );
     }
     stages.push(("train six modules", t0.elapsed().as_secs_f64()));
 
@@ -603,24 +657,15 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
 
     // Files.
     let t0 = Instant::now();
-    write(&args.out.join("reproduce.json"), &pretty(&result))?;
-    write(&args.out.join("table1.json"), &pretty(&result["table1"]))?;
-    write(&args.out.join("table2.json"), &pretty(&result["table2"]))?;
-    write(
-        &args.out.join("asymmetry.json"),
-        &pretty(&result["asymmetry"]),
-    )?;
-    write(
-        &args.out.join("own_robot.json"),
-        &pretty(&result["own_robot"]),
-    )?;
-    write(&args.out.join("table1.csv"), &markdown::table1_csv(&result))?;
-    write(&args.out.join("table2.csv"), &markdown::table2_csv(&result))?;
-    write(
-        &args.out.join("asymmetry.csv"),
-        &markdown::asymmetry_csv(&result),
-    )?;
-    write(&args.out.join("own_robot.csv"), &markdown::own_csv(&result))?;
+    outputs.add("reproduce.json", pretty(&result));
+    outputs.add("table1.json", pretty(&result["table1"]));
+    outputs.add("table2.json", pretty(&result["table2"]));
+    outputs.add("asymmetry.json", pretty(&result["asymmetry"]));
+    outputs.add("own_robot.json", pretty(&result["own_robot"]));
+    outputs.add("table1.csv", markdown::table1_csv(&result));
+    outputs.add("table2.csv", markdown::table2_csv(&result));
+    outputs.add("asymmetry.csv", markdown::asymmetry_csv(&result));
+    outputs.add("own_robot.csv", markdown::own_csv(&result));
     // Fig. 3: y axis of the asymmetry trajectory on R_t, with and without R_s5's module.
     let k = ASYMMETRY_TRAJECTORY;
     let series = |v: &[f64]| {
@@ -659,17 +704,16 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
             series(&with.output[y]),
         ));
     }
-    write_svg(
-        &args.out.join("fig3_asymmetry.svg"),
-        &Chart {
-            title: &title,
-            x_label: "t (s)",
-            y_label: "y (m)",
-            x_scale: Scale::Linear,
-            y_scale: Scale::Linear,
-            series: fig3,
-        },
-    )?;
+    let fig3 = render_svg(&Chart {
+        title: &title,
+        x_label: "t (s)",
+        y_label: "y (m)",
+        x_scale: Scale::Linear,
+        y_scale: Scale::Linear,
+        series: fig3,
+    })
+    .context("cannot draw fig3_asymmetry.svg")?;
+    outputs.add("fig3_asymmetry.svg", fig3);
     stages.push(("report files", t0.elapsed().as_secs_f64()));
     let total = wall.elapsed().as_secs_f64();
     let timings: Vec<(String, f64)> = stages
@@ -677,16 +721,17 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
         .map(|(n, s)| (n.to_string(), *s))
         .chain([("total".to_string(), total)])
         .collect();
-    write(
-        &args.out.join("timings.json"),
-        &pretty(&Value::Object(
+    outputs.add(
+        "timings.json",
+        pretty(&Value::Object(
             timings.iter().map(|(n, s)| (n.clone(), json!(s))).collect(),
         )),
-    )?;
-    write(
-        &args.out.join("report.md"),
-        &markdown::report(&result, &checks, &timings, args),
-    )?;
+    );
+    outputs.add(
+        "report.md",
+        markdown::report(&result, &checks, &timings, args),
+    );
+    outputs.publish(&args.out)?;
 
     if args.json {
         println!("{}", pretty(&result).trim_end());

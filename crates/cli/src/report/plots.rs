@@ -93,8 +93,15 @@ fn range(values: impl Iterator<Item = f64>, scale: Scale) -> (f64, f64) {
     }
 }
 
-/// Writes `chart` to `path` as an 800×500 SVG.
+/// Writes `chart` to `path` as an 800×500 SVG, atomically (see [`crate::files::write_atomic`]).
 pub fn write_svg(path: &Path, chart: &Chart) -> Result<()> {
+    let svg = render_svg(chart).with_context(|| format!("cannot draw {}", path.display()))?;
+    crate::files::write_atomic(path, svg.as_bytes())
+        .map_err(|e| anyhow::anyhow!(e.message().to_string()))
+}
+
+/// `chart` as the text of an 800×500 SVG.
+pub fn render_svg(chart: &Chart) -> Result<String> {
     let xs = chart
         .series
         .iter()
@@ -170,9 +177,7 @@ pub fn write_svg(path: &Path, chart: &Chart) -> Result<()> {
             }
             (Scale::Linear, Scale::Linear) => draw!(builder.build_cartesian_2d(x0..x1, y0..y1)?),
         }
-        root.present()
-            .with_context(|| format!("cannot draw {}", path.display()))?;
+        root.present()?;
     }
-    crate::files::write_atomic(path, svg.as_bytes())
-        .map_err(|e| anyhow::anyhow!(e.message().to_string()))
+    Ok(svg)
 }

@@ -187,3 +187,42 @@ fn bad_inputs_exit_2_with_a_message() {
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("amplitude on y"), "{}", stderr(&out));
 }
+
+#[test]
+fn flags_out_of_range_are_refused_before_any_work() {
+    let dir = temp_dir("fly-ranges");
+    std::fs::create_dir_all(dir.join("folder")).unwrap();
+    let terms = vec!["0.0001*sin(1.01*t)"; 1000].join("+");
+    let many = format!("x={terms}");
+    let junk = format!("x=0.1*sin(t){}", "+".repeat(100_000));
+    let cases: [(Vec<&str>, &[&str]); 7] = [
+        (
+            vec!["--duration", "1e9"],
+            &["--duration 1.00000e9", "3600 s"],
+        ),
+        (vec!["--duration", "NaN"], &["--duration NaN"]),
+        (
+            vec!["--hold", "1e308", "--ramp", "1e308"],
+            &["--hold 1.00000e308 --ramp 1.00000e308", "onset"],
+        ),
+        (vec!["--ramp", "inf"], &["--ramp inf"]),
+        (
+            vec!["--trajectory", &many, "--duration", "3600"],
+            &["1000 terms × 360000 samples", "limit"],
+        ),
+        (
+            vec!["--trajectory", &junk],
+            &["--trajectory `x=0.1*sin(t)+++"],
+        ),
+        (vec!["--out", "folder"], &["--out folder", "is a folder"]),
+    ];
+    for (extra, needles) in cases {
+        let mut args = vec!["fly", "t"];
+        if !extra.contains(&"--trajectory") {
+            args.extend(["--trajectory", "paper-1"]);
+        }
+        args.extend(extra);
+        let err = common::refused_cleanly(&dir, &args, 2, needles);
+        assert!(err.len() < 400, "{err}");
+    }
+}

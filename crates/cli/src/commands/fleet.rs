@@ -72,8 +72,7 @@ pub fn run(args: &FleetArgs) -> CliResult<()> {
     }
 
     if let Some(dir) = &args.plot {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("cannot create the plot directory {}", dir.display()))?;
+        crate::files::create_folder(dir)?;
         let grid = log_space(BAND.0, BAND.1, 300);
         for axis in Axis::ALL {
             let mut magnitude = Vec::new();

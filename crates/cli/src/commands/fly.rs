@@ -6,6 +6,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use serde_json::json;
+use shareguard::limits::MAX_SIGNAL_SECONDS;
 use shareguard::trajectory::{Onset, SumOfSinusoids};
 use shareguard_inverse::transfer::{axis_errors, paper_axes};
 use shareguard_lti::signal::{combined_norm, two_norm};
@@ -39,23 +40,36 @@ pub struct DesiredArgs {
 impl DesiredArgs {
     /// y_d sampled every 10 ms, or the input error naming the flag at fault.
     pub fn sample(&self) -> CliResult<Reference3> {
-        if !(self.duration.is_finite() && self.duration >= 1.0 && self.duration <= 3600.0) {
+        if !(self.duration.is_finite()
+            && self.duration >= 1.0
+            && self.duration <= MAX_SIGNAL_SECONDS)
+        {
             return input(format!(
-                "--duration {}: give a flight time between 1 and 3600 s",
-                self.duration
+                "--duration {}: give a flight time between 1 and {MAX_SIGNAL_SECONDS} s",
+                significant(self.duration, 6)
             ));
         }
-        let onset = Onset::new(self.hold, self.ramp).map_err(|e| {
-            CliError::Input(format!("--hold {} --ramp {}: {e}", self.hold, self.ramp))
-        })?;
+        let (hold, ramp) = (significant(self.hold, 6), significant(self.ramp, 6));
+        let onset = Onset::new(self.hold, self.ramp)
+            .map_err(|e| CliError::Input(format!("--hold {hold} --ramp {ramp}: {e}")))?;
         if onset.seconds() >= self.duration {
             return input(format!(
-                "--hold {} --ramp {}: the onset takes the whole {} s flight; shorten it or give a longer --duration",
-                self.hold, self.ramp, self.duration
+                "--hold {hold} --ramp {ramp}: the onset takes the whole {} s flight; shorten it or give a longer --duration",
+                self.duration
             ));
         }
         let trajectory =
             parse_trajectory(&self.trajectory, self.duration)?.map(|y| y.with_onset(onset));
+        // The work of sampling (terms × samples per axis) is bounded before it is done.
+        for (axis, y) in Axis::ALL.iter().zip(&trajectory) {
+            y.sample_count(SAMPLE_PERIOD_S).map_err(|e| {
+                CliError::Input(format!(
+                    "--trajectory `{}` ({}): {e}",
+                    shown(&self.trajectory),
+                    axis.name()
+                ))
+            })?;
+        }
         Ok(Reference3::sample(&trajectory, SAMPLE_PERIOD_S))
     }
 
@@ -100,6 +114,19 @@ pub struct FlightArgs {
     pub json: bool,
 }
 
+impl FlightArgs {
+    /// Refuses an `--out` that is a folder before anything is flown.
+    pub fn check_out(&self) -> CliResult<()> {
+        match &self.out {
+            Some(path) if path.is_dir() => input(format!(
+                "--out {}: is a folder; give the CSV file's name",
+                path.display()
+            )),
+            _ => Ok(()),
+        }
+    }
+}
+
 #[derive(clap::Args)]
 pub struct FlyArgs {
     /// The robot: t (Crazyflie 2.0 target), s1 … s5.
@@ -118,9 +145,20 @@ pub fn robot_spec(name: &str) -> CliResult<fleet::RobotSpec> {
     })
 }
 
+/// `text` as quoted in an error: at most 60 characters (a long expression is not echoed whole).
+fn shown(text: &str) -> String {
+    const SHOWN: usize = 60;
+    if text.chars().count() <= SHOWN {
+        text.to_string()
+    } else {
+        format!("{}…", text.chars().take(SHOWN).collect::<String>())
+    }
+}
+
 /// The three axes' trajectories from a `--trajectory` spec, without an onset.
 pub fn parse_trajectory(spec: &str, duration: f64) -> CliResult<[SumOfSinusoids; 3]> {
-    let at = |message: String| CliError::Input(format!("--trajectory `{spec}`: {message}"));
+    let at =
+        |message: String| CliError::Input(format!("--trajectory `{}`: {message}", shown(spec)));
     let parse = |e: &str| SumOfSinusoids::parse(e, duration).map_err(|err| at(err.to_string()));
     if let Some(n) = spec.trim().strip_prefix("paper-") {
         return n
@@ -196,8 +234,10 @@ pub fn flight_error(e: FlightError) -> CliError {
 
 pub fn run(args: &FlyArgs) -> CliResult<()> {
     let spec = robot_spec(&args.robot)?;
+    args.flight.check_out()?;
     let reference = args.flight.desired.sample()?;
     let description = spec.description.clone();
+    let spec_name = spec.name.clone();
     let mut quadrotor = Quadrotor::new(spec, args.flight.seed).map_err(flight_error)?;
     let flight = quadrotor.fly(&reference).map_err(flight_error)?;
     let dt = flight.sample_period_s;
@@ -209,8 +249,7 @@ pub fn run(args: &FlyArgs) -> CliResult<()> {
         write_flight_csv(path, &reference, &flight)?;
     }
     if let Some(dir) = &args.flight.plot {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("cannot create the plot directory {}", dir.display()))?;
+        crate::files::create_folder(dir)?;
         for axis in Axis::ALL {
             let i = axis.index();
             let t = |k: usize| k as f64 * dt;
@@ -229,7 +268,8 @@ pub fn run(args: &FlyArgs) -> CliResult<()> {
                 ],
             };
             write_svg(
-                &dir.join(format!("fly_{}_{}.svg", args.robot, axis.name())),
+                // The fleet's name (from a fixed list), never the typed text.
+                &dir.join(format!("fly_{}_{}.svg", spec_name, axis.name())),
                 &chart,
             )?;
         }

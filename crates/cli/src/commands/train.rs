@@ -7,6 +7,7 @@ use std::time::Instant;
 
 use anyhow::Context;
 use serde_json::json;
+use shareguard::limits::MAX_SIGNAL_SECONDS;
 use shareguard_inverse::{
     dataset, module_file, train_module, InverseError, InverseModule, TrainingPlan,
 };
@@ -87,10 +88,10 @@ pub fn module_json(module: &InverseModule) -> serde_json::Value {
 
 pub fn run(args: &TrainArgs) -> CliResult<()> {
     let spec = robot_spec(&args.robot)?;
-    if !(args.seconds.is_finite() && (20.0..=3600.0).contains(&args.seconds)) {
+    if !(args.seconds.is_finite() && (20.0..=MAX_SIGNAL_SECONDS).contains(&args.seconds)) {
         return input(format!(
-            "--seconds {}: give between 20 and 3600 s of training flight",
-            args.seconds
+            "--seconds {}: give between 20 and {MAX_SIGNAL_SECONDS} s of training flight",
+            significant(args.seconds, 6)
         ));
     }
     let mut plan = if args.quick {
@@ -103,6 +104,12 @@ pub fn run(args: &TrainArgs) -> CliResult<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("module_{}.safetensors", spec.name)));
+    if out.is_dir() {
+        return input(format!(
+            "--out {}: is a folder; give the module file's name",
+            out.display()
+        ));
+    }
     let start = Instant::now();
     let progress = indicatif::ProgressBar::new(4);
     progress.set_style(

@@ -29,7 +29,8 @@ pub struct TransferArgs {
     pub flight: FlightArgs,
 }
 
-/// Reads a module file; a missing or malformed file is the user's error, naming it.
+/// Reads a module file; a missing or malformed file is the user's error, naming it and the key or
+/// tensor at fault (the ranges are `shareguard_inverse::module_file`'s).
 pub fn read_module(path: &Path) -> CliResult<InverseModule> {
     let bytes = crate::files::read_bytes(path, "module file", crate::files::MAX_MODULE_BYTES)
         .map_err(|e| {
@@ -41,7 +42,7 @@ pub fn read_module(path: &Path) -> CliResult<InverseModule> {
         })?;
     module_file::from_bytes(&bytes).map_err(|e| {
         CliError::Input(format!(
-            "module file {}: {e} (write it with `shareguard train`)",
+            "module file {}: {e} (re-train it with `shareguard train`)",
             path.display()
         ))
     })
@@ -50,6 +51,7 @@ pub fn read_module(path: &Path) -> CliResult<InverseModule> {
 pub fn run(args: &TransferArgs) -> CliResult<()> {
     let module = read_module(&args.module)?;
     let spec = robot_spec(&args.robot)?;
+    args.flight.check_out()?;
     let desired = args.flight.desired.sample()?;
     let mut quadrotor = Quadrotor::new(spec.clone(), args.flight.seed).map_err(flight_error)?;
     let base = track(&mut quadrotor, None, &desired).map_err(inverse_error)?;
@@ -60,6 +62,11 @@ pub fn run(args: &TransferArgs) -> CliResult<()> {
             module.header.robot,
             spec.name
         )),
+        // The module's window spacing does not fit the flight's samples: the file's doing.
+        shareguard_inverse::InverseError::Transfer(m) => CliError::Input(format!(
+            "module file {}: metadata `sample_period_s`: {m}",
+            args.module.display()
+        )),
         other => inverse_error(other),
     })?;
     let dt = desired.sample_period_s;
@@ -68,8 +75,7 @@ pub fn run(args: &TransferArgs) -> CliResult<()> {
     }
 
     if let Some(dir) = &args.flight.plot {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("cannot create the plot directory {}", dir.display()))?;
+        crate::files::create_folder(dir)?;
         for axis in Axis::ALL {
             let i = axis.index();
             let series = |v: &[f64]| {

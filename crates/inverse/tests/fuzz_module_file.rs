@@ -212,14 +212,21 @@ fn rewritten(bytes: &[u8], rewrites: &[Rewrite]) -> Vec<u8> {
     let values = values();
     let mut length = None;
     for r in rewrites {
+        // An earlier rewrite may have removed what a later one edits: then it does nothing.
         match *r {
             Rewrite::Metadata { key, value } => {
-                let meta = header["__metadata__"].as_object_mut().unwrap();
-                let keys: Vec<String> = meta.keys().cloned().collect();
-                meta.insert(
-                    keys[key % keys.len()].clone(),
-                    values[value % values.len()].clone(),
-                );
+                if let Some(meta) = header
+                    .get_mut("__metadata__")
+                    .and_then(Value::as_object_mut)
+                {
+                    let keys: Vec<String> = meta.keys().cloned().collect();
+                    if !keys.is_empty() {
+                        meta.insert(
+                            keys[key % keys.len()].clone(),
+                            values[value % values.len()].clone(),
+                        );
+                    }
+                }
             }
             Rewrite::Tensor {
                 tensor,
@@ -231,20 +238,22 @@ fn rewritten(bytes: &[u8], rewrites: &[Rewrite]) -> Vec<u8> {
                     .filter(|k| *k != "__metadata__")
                     .cloned()
                     .collect();
-                let t = header[&names[tensor % names.len()]]
-                    .as_object_mut()
-                    .unwrap();
-                let fields = ["dtype", "shape", "data_offsets"];
-                let f = fields[field % 3];
+                if names.is_empty() {
+                    continue;
+                }
+                let Some(t) = header
+                    .get_mut(&names[tensor % names.len()])
+                    .and_then(Value::as_object_mut)
+                else {
+                    continue;
+                };
+                let f = ["dtype", "shape", "data_offsets"][field % 3];
                 let v = values[value % values.len()].clone();
-                match (field / 3) % 2 {
+                match t.get_mut(f).and_then(Value::as_array_mut) {
                     // An element of the array, where there is one.
-                    1 if t[f].is_array() => {
-                        let a = t.get_mut(f).unwrap().as_array_mut().unwrap();
-                        if !a.is_empty() {
-                            let k = (field / 6) % a.len();
-                            a[k] = v;
-                        }
+                    Some(a) if (field / 3) % 2 == 1 && !a.is_empty() => {
+                        let k = (field / 6) % a.len();
+                        a[k] = v;
                     }
                     _ => {
                         t.insert(f.to_string(), v);
@@ -252,13 +261,19 @@ fn rewritten(bytes: &[u8], rewrites: &[Rewrite]) -> Vec<u8> {
                 }
             }
             Rewrite::Remove { key } => {
-                let keys: Vec<String> = header.keys().cloned().collect();
                 if key % 2 == 0 {
-                    header.remove(&keys[(key / 2) % keys.len()]);
-                } else {
-                    let meta = header["__metadata__"].as_object_mut().unwrap();
+                    let keys: Vec<String> = header.keys().cloned().collect();
+                    if !keys.is_empty() {
+                        header.remove(&keys[(key / 2) % keys.len()]);
+                    }
+                } else if let Some(meta) = header
+                    .get_mut("__metadata__")
+                    .and_then(Value::as_object_mut)
+                {
                     let keys: Vec<String> = meta.keys().cloned().collect();
-                    meta.remove(&keys[(key / 2) % keys.len()]);
+                    if !keys.is_empty() {
+                        meta.remove(&keys[(key / 2) % keys.len()]);
+                    }
                 }
             }
             Rewrite::Length { value } => length = Some(value),

@@ -28,13 +28,15 @@ pub struct TrajectorySpec {
     pub duration: f64,
 }
 
-/// Optional defaults of `analyze` (command-line flags override them).
+/// Optional defaults of `analyze` (command-line flags override them); `analyze` checks each
+/// against its range and names the key.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AnalyzeSpec {
     pub target: Option<String>,
     pub sources: Option<Vec<String>>,
-    pub band: Option<[f64; 2]>,
+    /// W = [ω_min, ω_max], rad/s: exactly two numbers.
+    pub band: Option<Vec<f64>>,
     pub pade_order: Option<usize>,
     pub sample_period: Option<f64>,
 }
@@ -111,21 +113,28 @@ impl SystemsFile {
         }
         let mut systems = BTreeMap::new();
         for (system_name, s) in &spec.systems {
-            let at = format!("{name}: [systems.{system_name}]");
-            if !s.delay.is_finite() || s.delay < 0.0 {
-                return input(format!(
-                    "{at} delay: {} s is not a physical delay; give a finite delay ≥ 0 seconds",
-                    s.delay
-                ));
-            }
-            let tf = TransferFunction::new(&s.num, &s.den, s.delay)
-                .map_err(|e| CliError::Input(format!("{at}: {e}")))?;
+            // The name becomes a plot file name: the documented character set, no path.
+            shareguard::names::check_name(system_name)
+                .map_err(|e| CliError::Input(format!("{name}: [systems.{system_name:?}]: {e}")))?;
+            let tf = shareguard::analysis::check_system(&s.num, &s.den, s.delay).map_err(|e| {
+                CliError::Input(format!(
+                    "{name}: [systems.{system_name}] {}: {}",
+                    e.key, e.message
+                ))
+            })?;
             systems.insert(system_name.clone(), tf);
         }
         let mut trajectories = Vec::new();
         for (i, t) in spec.trajectories.iter().enumerate() {
             let parsed = SumOfSinusoids::parse(&t.expression, t.duration).map_err(|e| {
-                CliError::Input(format!("{name}: [[trajectories]] entry {}: {e}", i + 1))
+                let key = match e {
+                    shareguard::TrajectoryError::Duration(_) => "duration",
+                    _ => "expression",
+                };
+                CliError::Input(format!(
+                    "{name}: [[trajectories]] entry {} {key}: {e}",
+                    i + 1
+                ))
             })?;
             trajectories.push(parsed);
         }

@@ -76,11 +76,17 @@ pub fn check_system(
                     || (MIN_COEFFICIENT_MAGNITUDE..=MAX_COEFFICIENT_MAGNITUDE)
                         .contains(&magnitude));
             if !valid {
+                let problem = if c.is_finite() {
+                    "is out of range"
+                } else {
+                    "is not finite"
+                };
                 return invalid_system(
                     key,
                     format!(
-                        "coefficient {} ({c:e}) is out of range: give 0 or a finite number of magnitude {MIN_COEFFICIENT_MAGNITUDE:e} to {MAX_COEFFICIENT_MAGNITUDE:e}",
-                        i + 1
+                        "coefficient {} ({}) {problem}: give 0 or a finite number of magnitude {MIN_COEFFICIENT_MAGNITUDE:e} to {MAX_COEFFICIENT_MAGNITUDE:e}",
+                        i + 1,
+                        crate::settings::number(c)
                     ),
                 );
             }
@@ -115,7 +121,8 @@ pub fn check_system(
         return invalid_system(
             "delay",
             format!(
-                "{delay} s is not a valid delay: give a finite delay from 0 to {MAX_DELAY_S} s"
+                "{} s is not a valid delay: give a finite delay from 0 to {MAX_DELAY_S} s",
+                crate::settings::number(delay)
             ),
         );
     }

@@ -7,6 +7,7 @@ use crate::limits::{
     LimitError, MAX_FREQUENCY_RAD_S, MAX_SIGNAL_SAMPLES, MAX_SIGNAL_SECONDS,
     MAX_TRAJECTORY_EVALUATIONS, MAX_TRAJECTORY_TERMS, MIN_SAMPLE_PERIOD_S,
 };
+use crate::settings::number;
 
 /// The largest |aᵢ| of a term (m for a position): beyond it no robot flies, and sums of up to
 /// [`MAX_TRAJECTORY_TERMS`] such terms, their squares and their simulated responses stay finite.
@@ -105,7 +106,7 @@ pub struct SumOfSinusoids {
 pub enum TrajectoryError {
     #[error("column {position}: {message} (expected terms like `0.25*sin(1.087*t)` or `0.1*cos(2*t + 0.3)` joined by + or -)")]
     Syntax { position: usize, message: String },
-    #[error("column {position}: {what} {value} is out of range: give |{what}| ≤ {limit:e}")]
+    #[error("column {position}: {what} {} is out of range: give |{what}| ≤ {limit:e}", number(*.value))]
     OutOfRange {
         position: usize,
         what: &'static str,
@@ -114,13 +115,13 @@ pub enum TrajectoryError {
     },
     #[error("more than {MAX_TRAJECTORY_TERMS} terms (the limit of one expression): split the trajectory or drop small terms")]
     TooManyTerms,
-    #[error("duration {0} s is invalid: give a finite duration in (0, {MAX_SIGNAL_SECONDS}] s")]
+    #[error("duration {} s is invalid: give a finite duration in (0, {MAX_SIGNAL_SECONDS}] s", number(*.0))]
     Duration(f64),
     #[error(
-        "sample period {0} s is invalid: give a finite period of at least {MIN_SAMPLE_PERIOD_S} s, shorter than the duration"
+        "sample period {} s is invalid: give a finite period of at least {MIN_SAMPLE_PERIOD_S:e} s, shorter than the duration", number(*.0)
     )]
     SamplePeriod(f64),
-    #[error("{samples:.3e} samples ({duration_s} s every {sample_period_s} s) exceed the limit of {MAX_SIGNAL_SAMPLES} per signal: shorten the trajectory or lengthen the sample period")]
+    #[error("{samples:.3e} samples ({} s every {} s) exceed the limit of {MAX_SIGNAL_SAMPLES} per signal: shorten the trajectory or lengthen the sample period", number(*.duration_s), number(*.sample_period_s))]
     Samples {
         samples: f64,
         duration_s: f64,

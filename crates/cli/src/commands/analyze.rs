@@ -7,6 +7,8 @@ use anyhow::Context;
 use serde_json::{json, Value};
 use shareguard::analysis::{Direction, NormOutcome};
 use shareguard::example1::{example1, time_constant};
+use shareguard::limits::{MAX_FREQUENCY_RAD_S, MIN_FREQUENCY_RAD_S, MIN_SAMPLE_PERIOD_S};
+use shareguard::settings::number;
 use shareguard::{analyze_pair, PairAnalysis, PairOptions, SumOfSinusoids};
 use shareguard_lti::nu_gap::{chordal_distance, decompose_error};
 use shareguard_lti::{
@@ -38,10 +40,11 @@ pub struct AnalyzeArgs {
     /// A desired trajectory, e.g. "0.25*sin(1.087*t) + 0.1*cos(3*t)" (adds to the file's).
     #[arg(long)]
     pub trajectory: Option<String>,
-    /// Duration of --trajectory, seconds.
-    #[arg(long, default_value_t = 20.0)]
-    pub duration: f64,
-    /// Sample period of the trajectory simulations, seconds. Default 0.001.
+    /// Duration of --trajectory, seconds, in (0, 3600]. Default 20; only with --trajectory.
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Sample period of the trajectory simulations, seconds (at least 1e-6, shorter than every
+    /// trajectory, at most 2e6 samples each). Default 0.001.
     #[arg(long)]
     pub sample_period: Option<f64>,
     /// Print one JSON object instead of text.
@@ -52,17 +55,29 @@ pub struct AnalyzeArgs {
     pub plot: Option<PathBuf>,
 }
 
+/// W = [LO, HI]: LO = 0 or MIN_FREQUENCY_RAD_S ≤ LO, LO < HI ≤ MAX_FREQUENCY_RAD_S.
+fn valid_band(low: f64, high: f64) -> bool {
+    low.is_finite()
+        && high.is_finite()
+        && (low == 0.0 || low >= MIN_FREQUENCY_RAD_S)
+        && low < high
+        && high <= MAX_FREQUENCY_RAD_S
+}
+
+fn band_range() -> String {
+    format!("0 or {MIN_FREQUENCY_RAD_S:e} ≤ LO < HI ≤ {MAX_FREQUENCY_RAD_S:e} rad/s")
+}
+
 /// `LO:HI` in rad/s.
 fn parse_band(text: &str) -> CliResult<(f64, f64)> {
     let parsed = text
         .split_once(':')
         .and_then(|(a, b)| Some((a.trim().parse::<f64>().ok()?, b.trim().parse::<f64>().ok()?)));
     match parsed {
-        Some((low, high)) if low.is_finite() && high.is_finite() && 0.0 <= low && low < high => {
-            Ok((low, high))
-        }
+        Some((low, high)) if valid_band(low, high) => Ok((low, high)),
         _ => input(format!(
-            "--band {text}: give LO:HI in rad/s with 0 ≤ LO < HI, e.g. --band 0.1:20"
+            "--band {text}: give LO:HI in rad/s with {}, e.g. --band 0.1:20",
+            band_range()
         )),
     }
 }
@@ -75,6 +90,15 @@ struct Settings {
     trajectories: Vec<SumOfSinusoids>,
 }
 
+/// Where a setting came from, for messages: a flag, or the file's key.
+fn origin(file: &SystemsFile, from_flag: bool, flag: &str, key: &str) -> String {
+    if from_flag {
+        flag.to_string()
+    } else {
+        format!("{}: [analyze] {key}", file.path)
+    }
+}
+
 fn settings(args: &AnalyzeArgs, file: &SystemsFile) -> CliResult<Settings> {
     let defaults = &file.analyze;
     let Some(target) = args.target.clone().or(defaults.target.clone()) else {
@@ -85,7 +109,8 @@ fn settings(args: &AnalyzeArgs, file: &SystemsFile) -> CliResult<Settings> {
         ));
     };
     file.system(&target)?;
-    let sources: Vec<String> = if !args.sources.is_empty() {
+    let sources_from_flags = !args.sources.is_empty();
+    let sources: Vec<String> = if sources_from_flags {
         args.sources.clone()
     } else if let Some(sources) = &defaults.sources {
         sources.clone()
@@ -96,54 +121,107 @@ fn settings(args: &AnalyzeArgs, file: &SystemsFile) -> CliResult<Settings> {
             .cloned()
             .collect()
     };
+    let at_sources = origin(file, sources_from_flags, "--source", "sources");
     if sources.is_empty() {
         return input(format!(
-            "{}: no source: give --source NAME or add another system",
-            file.path
+            "{at_sources}: no source: give --source NAME or add another system"
         ));
     }
-    for source in &sources {
+    for (i, source) in sources.iter().enumerate() {
         file.system(source)?;
+        if *source == target {
+            return input(format!(
+                "{at_sources}: `{source}` is the target: a source's module is analysed on another system; list the other systems"
+            ));
+        }
+        if sources[..i].contains(source) {
+            return input(format!(
+                "{at_sources}: `{source}` is listed twice: list each source once"
+            ));
+        }
     }
-    let band = match (&args.band, defaults.band) {
+    let band = match (&args.band, &defaults.band) {
         (Some(text), _) => Some(parse_band(text)?),
-        (None, Some([low, high])) => Some(parse_band(&format!("{low}:{high}")).map_err(|_| {
-            CliError::Input(format!(
-                "{}: [analyze] band = [{low}, {high}]: need 0 ≤ low < high in rad/s",
-                file.path
-            ))
-        })?),
+        (None, Some(values)) => match values.as_slice() {
+            &[low, high] if valid_band(low, high) => Some((low, high)),
+            &[low, high] => {
+                return input(format!(
+                    "{}: [analyze] band = [{}, {}]: give [LO, HI] in rad/s with {}",
+                    file.path,
+                    number(low),
+                    number(high),
+                    band_range()
+                ))
+            }
+            other => {
+                return input(format!(
+                    "{}: [analyze] band has {} number(s): give exactly two, [LO, HI] in rad/s",
+                    file.path,
+                    other.len()
+                ))
+            }
+        },
         (None, None) => None,
     };
     let pade_order = args.pade_order.or(defaults.pade_order).unwrap_or(3);
     if !(1..=MAX_PADE_ORDER).contains(&pade_order) {
+        let at = origin(
+            file,
+            args.pade_order.is_some(),
+            "--pade-order",
+            "pade_order",
+        );
         return input(format!(
-            "--pade-order {pade_order}: use an order from 1 to {MAX_PADE_ORDER}"
+            "{at} = {pade_order}: use an order from 1 to {MAX_PADE_ORDER}"
         ));
     }
     let sample_period = args
         .sample_period
         .or(defaults.sample_period)
         .unwrap_or(1e-3);
-    if !(sample_period.is_finite() && sample_period > 0.0) {
+    let at_period = origin(
+        file,
+        args.sample_period.is_some(),
+        "--sample-period",
+        "sample_period",
+    );
+    if !(sample_period.is_finite() && sample_period >= MIN_SAMPLE_PERIOD_S) {
         return input(format!(
-            "--sample-period {sample_period}: give a positive period in seconds, e.g. 0.001"
+            "{at_period} = {}: give a period of at least {MIN_SAMPLE_PERIOD_S:e} s, e.g. 0.001",
+            number(sample_period)
         ));
     }
     let mut trajectories = file.trajectories.clone();
-    if let Some(expression) = &args.trajectory {
-        trajectories.push(
-            SumOfSinusoids::parse(expression, args.duration)
-                .map_err(|e| CliError::Input(format!("--trajectory: {e}")))?,
-        );
+    match (&args.trajectory, args.duration) {
+        (Some(expression), duration) => trajectories.push(
+            SumOfSinusoids::parse(expression, duration.unwrap_or(DEFAULT_DURATION_S)).map_err(
+                |e| {
+                    let flag = if matches!(e, shareguard::TrajectoryError::Duration(_)) {
+                        "--duration"
+                    } else {
+                        "--trajectory"
+                    };
+                    CliError::Input(format!("{flag}: {e}"))
+                },
+            )?,
+        ),
+        (None, Some(duration)) => {
+            return input(format!(
+                "--duration {}: only with --trajectory (the file's trajectories carry their own duration)",
+                number(duration)
+            ))
+        }
+        (None, None) => {}
     }
     for t in &trajectories {
-        if sample_period >= t.duration_s {
-            return input(format!(
-                "--sample-period {sample_period}: longer than the {} s trajectory `{}`",
-                t.duration_s, t.expression
-            ));
-        }
+        t.sample_count(sample_period).map_err(|e| {
+            CliError::Input(format!(
+                "{at_period} = {}: the {} s trajectory `{}`: {e}",
+                number(sample_period),
+                number(t.duration_s),
+                shorten(&t.expression)
+            ))
+        })?;
     }
     Ok(Settings {
         target,
@@ -156,6 +234,18 @@ fn settings(args: &AnalyzeArgs, file: &SystemsFile) -> CliResult<Settings> {
         },
         trajectories,
     })
+}
+
+/// Seconds of `--trajectory` when `--duration` is not given.
+const DEFAULT_DURATION_S: f64 = 20.0;
+
+/// An expression cut to 60 characters for a one-line message.
+fn shorten(text: &str) -> String {
+    if text.chars().count() <= 60 {
+        text.to_string()
+    } else {
+        format!("{}…", text.chars().take(60).collect::<String>())
+    }
 }
 
 pub fn run(args: &AnalyzeArgs) -> CliResult<()> {
@@ -303,18 +393,25 @@ fn pair_json(
         "source_system": a.source,
         "theorem1": theorem_json(&a.forward),
         "hinf_norm": norm_json(&a.forward),
-        "band_sup": a.band_sup.map(|b| json!({
-            "value": b.value,
-            "omega_rad_s": b.omega_rad_s,
-            "band_rad_s": [b.band_low_rad_s, b.band_high_rad_s],
-            "delay_model": "exact",
-        })),
+        "band_sup": match (&a.band_sup, &a.band_sup_error, settings.options.band) {
+            (Some(b), _, _) => json!({
+                "value": b.value,
+                "omega_rad_s": b.omega_rad_s,
+                "band_rad_s": [b.band_low_rad_s, b.band_high_rad_s],
+                "delay_model": "exact",
+            }),
+            (None, Some(reason), Some((low, high))) => json!({
+                "value": null,
+                "omega_rad_s": null,
+                "band_rad_s": [low, high],
+                "delay_model": "exact",
+                "reason": reason,
+            }),
+            _ => Value::Null,
+        },
         "reverse_theorem1": theorem_json(&a.reverse),
         "reverse_hinf_norm": norm_json(&a.reverse),
-        "asymmetry_ratio": match (forward, reverse) {
-            (Some(f), Some(r)) if r > 0.0 => Some(f / r),
-            _ => None,
-        },
+        "asymmetry_ratio": asymmetry(forward, reverse),
         "nu_gap": a.nu_gap.as_ref().ok().map(|g| g.value),
         "nu_gap_detail": match &a.nu_gap {
             Ok(g) => json!(g),
@@ -333,8 +430,18 @@ fn pair_json(
             "verdict": t.certificate.map(|c| c.verdict),
             "margin": t.certificate.map(|c| c.margin),
             "theorem_applies": t.theorem_applies,
+            "unrepresentable": t.unrepresentable,
         })).collect::<Vec<_>>(),
+        "warnings": a.warnings,
     })
+}
+
+/// ‖E_t,s‖∞ / ‖E_s,t‖∞ when both are finite and the ratio is a finite number.
+fn asymmetry(forward: Option<f64>, reverse: Option<f64>) -> Option<f64> {
+    match (forward, reverse) {
+        (Some(f), Some(r)) if r > 0.0 && (f / r).is_finite() => Some(f / r),
+        _ => None,
+    }
 }
 
 fn describe(
@@ -424,6 +531,15 @@ fn text_report(
             }
         }
         describe_norm(&mut out, "‖E_t,s‖∞", &a.forward);
+        for warning in &a.warnings {
+            let _ = writeln!(out, "  warning: {warning}");
+        }
+        if let (Some(reason), Some((low, high))) = (&a.band_sup_error, settings.options.band) {
+            let _ = writeln!(
+                out,
+                "  sup over W = [{low}, {high}] rad/s of |E_t,s(jω)|: none: {reason}"
+            );
+        }
         if let Some(b) = &a.band_sup {
             let _ = writeln!(
                 out,
@@ -445,6 +561,24 @@ fn text_report(
         }
         describe_norm(&mut out, "‖E_s,t‖∞", &a.reverse);
         if let (Some(f), Some(r)) = (a.forward.hinf_norm.value(), a.reverse.hinf_norm.value()) {
+            let Some(ratio) = asymmetry(Some(f), Some(r)) else {
+                let _ = if f == r {
+                    writeln!(
+                        out,
+                        "  asymmetry: none, both norms are {} (symmetric)",
+                        significant(f, 6)
+                    )
+                } else {
+                    writeln!(
+                        out,
+                        "  asymmetry: ‖E_t,s‖∞ / ‖E_s,t‖∞ is not a finite number (‖E_t,s‖∞ = {}, ‖E_s,t‖∞ = {})",
+                        significant(f, 6),
+                        significant(r, 6)
+                    )
+                };
+                continue_after_asymmetry(&mut out, a, target, source, settings);
+                continue;
+            };
             let direction = if f < r {
                 format!("sharing `{s}`'s module with `{t}` is the safer direction")
             } else if f > r {
@@ -455,9 +589,24 @@ fn text_report(
             let _ = writeln!(
                 out,
                 "  asymmetry: ‖E_t,s‖∞ / ‖E_s,t‖∞ = {} ({direction})",
-                significant(f / r.max(f64::MIN_POSITIVE), 6)
+                significant(ratio, 6)
             );
         }
+        continue_after_asymmetry(&mut out, a, target, source, settings);
+    }
+    out
+}
+
+/// The ν-gap, Example 1 and the trajectory checks of one pair.
+fn continue_after_asymmetry(
+    out: &mut String,
+    a: &PairAnalysis,
+    target: &TransferFunction,
+    source: &TransferFunction,
+    settings: &Settings,
+) {
+    let (t, s) = (&a.target.name, &a.source.name);
+    {
         match &a.nu_gap {
             Ok(g) => {
                 let at = match g.omega_rad_s {
@@ -503,7 +652,13 @@ fn text_report(
             let exact = c
                 .exact_inverse_error
                 .map(|e| significant(e, 6))
-                .unwrap_or_else(|| "— (E improper)".into());
+                .unwrap_or_else(|| {
+                    if target.relative_degree() >= source.relative_degree() {
+                        "— (not representable)".into()
+                    } else {
+                        "— (E improper)".into()
+                    }
+                });
             match c.certificate {
                 Some(cert) => {
                     let _ = writeln!(
@@ -526,16 +681,25 @@ fn text_report(
                     );
                 }
                 None => {
+                    let why = if c.error_norm.is_none() {
+                        "‖E‖∞ infinite"
+                    } else {
+                        "the baseline error is not a finite number"
+                    };
                     let _ = writeln!(
                         out,
-                        "    no bound (‖E‖∞ infinite); baseline ‖e_t,b‖₂ = {}",
-                        significant(c.baseline_error, 6)
+                        "    no bound ({why}); baseline ‖e_t,b‖₂ = {}",
+                        c.baseline_error
+                            .map(|b| significant(b, 6))
+                            .unwrap_or_else(|| "—".into())
                     );
                 }
             }
+            for note in &c.unrepresentable {
+                let _ = writeln!(out, "    not representable: {note}");
+            }
         }
     }
-    out
 }
 
 /// The frequency range of the plots: the band, or two decades around the systems' dynamics.

@@ -287,6 +287,16 @@ fn item27_iteration_counts_are_consistent() {
         &with_keys("max-zero", "max_iterations = 0"),
         "max_iterations",
     );
+    // Convergence compares consecutive + 1 iterations: one iteration, or 25 consecutive ones
+    // within 25, could never converge.
+    refused_key(
+        &with_keys("max-one", "max_iterations = 1"),
+        "max_iterations = 1",
+    );
+    refused_key(
+        &with_keys("consecutive-all", "consecutive = 25"),
+        "consecutive = 25",
+    );
     refused_key(
         &with_keys("max-huge", "max_iterations = 1000000"),
         "max_iterations",

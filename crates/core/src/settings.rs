@@ -123,8 +123,9 @@ pub fn check_band(band: (f64, f64)) -> Result<(), InvalidSetting> {
 }
 
 impl ConvergenceOptions {
-    /// 0 < relative_tolerance ≤ 1; 1 ≤ max_iterations ≤ MAX_ITERATIONS; consecutive and
-    /// min_iterations from 1 to max_iterations.
+    /// 0 < relative_tolerance ≤ 1; 2 ≤ max_iterations ≤ MAX_ITERATIONS; min_iterations from 1 to
+    /// max_iterations; consecutive from 1 to max_iterations − 1 (so that convergence, which needs
+    /// consecutive + 1 iterations, can be reached).
     pub fn validate(&self) -> Result<(), InvalidSetting> {
         check_range(
             "convergence.relative_tolerance",
@@ -136,7 +137,7 @@ impl ConvergenceOptions {
         check_count(
             "convergence.max_iterations",
             self.max_iterations,
-            1,
+            2,
             MAX_ITERATIONS,
         )?;
         check_count(
@@ -145,11 +146,13 @@ impl ConvergenceOptions {
             1,
             self.max_iterations,
         )?;
+        // Convergence compares consecutive + 1 iterations: fewer than max_iterations could never
+        // converge.
         check_count(
             "convergence.consecutive",
             self.consecutive,
             1,
-            self.max_iterations,
+            self.max_iterations - 1,
         )
     }
 }
@@ -319,6 +322,14 @@ mod tests {
             (
                 "convergence.consecutive",
                 Box::new(|c| c.convergence.consecutive = 0),
+            ),
+            (
+                "convergence.consecutive",
+                Box::new(|c| c.convergence.consecutive = 25),
+            ),
+            (
+                "convergence.max_iterations",
+                Box::new(|c| c.convergence.max_iterations = 1),
             ),
             (
                 "convergence.min_iterations",

@@ -219,7 +219,9 @@ fn item21_unrepresentable_noise_and_amplitudes_name_the_key() {
 
 #[test]
 fn item21_a_source_the_estimator_cannot_use_is_named() {
-    // |G_b| is 1e-300 times |G_a|: the ratio overflows at the first experiment.
+    // |G_b| is 1e-300 times |G_a|: refused at load (the coefficient range) or, were it loaded,
+    // by the estimator when the ratio overflows at the first experiment; either way the system
+    // is named, never "source 0" (the estimator's own naming is unit-tested in core).
     let dir = temp_dir("tiny-gain");
     std::fs::write(
         dir.join("h.toml"),

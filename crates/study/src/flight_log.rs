@@ -468,4 +468,50 @@ mod tests {
             Err(LogError::Nonlinear { .. })
         ));
     }
+
+    #[test]
+    fn headers_columns_and_responses_are_checked() {
+        let p = plan();
+        let good = log(&p, 0.01, 0.8, 0.3, f64::INFINITY);
+        let columns = Columns::default();
+        let quoted = good.replacen(
+            "t,reference,output,extra",
+            "\u{feff}\"t\", \"reference\",\"output\",extra",
+            1,
+        );
+        assert_eq!(
+            FlightLog::parse(&quoted, &columns).unwrap(),
+            FlightLog::parse(&good, &columns).unwrap()
+        );
+        let twice = good.replacen("extra", "output", 1);
+        assert!(matches!(
+            FlightLog::parse(&twice, &columns),
+            Err(LogError::DuplicateColumn { line: 1, .. })
+        ));
+        let same = Columns {
+            output: "reference".into(),
+            ..Columns::default()
+        };
+        assert!(matches!(
+            FlightLog::parse(&good, &same),
+            Err(LogError::SameColumn { .. })
+        ));
+        for constant in [0.0, 0.5] {
+            let mut flat = FlightLog::parse(&good, &columns).unwrap();
+            flat.output.iter_mut().for_each(|y| *y = constant);
+            let error = flat.fit(&p).unwrap_err();
+            assert!(matches!(error, LogError::NoResponse { .. }), "{error}");
+            assert!(!error.to_string().contains("inf"), "{error}");
+        }
+        let huge = format!("{}x", "9".repeat(10_000));
+        let mut lines: Vec<String> = good.lines().map(String::from).collect();
+        lines[3] = format!("0.02,0,{huge},0");
+        let error = FlightLog::parse(&lines.join("\n"), &columns).unwrap_err();
+        assert!(error.to_string().len() < 200, "{error}");
+        let overflow = "t,x_d,x_a\n0,1.7e308,-1.7e308\n0.01,1.7e308,-1.7e308\n0.02,0,0\n";
+        assert!(matches!(
+            tracking_errors(overflow, &["x".to_string()]),
+            Err(LogError::Overflow { .. })
+        ));
+    }
 }

@@ -979,6 +979,58 @@ mod tests {
     }
 
     #[test]
+    fn only_shareguard_stores_are_opened_and_others_are_left_untouched() {
+        let foreign = temporary("foreign");
+        let connection = Connection::open(&foreign).unwrap();
+        connection.execute_batch("CREATE TABLE foo (x)").unwrap();
+        drop(connection);
+        let empty = temporary("empty");
+        std::fs::write(&empty, b"").unwrap();
+        for path in [&foreign, &empty] {
+            let before = std::fs::read(path).unwrap();
+            for result in [Store::open(path), Store::open_read_only(path)] {
+                assert!(
+                    matches!(result, Err(StoreError::NotAStudy { .. })),
+                    "{path:?}"
+                );
+            }
+            assert_eq!(std::fs::read(path).unwrap(), before);
+            for suffix in ["-wal", "-shm", "-journal"] {
+                assert!(!Path::new(&format!("{}{suffix}", path.display())).exists());
+            }
+        }
+        // A store from before the application id (version 2, WAL) is read as it is, and marked
+        // and moved to the rollback journal when opened to write.
+        let legacy = temporary("legacy");
+        drop(Store::create(&legacy, "config = 1").unwrap());
+        let connection = Connection::open(&legacy).unwrap();
+        connection.pragma_update(None, "application_id", 0).unwrap();
+        connection
+            .pragma_update(None, "journal_mode", "WAL")
+            .unwrap();
+        drop(connection);
+        assert_eq!(
+            Store::open_read_only(&legacy).unwrap().config().unwrap(),
+            "config = 1"
+        );
+        drop(Store::open(&legacy).unwrap());
+        let header = std::fs::read(&legacy).unwrap();
+        assert_eq!(header[18], 1);
+        assert_eq!(
+            i32::from_be_bytes(header[68..72].try_into().unwrap()),
+            APPLICATION_ID
+        );
+        // Its tables decide: another schema under version 2 and no application id is refused.
+        let connection = Connection::open(&foreign).unwrap();
+        connection.pragma_update(None, "user_version", 2).unwrap();
+        drop(connection);
+        assert!(matches!(
+            Store::open(&foreign),
+            Err(StoreError::NotAStudy { .. })
+        ));
+    }
+
+    #[test]
     fn ingest_is_atomic_idempotent_and_never_replaces() {
         let path = temporary("ingest");
         let mut store = Store::create(&path, "config = 1").unwrap();

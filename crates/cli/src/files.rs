@@ -12,7 +12,7 @@ pub const MAX_CONFIG_BYTES: u64 = 4 << 20;
 /// The largest flight log (CSV) read, bytes.
 pub const MAX_LOG_BYTES: u64 = 64 << 20;
 /// The largest module file read, bytes.
-pub const MAX_MODULE_BYTES: u64 = 64 << 20;
+pub const MAX_MODULE_BYTES: u64 = 4 << 20;
 
 /// Reads a regular file of at most `limit` bytes; `what` names it in errors ("configuration").
 pub fn read_bytes(path: &Path, what: &str, limit: u64) -> CliResult<Vec<u8>> {

@@ -5,19 +5,8 @@
 
 mod common;
 
-use common::{shareguard, temp_dir};
+use common::{refused_cleanly, shareguard, temp_dir};
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
-
-/// `common::refused_cleanly`, one call at a time: its GNU time report goes to a file named after
-/// the folder's file count and the arguments' lengths, which the parallel tests here share.
-fn refused_cleanly(dir: &Path, args: &[&str], code: i32, needles: &[&str]) -> String {
-    static SERIAL: Mutex<()> = Mutex::new(());
-    let _guard = SERIAL
-        .lock()
-        .unwrap_or_else(|poisoned| poisoned.into_inner());
-    common::refused_cleanly(dir, args, code, needles)
-}
 
 fn example() -> String {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/certify.toml");

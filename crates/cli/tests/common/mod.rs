@@ -93,11 +93,10 @@ pub fn refused_cleanly(
     needles: &[&str],
 ) -> String {
     let before = folder_digest(dir);
-    let time_file = std::env::temp_dir().join(format!(
-        "shareguard-time-{}-{}",
-        std::process::id(),
-        before.len() ^ args.len() ^ (args.iter().map(|a| a.len()).sum::<usize>() << 8)
-    ));
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let time_file =
+        std::env::temp_dir().join(format!("shareguard-time-{}-{call}", std::process::id()));
     let binary = assert_cmd::cargo::cargo_bin("shareguard");
     // GNU time reports the peak of its waited-for descendants: timeout, then shareguard.
     let out = std::process::Command::new("/usr/bin/time")

@@ -184,7 +184,7 @@ impl SystemSummary {
             |roots: Vec<shareguard_lti::Complex64>| roots.iter().map(|z| [z.re, z.im]).collect();
         let mut warnings = Vec::new();
         for (what, accuracy) in [("poles", g.pole_accuracy()), ("zeros", g.zero_accuracy())] {
-            if !(accuracy <= ROOT_ACCURACY_WARNING) {
+            if accuracy.is_nan() || accuracy > ROOT_ACCURACY_WARNING {
                 warnings.push(format!(
                     "the {what} of `{name}` are ill-conditioned (repeated or clustered roots): computed to about {} relative only, so their printed digits, stability and phase properties may be wrong; a root of multiplicity m is known only to about ε^(1/m)",
                     if accuracy.is_finite() { format!("{accuracy:.0e}") } else { "no digit".into() }

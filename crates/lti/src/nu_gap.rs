@@ -138,6 +138,14 @@ fn winding_number(p1: &TransferFunction, p2: &TransferFunction) -> Result<Option
         );
         (Complex64::new(1.0 + d1 * d2, 0.0), 1.0 + (d1 * d2).abs())
     };
+    // Beyond every root the phase of f still turns while |G₁G₂| is large (a large gain): extend
+    // the grid by decades until f is within 1 % of f(∞), so that the last step turns little.
+    let mut top = high;
+    while (f(top).0 - at_infinity.0).norm() > 0.01 * at_infinity.0.norm() && top < 1e250 {
+        let points = crate::log_space(top, top * 10.0, WINDING_POINTS_PER_DECADE as usize + 1);
+        grid.extend_from_slice(&points[1..]);
+        top *= 10.0;
+    }
     let mut values: Vec<(Complex64, f64)> = grid.iter().map(|&w| f(w)).collect();
     values.push(at_infinity);
     if values.iter().any(|&v| vanishes(v)) {
@@ -148,7 +156,7 @@ fn winding_number(p1: &TransferFunction, p2: &TransferFunction) -> Result<Option
     for k in 0..values.len() - 1 {
         let (a, b) = (values[k].0, values[k + 1].0);
         if k + 1 == grid.len() {
-            // From the top of the grid to ∞: settled three decades beyond every root.
+            // From the top of the grid to ∞: f is within 1 % of f(∞) there.
             total += step(a, b);
             continue;
         }

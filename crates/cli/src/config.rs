@@ -151,9 +151,13 @@ impl SystemsFile {
     pub fn system(&self, name: &str) -> CliResult<&TransferFunction> {
         self.systems.get(name).ok_or_else(|| {
             CliError::Input(format!(
-                "{}: no system `{name}`; the file defines: {}",
+                "{}: no system `{}`; the file defines: {}",
                 self.path,
-                self.systems.keys().cloned().collect::<Vec<_>>().join(", ")
+                shareguard::text::quote(name),
+                shareguard::text::clip(
+                    &self.systems.keys().cloned().collect::<Vec<_>>().join(", "),
+                    200
+                )
             ))
         })
     }
@@ -161,7 +165,7 @@ impl SystemsFile {
 
 /// `FILE:LINE:COLUMN: message`, one line, from a TOML error.
 pub fn toml_error(name: &str, text: &str, error: &toml::de::Error) -> CliError {
-    let message = error.message().replace('\n', " ");
+    let message = shareguard::text::shorten_quotes(&error.message().replace('\n', " "));
     match error.span() {
         Some(span) => {
             let before = &text[..span.start.min(text.len())];

@@ -2,23 +2,7 @@
 
 use shareguard_lti::PeakFrequency;
 
-/// `x` with `digits` significant digits, without trailing zeros.
-pub fn significant(x: f64, digits: usize) -> String {
-    if x == 0.0 || !x.is_finite() {
-        return format!("{x}");
-    }
-    let magnitude = x.abs().log10().floor() as i32;
-    if !(-4..=6).contains(&magnitude) {
-        return format!("{:.*e}", digits.saturating_sub(1), x);
-    }
-    let decimals = (digits as i32 - 1 - magnitude).max(0) as usize;
-    let text = format!("{x:.decimals$}");
-    if text.contains('.') {
-        text.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        text
-    }
-}
+pub use shareguard::text::significant;
 
 /// A root list as `-1.2 ± 3.8j, -4`.
 pub fn roots(values: &[[f64; 2]]) -> String {
@@ -57,7 +41,7 @@ mod tests {
         assert_eq!(significant(0.6000000001, 6), "0.6");
         assert_eq!(significant(1.74714139453653, 9), "1.74714139");
         assert_eq!(significant(1234.5678, 6), "1234.57");
-        assert_eq!(significant(1.5e-7, 3), "1.50e-7");
+        assert_eq!(significant(1.5e-7, 3), "1.5e-7");
         assert_eq!(
             roots(&[[-1.2, 3.8], [-1.2, -3.8], [-4.0, 0.0]]),
             "-1.2 ± 3.8j, -4"

@@ -41,6 +41,9 @@ enum Command {
     Study(commands::study::StudyArgs),
 }
 
+/// The longest error line printed (messages are built short; this bounds any that is not).
+const MAX_ERROR_CHARS: usize = 2_000;
+
 /// The exit code of an internal error (a panic): EX_SOFTWARE of sysexits.h.
 const INTERNAL_ERROR_EXIT: i32 = 70;
 
@@ -78,7 +81,11 @@ fn main() {
     match std::panic::catch_unwind(|| run(cli)) {
         Ok(Ok(())) => {}
         Ok(Err(error)) => {
-            eprintln!("error: {}", error.message());
+            // One line, whatever a message quotes: the contract of every command.
+            eprintln!(
+                "error: {}",
+                shareguard::text::clip(error.message(), MAX_ERROR_CHARS)
+            );
             std::process::exit(error.exit_code());
         }
         Err(_) => std::process::exit(INTERNAL_ERROR_EXIT),

@@ -418,11 +418,11 @@ fn item_24_file_values_name_the_files_key() {
         ("pade_order = 0\n", "F.toml: [analyze] pade_order = 0"),
         (
             "sample_period = 0.0\n",
-            "F.toml: [analyze] sample_period = 0.0",
+            "F.toml: [analyze] sample_period = 0:",
         ),
         (
             "sample_period = 20.0\n[[trajectories]]\nexpression = \"sin(t)\"\nduration = 10\n",
-            "F.toml: [analyze] sample_period = 20.0",
+            "F.toml: [analyze] sample_period = 20",
         ),
     ];
     for (k, (extra, needle)) in cases.into_iter().enumerate() {

@@ -130,7 +130,7 @@ fn item6_experiments_and_baseline_flights_are_bounded_before_flying() {
 fn item15_noise_beyond_the_amplitude_is_refused() {
     let e = refused_key(
         &config("noise", "noise_std = 0.01", "noise_std = 100.0"),
-        "noise_std = 100.0",
+        "noise_std = 100:",
     );
     assert!(e.contains("amplitude"), "{e}");
     refused_key(
@@ -259,7 +259,7 @@ fn item26_sources_are_distinct_and_not_the_target() {
             "band = [0.1, 20.0]",
             "band = [0.1, 20.0, 3.0]",
         ),
-        "band = [0.1, 20.0, 3.0]",
+        "band = [0.1, 20, 3]",
     );
     refused_key(
         &config("band-one", "band = [0.1, 20.0]", "band = [0.1]"),

@@ -196,14 +196,11 @@ fn flags_out_of_range_are_refused_before_any_work() {
     let many = format!("x={terms}");
     let junk = format!("x=0.1*sin(t){}", "+".repeat(100_000));
     let cases: [(Vec<&str>, &[&str]); 7] = [
-        (
-            vec!["--duration", "1e9"],
-            &["--duration 1.00000e9", "3600 s"],
-        ),
+        (vec!["--duration", "1e9"], &["--duration 1e9", "3600 s"]),
         (vec!["--duration", "NaN"], &["--duration NaN"]),
         (
             vec!["--hold", "1e308", "--ramp", "1e308"],
-            &["--hold 1.00000e308 --ramp 1.00000e308", "onset"],
+            &["--hold 1e308 --ramp 1e308", "onset"],
         ),
         (vec!["--ramp", "inf"], &["--ramp inf"]),
         (

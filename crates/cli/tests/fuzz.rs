@@ -4,7 +4,7 @@
 //! through the `shareguard` binary in a fresh folder under GNU time and a 60 s kill.
 //!
 //! The contract on every case: exit 0, 1 or 2 (never 70, 101, 134 or a signal), no "panicked" or
-//! "internal error" on stderr, a refusal's message under 4 kB (a hostile field is not echoed
+//! "internal error" on stderr, a refusal's message under 1 kB, below the 2000-character cut in `main` (a hostile field is not echoed
 //! whole), peak resident memory under 500 MB, finished before the kill.
 //!
 //! `SHAREGUARD_FUZZ_CASES` cases per target (default 40); `SHAREGUARD_FUZZ_SEED` shifts every
@@ -42,7 +42,7 @@ fn base_seed() -> u64 {
 /// The seconds after which a case is killed: a hang detector, not a performance check.
 const KILL_AFTER_S: u32 = 60;
 /// The longest refusal message accepted, bytes.
-const MAX_MESSAGE_BYTES: usize = 4096;
+const MAX_MESSAGE_BYTES: usize = 1024;
 
 /// What one run of the binary did.
 struct Run {

@@ -14,6 +14,7 @@ pub mod limits;
 pub mod names;
 pub mod robot;
 pub mod settings;
+pub mod text;
 pub mod trajectory;
 
 pub use analysis::{analyze_pair, PairAnalysis, PairOptions, SystemSummary, TrajectoryCheck};

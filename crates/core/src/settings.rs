@@ -46,14 +46,7 @@ fn invalid(
     }
 }
 
-/// A number in a message: `1e300` and `1e-9`, not hundreds of digits; `0.01` and `5.0` as written.
-pub fn number(value: f64) -> String {
-    if value.is_finite() && value != 0.0 && !(1e-4..1e6).contains(&value.abs()) {
-        format!("{value:e}")
-    } else {
-        format!("{value:?}")
-    }
-}
+pub use crate::text::number;
 
 fn check_range(
     field: &'static str,
@@ -388,7 +381,7 @@ mod tests {
         assert_eq!(check_noise_std(1e300, 1.0).unwrap_err().value, "1e300");
         assert_eq!(number(1e9), "1e9");
         assert_eq!(number(0.01), "0.01");
-        assert_eq!(number(5.0), "5.0");
+        assert_eq!(number(5.0), "5");
         assert_eq!(number(f64::NAN), "NaN");
     }
 

@@ -263,7 +263,10 @@ impl Parser {
             Ok(())
         } else {
             match self.peek() {
-                Some(found) => self.error(format!("expected `{c}`, found `{found}`")),
+                Some(found) => self.error(format!(
+                    "expected `{c}`, found `{}`",
+                    crate::text::quote(&found.to_string())
+                )),
                 None => self.error(format!("expected `{c}`, found the end")),
             }
         }
@@ -384,7 +387,10 @@ impl Parser {
             "" => return self.error("expected a term"),
             other => {
                 self.index = start;
-                return self.error(format!("unknown function `{other}`: use sin or cos"));
+                return self.error(format!(
+                    "unknown function `{}`: use sin or cos",
+                    crate::text::quote(other)
+                ));
             }
         };
         self.expect('(')?;

@@ -162,15 +162,10 @@ fn bad(message: impl Into<String>) -> InverseError {
     InverseError::ModuleFile(message.into())
 }
 
-/// A value as quoted in an error: at most 40 characters (a hostile file's huge field is not
-/// echoed).
+/// A value as quoted in an error, in backticks and cut short (a hostile file's huge field is
+/// not echoed).
 fn quoted(text: &str) -> String {
-    const SHOWN: usize = 40;
-    if text.chars().count() <= SHOWN {
-        format!("`{text}`")
-    } else {
-        format!("`{}…`", text.chars().take(SHOWN).collect::<String>())
-    }
+    format!("`{}`", shareguard::text::quote(text))
 }
 
 /// The metadata keys besides the per-axis ones; `output` and `input` describe the tensors'

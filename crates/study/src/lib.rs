@@ -7,7 +7,7 @@ pub mod envelope;
 pub mod flight_log;
 pub mod store;
 pub mod study;
-pub mod text;
+pub use shareguard::text;
 
 pub use envelope::{Envelope, EnvelopeError};
 pub use flight_log::{tracking_errors, Columns, FlightLog, LogError};

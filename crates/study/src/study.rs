@@ -125,17 +125,6 @@ pub enum StudyError {
     Usage(String),
 }
 
-/// A message from the TOML parser cut short: serde quotes the offending value, which may be huge.
-fn short_message(message: &str) -> String {
-    const MAX_CHARS: usize = 200;
-    if message.chars().count() <= MAX_CHARS {
-        return message.to_string();
-    }
-    let mut cut: String = message.chars().take(MAX_CHARS).collect();
-    cut.push('…');
-    cut
-}
-
 impl StudyConfig {
     /// Parses and checks `text` (named `file` in messages: `FILE:LINE:COLUMN` for syntax errors):
     /// every setting in its range ([`EstimatorConfig::validate`]), names usable as file names,
@@ -161,7 +150,10 @@ impl StudyConfig {
                 .replace('\n', " ")
                 .replace("unknown field", "unknown key")
                 .replace("missing field", "missing key");
-            StudyError::Config(format!("{file}{location}: {}", short_message(&message)))
+            StudyError::Config(format!(
+                "{file}{location}: {}",
+                shareguard::text::shorten_quotes(&message)
+            ))
         })?;
         let bad = |message: String| Err(StudyError::Config(format!("{file}: {message}")));
         if config.sources.is_empty() {

@@ -219,7 +219,7 @@ fn settings(args: &AnalyzeArgs, file: &SystemsFile) -> CliResult<Settings> {
                 "{at_period} = {}: the {} s trajectory `{}`: {e}",
                 number(sample_period),
                 number(t.duration_s),
-                shorten(&t.expression)
+                shareguard::text::quote(&t.expression)
             ))
         })?;
     }
@@ -238,15 +238,6 @@ fn settings(args: &AnalyzeArgs, file: &SystemsFile) -> CliResult<Settings> {
 
 /// Seconds of `--trajectory` when `--duration` is not given.
 const DEFAULT_DURATION_S: f64 = 20.0;
-
-/// An expression cut to 60 characters for a one-line message.
-fn shorten(text: &str) -> String {
-    if text.chars().count() <= 60 {
-        text.to_string()
-    } else {
-        format!("{}…", text.chars().take(60).collect::<String>())
-    }
-}
 
 pub fn run(args: &AnalyzeArgs) -> CliResult<()> {
     let file = SystemsFile::load(&args.file)?;

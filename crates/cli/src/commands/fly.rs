@@ -172,14 +172,20 @@ pub fn parse_trajectory(spec: &str, duration: f64) -> CliResult<[SumOfSinusoids;
     for part in spec.split(';').map(str::trim).filter(|p| !p.is_empty()) {
         let (name, expression) = part.split_once('=').ok_or_else(|| {
             at(format!(
-                "`{part}`: write AXIS=EXPRESSION, e.g. x=0.25*sin(1.1*t)"
+                "`{}`: write AXIS=EXPRESSION, e.g. x=0.25*sin(1.1*t)",
+                shareguard::text::quote(part)
             ))
         })?;
         let index = match name.trim() {
             "x" => 0,
             "y" => 1,
             "z" => 2,
-            other => return Err(at(format!("unknown axis `{other}`: use x, y or z"))),
+            other => {
+                return Err(at(format!(
+                    "unknown axis `{}`: use x, y or z",
+                    shareguard::text::quote(other)
+                )))
+            }
         };
         if axes[index].is_some() {
             return Err(at(format!("axis {} given twice", name.trim())));

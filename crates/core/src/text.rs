@@ -8,9 +8,14 @@ pub const MAX_QUOTED_CHARS: usize = 60;
 /// `text` cut to [`MAX_QUOTED_CHARS`] characters, with `…` when cut; control characters (a newline
 /// would break the one-line message) are shown escaped.
 pub fn quote(text: &str) -> String {
+    clip(text, MAX_QUOTED_CHARS)
+}
+
+/// `text` cut to `max_chars` characters, with `…` when cut, control characters escaped.
+pub fn clip(text: &str, max_chars: usize) -> String {
     let mut out = String::new();
     for (i, c) in text.chars().enumerate() {
-        if i == MAX_QUOTED_CHARS {
+        if i == max_chars {
             out.push('…');
             break;
         }
@@ -22,6 +27,26 @@ pub fn quote(text: &str) -> String {
     }
     out
 }
+
+/// A message from another library (a TOML or CSV parser) made fit for one line: every
+/// `` `quoted` `` input in it cut by [`quote`], and the whole by [`clip`] to [`MAX_MESSAGE_CHARS`].
+pub fn shorten_quotes(message: &str) -> String {
+    let mut out = String::new();
+    for (i, part) in message.split('`').enumerate() {
+        if i > 0 {
+            out.push('`');
+        }
+        if i % 2 == 1 {
+            out.push_str(&quote(part));
+        } else {
+            out.push_str(part);
+        }
+    }
+    clip(&out, MAX_MESSAGE_CHARS)
+}
+
+/// The longest message [`shorten_quotes`] and [`shorten_numbers`] leave.
+pub const MAX_MESSAGE_CHARS: usize = 400;
 
 /// `x` with 4 significant digits and no trailing zeros: `0.02`, `3600`, `1e-9`, `1.5e300`.
 pub fn number(x: f64) -> String {
@@ -97,12 +122,7 @@ pub fn shorten_numbers(text: &str) -> String {
             _ => out.push_str(token),
         }
     }
-    const MAX_MESSAGE_CHARS: usize = 400;
-    if out.chars().count() > MAX_MESSAGE_CHARS {
-        out = out.chars().take(MAX_MESSAGE_CHARS).collect();
-        out.push('…');
-    }
-    out
+    clip(&out, MAX_MESSAGE_CHARS)
 }
 
 #[cfg(test)]
@@ -118,6 +138,16 @@ mod tests {
         assert_eq!(number(1.5e300), "1.5e300");
         assert_eq!(number(-0.25), "-0.25");
         assert_eq!(number(0.0), "0");
+    }
+
+    #[test]
+    fn quoted_inputs_in_foreign_messages_are_cut() {
+        let key = "k".repeat(20_000);
+        let message = format!("unknown field `{key}`, expected one of `band`, `seed`");
+        let short = shorten_quotes(&message);
+        assert!(short.chars().count() <= MAX_MESSAGE_CHARS + 1, "{short}");
+        assert!(short.ends_with("expected one of `band`, `seed`"), "{short}");
+        assert_eq!(shorten_quotes("plain `x`"), "plain `x`");
     }
 
     #[test]

@@ -114,8 +114,12 @@ impl SystemsFile {
         let mut systems = BTreeMap::new();
         for (system_name, s) in &spec.systems {
             // The name becomes a plot file name: the documented character set, no path.
-            shareguard::names::check_name(system_name)
-                .map_err(|e| CliError::Input(format!("{name}: [systems.{system_name:?}]: {e}")))?;
+            shareguard::names::check_name(system_name).map_err(|e| {
+                CliError::Input(format!(
+                    "{name}: [systems.{:?}]: {e}",
+                    shareguard::text::quote(system_name)
+                ))
+            })?;
             let tf = shareguard::analysis::check_system(&s.num, &s.den, s.delay).map_err(|e| {
                 CliError::Input(format!(
                     "{name}: [systems.{system_name}] {}: {}",

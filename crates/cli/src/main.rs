@@ -60,7 +60,10 @@ fn main() {
                 .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
                 .filter(|l| !l.is_empty())
                 .collect();
-            eprintln!("{} (see --help)", message.join(" "));
+            // clap quotes the offending argument whole, which may be huge.
+            let message =
+                shareguard::text::clip(&message.join(" "), shareguard::text::MAX_MESSAGE_CHARS);
+            eprintln!("{message} (see --help)");
             std::process::exit(2);
         }
     };

@@ -406,80 +406,10 @@ fn certify_toml() {
 }
 
 /// **S** of the issue: the README's study.
-const STUDY: &str = r#"target = "t"
-sources = ["s1"]
-axes = ["x"]
-band = [0.3, 3.0]
-amplitude = 0.25
-min_amplitude = 0.05
-seed = 5
-
-[envelope.t.x]
-max_amplitude = 1.0
-max_velocity = 2.0
-max_acceleration = 8.0
-max_duration_s = 120.0
-
-[envelope.s1.x]
-max_amplitude = 1.0
-max_velocity = 2.0
-max_acceleration = 8.0
-max_duration_s = 120.0
-"#;
+const STUDY: &str = include_str!("../../../examples/study.toml");
 
 /// Every optional table of a study configuration.
-const STUDY_FULL: &str = r#"target = "t"
-sources = ["s1", "s2"]
-axes = ["x", "z"]
-band = [0.5, 3.0]
-amplitude = 0.2
-min_amplitude = 0.02
-seed = 1
-
-[convergence]
-relative_tolerance = 0.05
-consecutive = 2
-min_iterations = 3
-max_iterations = 20
-
-[duration]
-min_settle_s = 2.0
-settle_periods = 1.0
-periods = 3.0
-min_window_s = 2.0
-sample_period_s = 0.02
-
-[envelope.t.x]
-max_amplitude = 1.0
-max_velocity = 2.0
-max_acceleration = 8.0
-max_duration_s = 120.0
-[envelope.t.z]
-max_amplitude = 0.5
-max_velocity = 1.0
-max_acceleration = 4.0
-max_duration_s = 120.0
-[envelope.s1.x]
-max_amplitude = 1.0
-max_velocity = 2.0
-max_acceleration = 8.0
-max_duration_s = 120.0
-[envelope.s1.z]
-max_amplitude = 0.5
-max_velocity = 1.0
-max_acceleration = 4.0
-max_duration_s = 120.0
-[envelope.s2.x]
-max_amplitude = 1.0
-max_velocity = 2.0
-max_acceleration = 8.0
-max_duration_s = 120.0
-[envelope.s2.z]
-max_amplitude = 0.5
-max_velocity = 1.0
-max_acceleration = 4.0
-max_duration_s = 120.0
-"#;
+const STUDY_FULL: &str = include_str!("../../../examples/study_full.toml");
 
 /// Sample rates for `study next --rate`, Hz.
 const RATES: &[&str] = &[

@@ -12,27 +12,8 @@ use shareguard::experiment::{fit_response, ExperimentPlan};
 use shareguard::trajectory::Onset;
 use shareguard_quadrotor::{fleet, Axis, Quadrotor, Reference3};
 
-const CONFIG: &str = r#"
-target = "t"
-sources = ["s1"]
-axes = ["x"]
-band = [0.3, 3.0]
-amplitude = 0.25
-min_amplitude = 0.05
-seed = 5
-
-[envelope.t.x]
-max_amplitude = 1.0
-max_velocity = 2.0
-max_acceleration = 8.0
-max_duration_s = 120.0
-
-[envelope.s1.x]
-max_amplitude = 1.0
-max_velocity = 2.0
-max_acceleration = 8.0
-max_duration_s = 120.0
-"#;
+/// The README's study.
+const CONFIG: &str = include_str!("../../../examples/study.toml");
 
 fn json_of(args: &[&str]) -> Value {
     common::json_of(shareguard().args(args))

@@ -11,26 +11,7 @@ use serde_json::Value;
 use shareguard_study::rusqlite::Connection;
 
 /// The README's study: target t, source s1, axis x, band [0.3, 3].
-const CONFIG: &str = r#"target = "t"
-sources = ["s1"]
-axes = ["x"]
-band = [0.3, 3.0]
-amplitude = 0.25
-min_amplitude = 0.05
-seed = 5
-
-[envelope.t.x]
-max_amplitude = 1.0
-max_velocity = 2.0
-max_acceleration = 8.0
-max_duration_s = 120.0
-
-[envelope.s1.x]
-max_amplitude = 1.0
-max_velocity = 2.0
-max_acceleration = 8.0
-max_duration_s = 120.0
-"#;
+const CONFIG: &str = include_str!("../../../examples/study.toml");
 
 /// A full `[duration]` table (the defaults) whose `key` is set to `value`.
 fn with_duration(key: &str, value: &str) -> String {

@@ -4,16 +4,17 @@
 //! finite numbers. Seeded (deterministic) and bounded: `SHAREGUARD_FUZZ_CASES` cases per test
 //! (default 1000); each case runs under a generous wall-clock guard that only detects hangs.
 
+#[path = "../../cli/tests/fuzz_corpus/in_process.rs"]
+mod in_process;
 #[path = "../../cli/tests/fuzz_corpus/mutate.rs"]
 mod mutate;
-
-use std::time::Duration;
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 use shareguard::limits::{checked_sample_count, MAX_SIGNAL_SAMPLES, MAX_TRAJECTORY_EVALUATIONS};
 use shareguard::{SumOfSinusoids, TrajectoryError};
 
+use in_process::{cases, within};
 use mutate::{mutated, Op, OP_KINDS};
 
 /// Valid expressions in the style of the README, the examples and the paper's trajectories.
@@ -54,13 +55,6 @@ const TIMES: &[f64] = &[
     f64::NAN,
 ];
 
-fn cases(default: u32) -> u32 {
-    std::env::var("SHAREGUARD_FUZZ_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
-}
-
 fn config(seed: u64) -> Config {
     Config {
         cases: cases(1000),
@@ -68,25 +62,6 @@ fn config(seed: u64) -> Config {
         failure_persistence: None,
         max_shrink_iters: 2000,
         ..Config::default()
-    }
-}
-
-/// Hang guard: `f` must answer within a minute (a hang detector, not a timing check).
-fn within<T: Send + 'static>(what: String, f: impl FnOnce() -> T + Send + 'static) -> T {
-    let (tx, rx) = std::sync::mpsc::channel();
-    let worker = std::thread::spawn(move || {
-        let value = f();
-        let _ = tx.send(());
-        value
-    });
-    match rx.recv_timeout(Duration::from_secs(60)) {
-        Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
-            panic!("no answer within 60 s (a hang): {what}")
-        }
-        _ => match worker.join() {
-            Ok(value) => value,
-            Err(panic) => std::panic::resume_unwind(panic),
-        },
     }
 }
 

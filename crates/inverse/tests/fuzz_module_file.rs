@@ -6,11 +6,12 @@
 //! `SHAREGUARD_FUZZ_CASES` cases per test (default 256); each case runs under a generous
 //! wall-clock guard that only detects hangs.
 
+#[path = "../../cli/tests/fuzz_corpus/in_process.rs"]
+mod in_process;
 #[path = "../../cli/tests/fuzz_corpus/mutate.rs"]
 mod mutate;
 
 use std::sync::Arc;
-use std::time::Duration;
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
@@ -21,14 +22,8 @@ use shareguard_inverse::{
 };
 use shareguard_quadrotor::Axis;
 
+use in_process::{cases, within};
 use mutate::{mutated, Op, EXTREMES, OP_KINDS};
-
-fn cases(default: u32) -> u32 {
-    std::env::var("SHAREGUARD_FUZZ_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
-}
 
 fn config(seed: u64) -> Config {
     Config {
@@ -37,25 +32,6 @@ fn config(seed: u64) -> Config {
         failure_persistence: None,
         max_shrink_iters: 500,
         ..Config::default()
-    }
-}
-
-/// Hang guard: `f` must answer within a minute (a hang detector, not a timing check).
-fn within<T: Send + 'static>(what: String, f: impl FnOnce() -> T + Send + 'static) -> T {
-    let (tx, rx) = std::sync::mpsc::channel();
-    let worker = std::thread::spawn(move || {
-        let value = f();
-        let _ = tx.send(());
-        value
-    });
-    match rx.recv_timeout(Duration::from_secs(60)) {
-        Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
-            panic!("no answer within 60 s (a hang): {what}")
-        }
-        _ => match worker.join() {
-            Ok(value) => value,
-            Err(panic) => std::panic::resume_unwind(panic),
-        },
     }
 }
 

@@ -6,11 +6,12 @@
 //! (deterministic) and bounded: `SHAREGUARD_FUZZ_CASES` cases per test (defaults below); each case
 //! runs under a generous wall-clock guard that only detects hangs.
 
+#[path = "../../cli/tests/fuzz_corpus/in_process.rs"]
+mod in_process;
 #[path = "../../cli/tests/fuzz_corpus/mutate.rs"]
 mod mutate;
 
 use std::path::{Path, PathBuf};
-use std::time::Duration;
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
@@ -18,90 +19,14 @@ use shareguard::experiment::{DurationPolicy, ExperimentPlan};
 use shareguard::limits::MAX_SIGNAL_SAMPLES;
 use shareguard_study::{tracking_errors, Columns, FlightLog, Study, StudyConfig};
 
+use in_process::{cases, within};
 use mutate::{mutated, Op, OP_KINDS};
 
 /// The README's study (target t, source s1, axis x, band [0.3, 3]).
-const CONFIG: &str = r#"target = "t"
-sources = ["s1"]
-axes = ["x"]
-band = [0.3, 3.0]
-amplitude = 0.25
-min_amplitude = 0.05
-seed = 5
-
-[envelope.t.x]
-max_amplitude = 1.0
-max_velocity = 2.0
-max_acceleration = 8.0
-max_duration_s = 120.0
-
-[envelope.s1.x]
-max_amplitude = 1.0
-max_velocity = 2.0
-max_acceleration = 8.0
-max_duration_s = 120.0
-"#;
+const CONFIG: &str = include_str!("../../../examples/study.toml");
 
 /// Every optional table written out, two sources and two axes.
-const FULL_CONFIG: &str = r#"target = "t"
-sources = ["a", "b"]
-axes = ["x", "z"]
-band = [0.5, 5.0]
-amplitude = 0.2
-min_amplitude = 0.02
-seed = 1
-
-[convergence]
-relative_tolerance = 0.05
-consecutive = 2
-min_iterations = 3
-max_iterations = 20
-
-[duration]
-min_settle_s = 2.0
-settle_periods = 1.0
-periods = 3.0
-min_window_s = 2.0
-sample_period_s = 0.02
-
-[envelope.t.x]
-max_amplitude = 1.0
-max_velocity = 2.0
-max_acceleration = 8.0
-max_duration_s = 120.0
-[envelope.t.z]
-max_amplitude = 1.0
-max_velocity = 2.0
-max_acceleration = 8.0
-max_duration_s = 120.0
-[envelope.a.x]
-max_amplitude = 1.0
-max_velocity = 2.0
-max_acceleration = 8.0
-max_duration_s = 120.0
-[envelope.a.z]
-max_amplitude = 1.0
-max_velocity = 2.0
-max_acceleration = 8.0
-max_duration_s = 120.0
-[envelope.b.x]
-max_amplitude = 1.0
-max_velocity = 2.0
-max_acceleration = 8.0
-max_duration_s = 120.0
-[envelope.b.z]
-max_amplitude = 1.0
-max_velocity = 2.0
-max_acceleration = 8.0
-max_duration_s = 120.0
-"#;
-
-fn cases(default: u32) -> u32 {
-    std::env::var("SHAREGUARD_FUZZ_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
-}
+const FULL_CONFIG: &str = include_str!("../../../examples/study_full.toml");
 
 fn config(seed: u64, default_cases: u32) -> Config {
     Config {
@@ -110,25 +35,6 @@ fn config(seed: u64, default_cases: u32) -> Config {
         failure_persistence: None,
         max_shrink_iters: 500,
         ..Config::default()
-    }
-}
-
-/// Hang guard: `f` must answer within a minute (a hang detector, not a timing check).
-fn within<T: Send + 'static>(what: String, f: impl FnOnce() -> T + Send + 'static) -> T {
-    let (tx, rx) = std::sync::mpsc::channel();
-    let worker = std::thread::spawn(move || {
-        let value = f();
-        let _ = tx.send(());
-        value
-    });
-    match rx.recv_timeout(Duration::from_secs(60)) {
-        Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
-            panic!("no answer within 60 s (a hang): {what}")
-        }
-        _ => match worker.join() {
-            Ok(value) => value,
-            Err(panic) => std::panic::resume_unwind(panic),
-        },
     }
 }
 

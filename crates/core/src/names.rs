@@ -22,6 +22,15 @@ pub fn check_name(name: &str) -> Result<(), NameError> {
     }
 }
 
+/// The first name that `names` lists a second time, if any.
+pub fn first_repeated<S: AsRef<str>>(names: &[S]) -> Option<&str> {
+    names
+        .iter()
+        .enumerate()
+        .find(|(i, name)| names[..*i].iter().any(|n| n.as_ref() == name.as_ref()))
+        .map(|(_, name)| name.as_ref())
+}
+
 /// A name outside the documented character set (the name is cut to [`MAX_NAME_LENGTH`] characters).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error("name {name:?} is not allowed: use 1 to {MAX_NAME_LENGTH} ASCII letters, digits, `_`, `-` or `.`, starting with a letter or digit")]
@@ -38,6 +47,9 @@ mod tests {
         for good in ["t", "s1", "parrot_simulator", "crazyflie-2.1", "A9"] {
             assert!(check_name(good).is_ok(), "{good}");
         }
+        assert_eq!(first_repeated(&["a", "b", "c"]), None);
+        assert_eq!(first_repeated(&["a", "b", "b", "a"]), Some("b"));
+        assert_eq!(first_repeated::<&str>(&[]), None);
         let long = "a".repeat(MAX_NAME_LENGTH + 1);
         for bad in [
             "",

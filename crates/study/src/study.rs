@@ -181,25 +181,25 @@ impl StudyConfig {
                 number(config.amplitude)
             ));
         }
-        for (i, axis) in config.axes.iter().enumerate() {
+        for axis in &config.axes {
             if check_name(axis).is_err() || axis.contains('-') {
                 return bad(format!(
                     "axes: `{}` is not an axis name: use 1 to {MAX_NAME_LENGTH} ASCII letters, digits, `_` or `.` (no `-`: plan ids are AXIS-ITERATION-ROBOT)",
                     quote(axis)
                 ));
             }
-            if config.axes[..i].contains(axis) {
-                return bad(format!("axes: `{axis}` is listed twice"));
-            }
+        }
+        if let Some(axis) = shareguard::names::first_repeated(&config.axes) {
+            return bad(format!("axes: `{axis}` is listed twice"));
         }
         let names = config.robots();
+        if let Some(name) = shareguard::names::first_repeated(&names) {
+            return bad(format!("robot `{}` is named twice", quote(name)));
+        }
         for (i, name) in names.iter().enumerate() {
             if let Err(error) = check_name(name) {
                 let key = if i == 0 { "target" } else { "sources" };
                 return bad(format!("{key}: robot {error}"));
-            }
-            if names[..i].contains(name) {
-                return bad(format!("robot `{name}` is named twice"));
             }
             for axis in &config.axes {
                 // The longest plan id this robot and axis can have becomes a file name too.

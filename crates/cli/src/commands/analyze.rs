@@ -109,60 +109,7 @@ fn settings(args: &AnalyzeArgs, file: &SystemsFile) -> CliResult<Settings> {
         ));
     };
     file.system(&target)?;
-    let sources_from_flags = !args.sources.is_empty();
-    let sources: Vec<String> = if sources_from_flags {
-        args.sources.clone()
-    } else if let Some(sources) = &defaults.sources {
-        sources.clone()
-    } else {
-        file.systems
-            .keys()
-            .filter(|k| **k != target)
-            .cloned()
-            .collect()
-    };
-    let at_sources = origin(file, sources_from_flags, "--source", "sources");
-    if sources.is_empty() {
-        return input(format!(
-            "{at_sources}: no source: give --source NAME or add another system"
-        ));
-    }
-    for (i, source) in sources.iter().enumerate() {
-        file.system(source)?;
-        if *source == target {
-            return input(format!(
-                "{at_sources}: `{source}` is the target: a source's module is analysed on another system; list the other systems"
-            ));
-        }
-        if sources[..i].contains(source) {
-            return input(format!(
-                "{at_sources}: `{source}` is listed twice: list each source once"
-            ));
-        }
-    }
-    let band = match (&args.band, &defaults.band) {
-        (Some(text), _) => Some(parse_band(text)?),
-        (None, Some(values)) => match values.as_slice() {
-            &[low, high] if valid_band(low, high) => Some((low, high)),
-            &[low, high] => {
-                return input(format!(
-                    "{}: [analyze] band = [{}, {}]: give [LO, HI] in rad/s with {}",
-                    file.path,
-                    number(low),
-                    number(high),
-                    band_range()
-                ))
-            }
-            other => {
-                return input(format!(
-                    "{}: [analyze] band has {} number(s): give exactly two, [LO, HI] in rad/s",
-                    file.path,
-                    other.len()
-                ))
-            }
-        },
-        (None, None) => None,
-    };
+    let sources = sources(args, file, &target)?;
     let pade_order = args.pade_order.or(defaults.pade_order).unwrap_or(3);
     if !(1..=MAX_PADE_ORDER).contains(&pade_order) {
         let at = origin(
@@ -179,6 +126,88 @@ fn settings(args: &AnalyzeArgs, file: &SystemsFile) -> CliResult<Settings> {
         .sample_period
         .or(defaults.sample_period)
         .unwrap_or(1e-3);
+    Ok(Settings {
+        target,
+        sources,
+        options: PairOptions {
+            pade_order,
+            norm: NormOptions::default(),
+            band: band(args, file)?,
+            sample_period,
+        },
+        trajectories: trajectories(args, file, sample_period)?,
+    })
+}
+
+/// The sources from `--source`, `[analyze] sources` or every other system: each defined, listed
+/// once, and not the target.
+fn sources(args: &AnalyzeArgs, file: &SystemsFile, target: &str) -> CliResult<Vec<String>> {
+    let from_flags = !args.sources.is_empty();
+    let sources: Vec<String> = if from_flags {
+        args.sources.clone()
+    } else if let Some(sources) = &file.analyze.sources {
+        sources.clone()
+    } else {
+        file.systems
+            .keys()
+            .filter(|k| *k != target)
+            .cloned()
+            .collect()
+    };
+    let at = origin(file, from_flags, "--source", "sources");
+    if sources.is_empty() {
+        return input(format!(
+            "{at}: no source: give --source NAME or add another system"
+        ));
+    }
+    for source in &sources {
+        file.system(source)?;
+    }
+    if sources.iter().any(|s| s == target) {
+        return input(format!(
+            "{at}: `{target}` is the target: a source's module is analysed on another system; list the other systems"
+        ));
+    }
+    if let Some(twice) = shareguard::names::first_repeated(&sources) {
+        return input(format!(
+            "{at}: `{twice}` is listed twice: list each source once"
+        ));
+    }
+    Ok(sources)
+}
+
+/// W from `--band LO:HI` or `[analyze] band` (exactly two numbers), if given.
+fn band(args: &AnalyzeArgs, file: &SystemsFile) -> CliResult<Option<(f64, f64)>> {
+    let Some(values) = &file.analyze.band else {
+        return args.band.as_deref().map(parse_band).transpose();
+    };
+    if let Some(text) = &args.band {
+        return parse_band(text).map(Some);
+    }
+    match values.as_slice() {
+        &[low, high] if valid_band(low, high) => Ok(Some((low, high))),
+        &[low, high] => input(format!(
+            "{}: [analyze] band = [{}, {}]: give [LO, HI] in rad/s with {}",
+            file.path,
+            number(low),
+            number(high),
+            band_range()
+        )),
+        other => input(format!(
+            "{}: [analyze] band has {} number(s): give exactly two, [LO, HI] in rad/s",
+            file.path,
+            other.len()
+        )),
+    }
+}
+
+/// The file's trajectories and `--trajectory` (with `--duration`, which needs it), each within
+/// the sample limits at `sample_period`.
+fn trajectories(
+    args: &AnalyzeArgs,
+    file: &SystemsFile,
+    sample_period: f64,
+) -> CliResult<Vec<SumOfSinusoids>> {
     let at_period = origin(
         file,
         args.sample_period.is_some(),
@@ -223,17 +252,7 @@ fn settings(args: &AnalyzeArgs, file: &SystemsFile) -> CliResult<Settings> {
             ))
         })?;
     }
-    Ok(Settings {
-        target,
-        sources,
-        options: PairOptions {
-            pade_order,
-            norm: NormOptions::default(),
-            band,
-            sample_period,
-        },
-        trajectories,
-    })
+    Ok(trajectories)
 }
 
 /// Seconds of `--trajectory` when `--duration` is not given.

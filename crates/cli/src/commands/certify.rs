@@ -162,19 +162,17 @@ fn check(spec: &CertifySpec, file: &SystemsFile, plot: bool) -> CliResult<Checke
             spec.sources.len()
         ));
     }
-    for (i, name) in spec.sources.iter().enumerate() {
-        if name == &spec.target {
-            return input(format!(
-                "{path}: [certify] sources: `{}` is the target: a robot is not its own source, remove it",
-                shown(name)
-            ));
-        }
-        if spec.sources[..i].contains(name) {
-            return input(format!(
-                "{path}: [certify] sources: `{}` is listed twice: list each source once",
-                shown(name)
-            ));
-        }
+    if spec.sources.contains(&spec.target) {
+        return input(format!(
+            "{path}: [certify] sources: `{}` is the target: a robot is not its own source, remove it",
+            shown(&spec.target)
+        ));
+    }
+    if let Some(twice) = shareguard::names::first_repeated(&spec.sources) {
+        return input(format!(
+            "{path}: [certify] sources: `{}` is listed twice: list each source once",
+            shown(twice)
+        ));
     }
     if plot {
         // The plots are named posterior_TARGET_SOURCE.svg.

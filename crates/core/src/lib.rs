@@ -14,6 +14,7 @@ pub mod limits;
 pub mod names;
 pub mod robot;
 pub mod settings;
+pub mod soundness;
 pub mod text;
 pub mod trajectory;
 

@@ -1,0 +1,503 @@
+//! The soundness rules of a certificate, in one place: `certify` and `study certify` turn their
+//! evidence into a verdict here and nowhere else.
+//!
+//! Rules (issue 12):
+//! 1. every axis of the trajectory with non-zero content must have an estimate of ‖E‖∞, or there
+//!    is no certificate at all ([`Refusal::NoEstimate`]: the front ends exit 2 naming the axis);
+//! 2. an estimate that has not converged certifies nothing: verdict `not_certified`;
+//! 3. a maximiser ω* within [`BAND_EDGE_FRACTION`] of the band's width from ω_min or ω_max is
+//!    flagged (`peak_on_band_edge`): the bound then depends on the choice of W;
+//! 4. a baseline or residual log must have flown the trajectory: [`check_logged_trajectory`]
+//!    compares its y_d column with the trajectory sample by sample.
+//!
+//! The verdict is `guaranteed_positive` only when every rule holds, a baseline error is known
+//! and the bound is below it (Remark 1).
+
+use serde::Serialize;
+
+use crate::text::number;
+
+/// ω* counts as on W's edge when it lies within this fraction of the band's width (ω_max − ω_min)
+/// of ω_min or ω_max: 1 %, so the end points of the estimator's grid (≤ 100 points per band by
+/// default) and their neighbours closer than 1 % of W.
+pub const BAND_EDGE_FRACTION: f64 = 0.01;
+
+/// A logged y_d matches the trajectory when max_k |y_d,log(t_k) − y_d(t_k)| ≤
+/// `LOG_RELATIVE_TOLERANCE` × max_k |y_d(t_k)| + [`LOG_ABSOLUTE_TOLERANCE_M`], the log
+/// interpolated linearly onto the trajectory's grid t_k = kΔt.
+pub const LOG_RELATIVE_TOLERANCE: f64 = 0.01;
+/// See [`LOG_RELATIVE_TOLERANCE`]: 1 µm, the resolution of `fly`'s logs (6 decimals, m).
+pub const LOG_ABSOLUTE_TOLERANCE_M: f64 = 1e-6;
+
+/// The state of one axis' estimate of ‖E‖∞ on W.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct AxisEstimate {
+    /// Ê*.
+    pub e_hat: f64,
+    /// The maximiser ω* of the estimate, rad/s.
+    pub omega_star_rad_s: f64,
+    /// Algorithm 1 stopped by its convergence test (not by its iteration limit, not yet running).
+    pub converged: bool,
+}
+
+/// What one axis of the trajectory brings to a certificate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AxisEvidence {
+    /// The axis' name as the front end shows it (`x`, `y`, `z`, or the trajectory's).
+    pub axis: String,
+    /// ‖y_d,axis‖₂ as flown (with the onset).
+    pub desired_norm: f64,
+    /// y_d,axis is not identically zero.
+    pub has_content: bool,
+    pub estimate: Option<AxisEstimate>,
+    /// W = (ω_min, ω_max) of the estimate, rad/s.
+    pub band: (f64, f64),
+    /// ‖e_s,s,axis‖₂, the source's module's own residual on y_d, when a log of it is given.
+    pub source_residual: Option<f64>,
+}
+
+/// The evidence of one source's certificate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Evidence {
+    pub axes: Vec<AxisEvidence>,
+    /// ‖e_{t,b}‖₂, when known.
+    pub baseline_error: Option<f64>,
+}
+
+/// Which bound a certificate uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BoundKind {
+    /// The paper's Ê*‖y_d‖₂ (per axis, combined in 3-D).
+    Paper,
+    /// Ê*‖y_d‖₂ + (1 + Ê*)‖e_s,s‖₂ from a measured residual of the source's module.
+    Residual,
+}
+
+/// The verdict of a certificate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Decision {
+    GuaranteedPositive,
+    NotGuaranteed,
+    /// The evidence does not support any verdict (not converged, no baseline, …).
+    NotCertified,
+}
+
+impl std::fmt::Display for Decision {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::GuaranteedPositive => "positive transfer guaranteed",
+            Self::NotGuaranteed => "positive transfer not guaranteed",
+            Self::NotCertified => "not certified",
+        })
+    }
+}
+
+/// The certified bound and verdict with every reason for it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CertifiedVerdict {
+    pub bound: f64,
+    pub kind: BoundKind,
+    pub verdict: Decision,
+    /// Sentences: why this verdict, and every caveat (a peak on W's edge).
+    pub reasons: Vec<String>,
+    /// ω* of an axis that carries the trajectory lies on W's edge ([`BAND_EDGE_FRACTION`]).
+    pub peak_on_band_edge: bool,
+    /// Every estimate the bound uses has converged.
+    pub converged: bool,
+}
+
+/// Evidence that cannot give a certificate at all: the front ends exit 2.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum Refusal {
+    #[error("axis {axis}: the trajectory moves along it (‖y_d‖₂ = {norm}) but there is no estimate of ‖E‖∞ for it: measure that axis too, or leave it out of the trajectory")]
+    NoEstimate { axis: String, norm: String },
+    #[error("axis {axis}: {what} is not a finite number ≥ 0 ({value})")]
+    NotFinite {
+        axis: String,
+        what: &'static str,
+        value: String,
+    },
+}
+
+/// ω* on W's edge: within [`BAND_EDGE_FRACTION`] × (ω_max − ω_min) of either end.
+pub fn on_band_edge(omega_star: f64, band: (f64, f64)) -> bool {
+    let (low, high) = band;
+    let margin = BAND_EDGE_FRACTION * (high - low);
+    omega_star <= low + margin || omega_star >= high - margin
+}
+
+/// The one verdict of a certificate from its evidence (the module's rules above).
+pub fn certify(evidence: &Evidence) -> Result<CertifiedVerdict, Refusal> {
+    let mut reasons = Vec::new();
+    let mut terms = Vec::new();
+    let mut converged = true;
+    let mut edge = false;
+    let residual = evidence.axes.iter().any(|a| a.source_residual.is_some());
+    for axis in &evidence.axes {
+        let finite = |what: &'static str, value: f64| {
+            if value.is_finite() && value >= 0.0 {
+                Ok(())
+            } else {
+                Err(Refusal::NotFinite {
+                    axis: axis.axis.clone(),
+                    what,
+                    value: number(value),
+                })
+            }
+        };
+        finite("‖y_d‖₂", axis.desired_norm)?;
+        let own = axis.source_residual.unwrap_or(0.0);
+        finite("‖e_s,s‖₂", own)?;
+        // An axis matters when the trajectory moves along it or the module errs on it.
+        if !axis.has_content && own == 0.0 {
+            continue;
+        }
+        let Some(estimate) = axis.estimate else {
+            return Err(Refusal::NoEstimate {
+                axis: axis.axis.clone(),
+                norm: number(axis.desired_norm),
+            });
+        };
+        finite("Ê*", estimate.e_hat)?;
+        if !estimate.converged {
+            converged = false;
+            reasons.push(format!(
+                "not converged: the estimate of ‖E‖∞ on axis {} has not converged, so it certifies nothing",
+                axis.axis
+            ));
+        }
+        if on_band_edge(estimate.omega_star_rad_s, axis.band) {
+            edge = true;
+            reasons.push(format!(
+                "the peak of |E| on axis {} is on W's edge (ω* = {} rad/s, W = [{}, {}] rad/s): the bound depends on the choice of W",
+                axis.axis,
+                number(estimate.omega_star_rad_s),
+                number(axis.band.0),
+                number(axis.band.1)
+            ));
+        }
+        terms.push(estimate.e_hat * axis.desired_norm + (1.0 + estimate.e_hat) * own);
+    }
+    let bound = terms.iter().map(|t| t * t).sum::<f64>().sqrt();
+    let verdict = match evidence.baseline_error {
+        _ if !converged => Decision::NotCertified,
+        None => {
+            reasons.push("no baseline error ‖e_t,b‖₂: the bound alone decides nothing".into());
+            Decision::NotCertified
+        }
+        Some(baseline) if !(baseline.is_finite() && bound.is_finite()) => {
+            reasons.push(format!(
+                "the bound ({}) or the baseline error ({}) is not finite",
+                number(bound),
+                number(baseline)
+            ));
+            Decision::NotCertified
+        }
+        Some(baseline) if bound < baseline => {
+            reasons.insert(
+                0,
+                format!(
+                    "bound {} < baseline error {} (Remark 1)",
+                    number(bound),
+                    number(baseline)
+                ),
+            );
+            Decision::GuaranteedPositive
+        }
+        Some(baseline) => {
+            reasons.insert(
+                0,
+                format!(
+                    "bound {} ≥ baseline error {}: Remark 1 does not decide",
+                    number(bound),
+                    number(baseline)
+                ),
+            );
+            Decision::NotGuaranteed
+        }
+    };
+    Ok(CertifiedVerdict {
+        bound,
+        kind: if residual {
+            BoundKind::Residual
+        } else {
+            BoundKind::Paper
+        },
+        verdict,
+        reasons,
+        peak_on_band_edge: edge,
+        converged,
+    })
+}
+
+/// Where a logged y_d first leaves the trajectory.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum LogMismatch {
+    #[error("it covers t = {first} … {last} s but the trajectory lasts {duration} s from t = 0: log the same trajectory, duration, hold and ramp")]
+    Coverage {
+        first: String,
+        last: String,
+        duration: String,
+    },
+    #[error("at t = {time} s it has {logged} m but the trajectory {wanted} m (tolerance {tolerance} m = 1 % of max |y_d| + 1 µm): log the same trajectory, duration, hold and ramp")]
+    Differs {
+        time: String,
+        logged: String,
+        wanted: String,
+        tolerance: String,
+    },
+}
+
+/// Rule 4: the log's y_d (`time`, `logged`, time increasing) equals the trajectory `wanted`
+/// (sampled at t_k = k·`sample_period`) sample by sample: the log, interpolated linearly onto
+/// the trajectory's grid, must cover it to within one log step and stay within
+/// [`LOG_RELATIVE_TOLERANCE`] × max |y_d| + [`LOG_ABSOLUTE_TOLERANCE_M`] of it everywhere.
+pub fn check_logged_trajectory(
+    time: &[f64],
+    logged: &[f64],
+    wanted: &[f64],
+    sample_period: f64,
+) -> Result<(), LogMismatch> {
+    let duration = wanted.len() as f64 * sample_period;
+    let coverage = || LogMismatch::Coverage {
+        first: number(time.first().copied().unwrap_or(f64::NAN)),
+        last: number(time.last().copied().unwrap_or(f64::NAN)),
+        duration: number(duration),
+    };
+    let (Some(&first), Some(&last)) = (time.first(), time.last()) else {
+        return Err(coverage());
+    };
+    if time.len() != logged.len() || wanted.is_empty() {
+        return Err(coverage());
+    }
+    let step = if time.len() > 1 {
+        (last - first) / (time.len() - 1) as f64
+    } else {
+        sample_period
+    };
+    let slack = step.max(sample_period) * 0.5 + 1e-9;
+    let end = (wanted.len() - 1) as f64 * sample_period;
+    if first > slack || last < end - slack || last > duration + slack {
+        return Err(coverage());
+    }
+    let largest = wanted.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let tolerance = LOG_RELATIVE_TOLERANCE * largest + LOG_ABSOLUTE_TOLERANCE_M;
+    let mut j = 0;
+    for (k, &want) in wanted.iter().enumerate() {
+        let t = k as f64 * sample_period;
+        while j + 1 < time.len() && time[j + 1] <= t {
+            j += 1;
+        }
+        let value = if j + 1 < time.len() && time[j + 1] > time[j] && t > time[j] {
+            let u = ((t - time[j]) / (time[j + 1] - time[j])).min(1.0);
+            logged[j] + u * (logged[j + 1] - logged[j])
+        } else {
+            logged[j]
+        };
+        if !((value - want).abs() <= tolerance) {
+            return Err(LogMismatch::Differs {
+                time: number(t),
+                logged: number(value),
+                wanted: number(want),
+                tolerance: number(tolerance),
+            });
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn axis(name: &str, norm: f64, estimate: Option<AxisEstimate>) -> AxisEvidence {
+        AxisEvidence {
+            axis: name.into(),
+            desired_norm: norm,
+            has_content: norm > 0.0,
+            estimate,
+            band: (0.3, 3.0),
+            source_residual: None,
+        }
+    }
+
+    fn estimate(e_hat: f64, omega: f64, converged: bool) -> Option<AxisEstimate> {
+        Some(AxisEstimate {
+            e_hat,
+            omega_star_rad_s: omega,
+            converged,
+        })
+    }
+
+    #[test]
+    fn a_moving_axis_without_estimate_is_refused() {
+        let evidence = Evidence {
+            axes: vec![
+                axis("x", 0.0, estimate(0.1, 1.0, true)),
+                axis("y", 0.8, None),
+            ],
+            baseline_error: Some(1.0),
+        };
+        let refusal = certify(&evidence).unwrap_err();
+        assert!(matches!(&refusal, Refusal::NoEstimate { axis, .. } if axis == "y"));
+        assert!(refusal.to_string().starts_with("axis y:"), "{refusal}");
+        // A still axis needs no estimate and adds nothing.
+        let still = Evidence {
+            axes: vec![
+                axis("x", 2.0, estimate(0.1, 1.0, true)),
+                axis("y", 0.0, None),
+            ],
+            baseline_error: Some(1.0),
+        };
+        let c = certify(&still).unwrap();
+        assert!((c.bound - 0.2).abs() < 1e-15);
+        assert_eq!(c.verdict, Decision::GuaranteedPositive);
+        assert_eq!(c.kind, BoundKind::Paper);
+        assert!(!c.peak_on_band_edge);
+    }
+
+    #[test]
+    fn unconverged_evidence_is_never_a_guarantee() {
+        let evidence = Evidence {
+            axes: vec![axis("x", 1.0, estimate(0.01, 1.0, false))],
+            baseline_error: Some(10.0),
+        };
+        let c = certify(&evidence).unwrap();
+        assert_eq!(c.verdict, Decision::NotCertified);
+        assert!(!c.converged);
+        assert!(c.reasons.iter().any(|r| r.starts_with("not converged")));
+        // An unconverged axis the trajectory does not move along does not matter.
+        let other = Evidence {
+            axes: vec![
+                axis("x", 1.0, estimate(0.01, 1.0, true)),
+                axis("z", 0.0, estimate(5.0, 1.0, false)),
+            ],
+            baseline_error: Some(10.0),
+        };
+        assert_eq!(
+            certify(&other).unwrap().verdict,
+            Decision::GuaranteedPositive
+        );
+    }
+
+    #[test]
+    fn verdicts_follow_remark_one_and_need_a_baseline() {
+        let at = |baseline| Evidence {
+            axes: vec![
+                axis("x", 3.0, estimate(1.0, 1.0, true)),
+                axis("y", 4.0, estimate(1.0, 1.0, true)),
+            ],
+            baseline_error: baseline,
+        };
+        assert_eq!(
+            certify(&at(Some(5.1))).unwrap().verdict,
+            Decision::GuaranteedPositive
+        );
+        assert_eq!(
+            certify(&at(Some(5.0))).unwrap().verdict,
+            Decision::NotGuaranteed
+        );
+        let none = certify(&at(None)).unwrap();
+        assert_eq!(none.verdict, Decision::NotCertified);
+        assert_eq!(none.bound, 5.0);
+        assert_eq!(
+            certify(&at(Some(f64::INFINITY))).unwrap().verdict,
+            Decision::NotCertified
+        );
+        let mut nan = at(Some(1.0));
+        nan.axes[0].desired_norm = f64::NAN;
+        assert!(matches!(certify(&nan), Err(Refusal::NotFinite { .. })));
+    }
+
+    #[test]
+    fn a_residual_changes_the_bound_and_its_kind() {
+        let mut evidence = Evidence {
+            axes: vec![axis("x", 2.0, estimate(0.5, 1.0, true))],
+            baseline_error: Some(2.0),
+        };
+        evidence.axes[0].source_residual = Some(0.4);
+        let c = certify(&evidence).unwrap();
+        assert_eq!(c.kind, BoundKind::Residual);
+        assert!((c.bound - (1.0 + 1.5 * 0.4)).abs() < 1e-12);
+        assert_eq!(
+            c.bound,
+            crate::bound::residual_bound(&[0.5], &[2.0], &[0.4])
+        );
+    }
+
+    #[test]
+    fn a_peak_on_the_band_edge_is_flagged() {
+        for (omega, flagged) in [
+            (3.0, true),
+            (2.98, true),
+            (0.3, true),
+            (0.32, true),
+            (2.9, false),
+            (1.0, false),
+        ] {
+            let evidence = Evidence {
+                axes: vec![axis("x", 1.0, estimate(0.1, omega, true))],
+                baseline_error: Some(1.0),
+            };
+            let c = certify(&evidence).unwrap();
+            assert_eq!(c.peak_on_band_edge, flagged, "{omega}");
+            assert_eq!(
+                c.reasons
+                    .iter()
+                    .any(|r| r.contains("the bound depends on the choice of W")),
+                flagged
+            );
+            assert_eq!(c.verdict, Decision::GuaranteedPositive);
+        }
+    }
+
+    #[test]
+    fn logs_are_checked_sample_by_sample() {
+        let dt = 0.01;
+        let wanted: Vec<f64> = (0..1000).map(|k| 0.25 * (k as f64 * dt).sin()).collect();
+        let time: Vec<f64> = (0..1000).map(|k| k as f64 * dt).collect();
+        assert_eq!(check_logged_trajectory(&time, &wanted, &wanted, dt), Ok(()));
+        // Same norm, different signal: refused where they part.
+        let shifted: Vec<f64> = (0..1000)
+            .map(|k| 0.25 * (k as f64 * dt + 0.5).sin())
+            .collect();
+        let error = check_logged_trajectory(&time, &shifted, &wanted, dt).unwrap_err();
+        assert!(
+            matches!(&error, LogMismatch::Differs { time, .. } if time == "0"),
+            "{error}"
+        );
+        // Within tolerance: rounding to 1 µm and a small offset are accepted.
+        let rounded: Vec<f64> = wanted
+            .iter()
+            .map(|v| (v * 1e6).round() / 1e6 + 0.002)
+            .collect();
+        assert_eq!(
+            check_logged_trajectory(&time, &rounded, &wanted, dt),
+            Ok(())
+        );
+        // At another rate, interpolated.
+        let coarse_t: Vec<f64> = (0..500).map(|k| k as f64 * 0.02).collect();
+        let coarse: Vec<f64> = coarse_t.iter().map(|t| 0.25 * t.sin()).collect();
+        assert_eq!(
+            check_logged_trajectory(&coarse_t, &coarse, &wanted, dt),
+            Ok(())
+        );
+        // Too short or too long.
+        assert!(matches!(
+            check_logged_trajectory(&time[..500], &wanted[..500], &wanted, dt),
+            Err(LogMismatch::Coverage { .. })
+        ));
+        let long: Vec<f64> = (0..2000).map(|k| k as f64 * dt).collect();
+        let long_y: Vec<f64> = long.iter().map(|t| 0.25 * t.sin()).collect();
+        assert!(matches!(
+            check_logged_trajectory(&long, &long_y, &wanted, dt),
+            Err(LogMismatch::Coverage { .. })
+        ));
+        assert!(check_logged_trajectory(&[], &[], &wanted, dt).is_err());
+        let mut nan = wanted.clone();
+        nan[10] = f64::NAN;
+        assert!(check_logged_trajectory(&time, &nan, &wanted, dt).is_err());
+    }
+}

@@ -15,6 +15,7 @@ pub mod names;
 pub mod robot;
 pub mod settings;
 pub mod soundness;
+pub mod spectral;
 pub mod text;
 pub mod trajectory;
 

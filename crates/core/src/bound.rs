@@ -10,6 +10,9 @@ pub enum Verdict {
     GuaranteedPositive,
     /// e* ≥ ‖e_{t,b}‖₂: the bound does not decide (transfer may still turn out positive).
     NotGuaranteed,
+    /// The evidence supports no verdict (an estimate not converged, no baseline error, …):
+    /// given by `shareguard::soundness::certify`, never by [`Certificate::new`].
+    NotCertified,
 }
 
 impl std::fmt::Display for Verdict {
@@ -17,6 +20,7 @@ impl std::fmt::Display for Verdict {
         f.write_str(match self {
             Self::GuaranteedPositive => "positive transfer guaranteed",
             Self::NotGuaranteed => "positive transfer not guaranteed",
+            Self::NotCertified => "not certified",
         })
     }
 }

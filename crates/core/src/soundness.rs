@@ -74,32 +74,14 @@ pub enum BoundKind {
     Residual,
 }
 
-/// The verdict of a certificate.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Decision {
-    GuaranteedPositive,
-    NotGuaranteed,
-    /// The evidence does not support any verdict (not converged, no baseline, …).
-    NotCertified,
-}
-
-impl std::fmt::Display for Decision {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Self::GuaranteedPositive => "positive transfer guaranteed",
-            Self::NotGuaranteed => "positive transfer not guaranteed",
-            Self::NotCertified => "not certified",
-        })
-    }
-}
+pub use crate::bound::Verdict;
 
 /// The certified bound and verdict with every reason for it.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct CertifiedVerdict {
     pub bound: f64,
     pub kind: BoundKind,
-    pub verdict: Decision,
+    pub verdict: Verdict,
     /// Sentences: why this verdict, and every caveat (a peak on W's edge).
     pub reasons: Vec<String>,
     /// ω* of an axis that carries the trajectory lies on W's edge ([`BAND_EDGE_FRACTION`]).
@@ -182,10 +164,10 @@ pub fn certify(evidence: &Evidence) -> Result<CertifiedVerdict, Refusal> {
     }
     let bound = terms.iter().map(|t| t * t).sum::<f64>().sqrt();
     let verdict = match evidence.baseline_error {
-        _ if !converged => Decision::NotCertified,
+        _ if !converged => Verdict::NotCertified,
         None => {
             reasons.push("no baseline error ‖e_t,b‖₂: the bound alone decides nothing".into());
-            Decision::NotCertified
+            Verdict::NotCertified
         }
         Some(baseline) if !(baseline.is_finite() && bound.is_finite()) => {
             reasons.push(format!(
@@ -193,7 +175,7 @@ pub fn certify(evidence: &Evidence) -> Result<CertifiedVerdict, Refusal> {
                 number(bound),
                 number(baseline)
             ));
-            Decision::NotCertified
+            Verdict::NotCertified
         }
         Some(baseline) if bound < baseline => {
             reasons.insert(
@@ -204,7 +186,7 @@ pub fn certify(evidence: &Evidence) -> Result<CertifiedVerdict, Refusal> {
                     number(baseline)
                 ),
             );
-            Decision::GuaranteedPositive
+            Verdict::GuaranteedPositive
         }
         Some(baseline) => {
             reasons.insert(
@@ -215,7 +197,7 @@ pub fn certify(evidence: &Evidence) -> Result<CertifiedVerdict, Refusal> {
                     number(baseline)
                 ),
             );
-            Decision::NotGuaranteed
+            Verdict::NotGuaranteed
         }
     };
     Ok(CertifiedVerdict {
@@ -353,7 +335,7 @@ mod tests {
         };
         let c = certify(&still).unwrap();
         assert!((c.bound - 0.2).abs() < 1e-15);
-        assert_eq!(c.verdict, Decision::GuaranteedPositive);
+        assert_eq!(c.verdict, Verdict::GuaranteedPositive);
         assert_eq!(c.kind, BoundKind::Paper);
         assert!(!c.peak_on_band_edge);
     }
@@ -365,7 +347,7 @@ mod tests {
             baseline_error: Some(10.0),
         };
         let c = certify(&evidence).unwrap();
-        assert_eq!(c.verdict, Decision::NotCertified);
+        assert_eq!(c.verdict, Verdict::NotCertified);
         assert!(!c.converged);
         assert!(c.reasons.iter().any(|r| r.starts_with("not converged")));
         // An unconverged axis the trajectory does not move along does not matter.
@@ -378,7 +360,7 @@ mod tests {
         };
         assert_eq!(
             certify(&other).unwrap().verdict,
-            Decision::GuaranteedPositive
+            Verdict::GuaranteedPositive
         );
     }
 
@@ -393,18 +375,18 @@ mod tests {
         };
         assert_eq!(
             certify(&at(Some(5.1))).unwrap().verdict,
-            Decision::GuaranteedPositive
+            Verdict::GuaranteedPositive
         );
         assert_eq!(
             certify(&at(Some(5.0))).unwrap().verdict,
-            Decision::NotGuaranteed
+            Verdict::NotGuaranteed
         );
         let none = certify(&at(None)).unwrap();
-        assert_eq!(none.verdict, Decision::NotCertified);
+        assert_eq!(none.verdict, Verdict::NotCertified);
         assert_eq!(none.bound, 5.0);
         assert_eq!(
             certify(&at(Some(f64::INFINITY))).unwrap().verdict,
-            Decision::NotCertified
+            Verdict::NotCertified
         );
         let mut nan = at(Some(1.0));
         nan.axes[0].desired_norm = f64::NAN;
@@ -449,7 +431,7 @@ mod tests {
                     .any(|r| r.contains("the bound depends on the choice of W")),
                 flagged
             );
-            assert_eq!(c.verdict, Decision::GuaranteedPositive);
+            assert_eq!(c.verdict, Verdict::GuaranteedPositive);
         }
     }
 

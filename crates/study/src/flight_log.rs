@@ -254,18 +254,30 @@ fn median_step(time: &[f64]) -> f64 {
     steps[steps.len() / 2]
 }
 
-/// ‖y_a − y_d‖₂ and ‖y_d‖₂ per axis from a log of a robot flying y_d (a baseline log gives
-/// ‖e_{t,b}‖₂ as the root sum of squares of the errors): columns `t` and, per axis,
-/// `AXIS_d` (desired) and `AXIS_a` (measured), as `shareguard fly` and `shareguard transfer`
-/// write them; sums of squares times the median time step. Returns (errors, desired norms).
-pub fn tracking_errors(text: &str, axes: &[String]) -> Result<(Vec<f64>, Vec<f64>), LogError> {
+/// A log of a robot flying y_d, as `shareguard fly` and `shareguard transfer` write it: columns
+/// `t` and, per axis, `AXIS_d` (desired) and `AXIS_a` (measured).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrackingLog {
+    /// The `t` column, s.
+    pub time: Vec<f64>,
+    /// Per axis, the `AXIS_d` column: the y_d the robot flew (checked against the trajectory by
+    /// `shareguard::soundness::check_logged_trajectory`).
+    pub desired: Vec<Vec<f64>>,
+    /// Per axis, ‖y_a − y_d‖₂ (a baseline log gives ‖e_{t,b}‖₂ as their root sum of squares).
+    pub errors: Vec<f64>,
+    /// Per axis, ‖y_d‖₂.
+    pub desired_norms: Vec<f64>,
+}
+
+/// Reads a [`TrackingLog`] for `axes`: norms are sums of squares times the median time step.
+pub fn tracking_log(text: &str, axes: &[String]) -> Result<TrackingLog, LogError> {
     let mut names = vec!["t".to_string()];
     for axis in axes {
         names.push(format!("{axis}_d"));
         names.push(format!("{axis}_a"));
     }
     let refs: Vec<&str> = names.iter().map(String::as_str).collect();
-    let columns = read_columns(text, &refs)?;
+    let mut columns = read_columns(text, &refs)?;
     let dt = median_step(&columns[0]);
     // Scaled by the largest |value|, so that only a norm beyond f64 overflows.
     let norm = |values: &[f64]| {
@@ -276,10 +288,13 @@ pub fn tracking_errors(text: &str, axes: &[String]) -> Result<(Vec<f64>, Vec<f64
         largest * (values.iter().map(|v| (v / largest).powi(2)).sum::<f64>() * dt).sqrt()
     };
     let mut errors = Vec::with_capacity(axes.len());
-    let mut desired = Vec::with_capacity(axes.len());
+    let mut desired_norms = Vec::with_capacity(axes.len());
     for (axis, pair) in axes.iter().zip(columns[1..].chunks(2)) {
         let error: Vec<f64> = pair[0].iter().zip(&pair[1]).map(|(d, a)| a - d).collect();
-        for (values, suffix, out) in [(&error, "a", &mut errors), (&pair[0], "d", &mut desired)] {
+        for (values, suffix, out) in [
+            (&error, "a", &mut errors),
+            (&pair[0], "d", &mut desired_norms),
+        ] {
             let value = norm(values);
             if !value.is_finite() {
                 return Err(LogError::Overflow {
@@ -289,7 +304,20 @@ pub fn tracking_errors(text: &str, axes: &[String]) -> Result<(Vec<f64>, Vec<f64
             out.push(value);
         }
     }
-    Ok((errors, desired))
+    let time = std::mem::take(&mut columns[0]);
+    let desired = columns.into_iter().skip(1).step_by(2).collect();
+    Ok(TrackingLog {
+        time,
+        desired,
+        errors,
+        desired_norms,
+    })
+}
+
+/// ‖y_a − y_d‖₂ and ‖y_d‖₂ per axis from a log of a robot flying y_d ([`tracking_log`]'s
+/// norms). Returns (errors, desired norms).
+pub fn tracking_errors(text: &str, axes: &[String]) -> Result<(Vec<f64>, Vec<f64>), LogError> {
+    tracking_log(text, axes).map(|log| (log.errors, log.desired_norms))
 }
 
 impl FlightLog {
@@ -513,5 +541,10 @@ mod tests {
             tracking_errors(overflow, &["x".to_string()]),
             Err(LogError::Overflow { .. })
         ));
+        let two = "t,x_d,x_a,y_d,y_a\n0,1,1.5,0,0\n0.5,2,2,3,3\n1,0,0,0,0.5\n";
+        let log = tracking_log(two, &["x".to_string(), "y".to_string()]).unwrap();
+        assert_eq!(log.time, [0.0, 0.5, 1.0]);
+        assert_eq!(log.desired, [vec![1.0, 2.0, 0.0], vec![0.0, 3.0, 0.0]]);
+        assert_eq!(log.errors, [0.5 * 0.5f64.sqrt(), 0.5 * 0.5f64.sqrt()]);
     }
 }

@@ -9,11 +9,14 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
-use shareguard::bound::residual_bound;
+use shareguard::bound::{residual_bound, Verdict};
 use shareguard::estimator::{
     ConvergenceOptions, Estimator, EstimatorConfig, EstimatorError, Observation, SourceEstimate,
 };
 use shareguard::experiment::{DurationPolicy, ExperimentPlan, FrequencyResponseSample};
+use shareguard::soundness::{
+    self, AxisEstimate, AxisEvidence, CertifiedVerdict, Evidence, Refusal,
+};
 use shareguard::Certificate;
 
 use shareguard::limits::MAX_ITERATIONS;
@@ -337,9 +340,24 @@ pub struct StudyCertificate {
     /// e* = (Σ_axes (Ê*_axis ‖y_d,axis‖₂)²)^½, or with each axis' residual term when the source's
     /// residual is known.
     pub bound: f64,
+    /// Remark 1 against the baseline error; its verdict is `certified`'s (never a guarantee on
+    /// evidence that does not support one).
     pub certificate: Option<Certificate>,
     /// Every axis' estimator converged.
     pub converged: bool,
+    /// The verdict of `shareguard::soundness::certify` on this evidence, with its reasons.
+    pub certified: CertifiedVerdict,
+}
+
+/// One axis of a desired trajectory as `Study::certify` takes it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DesiredAxis {
+    /// `x`, `y` or `z`, as the study's `axes` name them.
+    pub axis: String,
+    /// ‖y_d,axis‖₂ as flown (with the onset).
+    pub norm: f64,
+    /// y_d,axis is not identically zero.
+    pub has_content: bool,
 }
 
 /// One axis' state.
@@ -706,14 +724,46 @@ impl Study {
         })
     }
 
-    /// The certificate of every source for a desired trajectory with ‖y_d,axis‖₂ = `desired_norms`
-    /// (one per axis of the study, in its order), against `baseline_error` = ‖e_{t,b}‖₂ when known.
-    /// `source_residuals` maps a source to its module's own error ‖e_s,s‖₂ per axis on the same
-    /// y_d; those sources get the bound for a learned module
-    /// ([`shareguard::bound::residual_bound`]), the others the paper's.
+    /// [`Study::certify_trajectory`] for a trajectory on the study's axes only, with
+    /// ‖y_d,axis‖₂ = `desired_norms` (one per axis of the study, in its order; an axis with
+    /// ‖y_d,axis‖₂ = 0 does not move).
     pub fn certify(
         &self,
         desired_norms: &[f64],
+        baseline_error: Option<f64>,
+        source_residuals: &BTreeMap<String, Vec<f64>>,
+    ) -> Result<Vec<StudyCertificate>, StudyError> {
+        if desired_norms.len() != self.config.axes.len() {
+            return Err(StudyError::Usage(format!(
+                "give ‖y_d‖₂ for each of the {} axes ({})",
+                self.config.axes.len(),
+                self.config.axes.join(", ")
+            )));
+        }
+        let desired: Vec<DesiredAxis> = self
+            .config
+            .axes
+            .iter()
+            .zip(desired_norms)
+            .map(|(axis, &norm)| DesiredAxis {
+                axis: axis.clone(),
+                norm,
+                has_content: norm != 0.0,
+            })
+            .collect();
+        self.certify_trajectory(&desired, baseline_error, source_residuals)
+    }
+
+    /// The certificate of every source for a desired trajectory given per axis (every axis it
+    /// has, the study's and others), against `baseline_error` = ‖e_{t,b}‖₂ when known.
+    /// `source_residuals` maps a source to its module's own error ‖e_s,s‖₂ per axis of the study
+    /// on the same y_d; those sources get the bound for a learned module
+    /// ([`shareguard::bound::residual_bound`]), the others the paper's. The verdict is
+    /// [`shareguard::soundness::certify`]'s: an axis the trajectory moves along without an
+    /// estimate in this study is refused ([`StudyError::Usage`] naming it).
+    pub fn certify_trajectory(
+        &self,
+        desired: &[DesiredAxis],
         baseline_error: Option<f64>,
         source_residuals: &BTreeMap<String, Vec<f64>>,
     ) -> Result<Vec<StudyCertificate>, StudyError> {
@@ -724,9 +774,13 @@ impl Study {
                 self.config.axes.join(", ")
             ))
         };
-        if desired_norms.len() != self.config.axes.len() {
-            return Err(axes_wanted("‖y_d‖₂"));
-        }
+        let norms: Vec<f64> = self
+            .config
+            .axes
+            .iter()
+            .map(|axis| desired.iter().find(|d| &d.axis == axis).map(|d| d.norm))
+            .collect::<Option<_>>()
+            .ok_or_else(|| axes_wanted("‖y_d‖₂"))?;
         for (source, residual) in source_residuals {
             if !self.config.sources.contains(source) {
                 return Err(StudyError::Usage(format!(
@@ -741,57 +795,87 @@ impl Study {
             }
         }
         let status = self.status()?;
-        for axis in &status.axes {
-            if axis.estimates.iter().any(Option::is_none) {
-                return Err(StudyError::Usage(format!(
-                    "{}: axis {} has no estimate yet: fly and ingest what `shareguard study next` plans",
-                    self.file, axis.axis
-                )));
-            }
-        }
-        Ok(self
-            .config
-            .sources
-            .iter()
-            .enumerate()
-            .map(|(n, source)| {
-                let residual = source_residuals.get(source);
-                let axes: Vec<AxisBound> = status
-                    .axes
+        let band = self.config.band;
+        let mut certificates = Vec::with_capacity(self.config.sources.len());
+        for (n, source) in self.config.sources.iter().enumerate() {
+            let residual = source_residuals.get(source);
+            let evidence = Evidence {
+                axes: desired
                     .iter()
-                    .zip(desired_norms)
-                    .enumerate()
-                    .map(|(i, (axis, &desired_norm))| {
-                        let e_hat = axis.estimates[n].expect("checked").e_hat;
-                        let source_residual = residual.map(|r| r[i]);
-                        AxisBound {
-                            axis: axis.axis.clone(),
-                            e_hat,
-                            desired_norm,
-                            source_residual,
-                            bound: residual_bound(
-                                &[e_hat],
-                                &[desired_norm],
-                                &[source_residual.unwrap_or(0.0)],
-                            ),
-                            converged: axis.converged,
+                    .map(|d| {
+                        let index = self.config.axes.iter().position(|a| a == &d.axis);
+                        let status = index.map(|i| &status.axes[i]);
+                        AxisEvidence {
+                            axis: d.axis.clone(),
+                            desired_norm: d.norm,
+                            has_content: d.has_content,
+                            estimate: status.and_then(|a| {
+                                a.estimates[n].map(|e| AxisEstimate {
+                                    e_hat: e.e_hat,
+                                    omega_star_rad_s: e.omega_star_rad_s,
+                                    converged: a.converged,
+                                })
+                            }),
+                            band,
+                            source_residual: index.and_then(|i| residual.map(|r| r[i])),
                         }
                     })
-                    .collect();
-                let column = |f: fn(&AxisBound) -> f64| axes.iter().map(f).collect::<Vec<_>>();
-                let bound = residual_bound(
-                    &column(|a| a.e_hat),
-                    &column(|a| a.desired_norm),
-                    &column(|a| a.source_residual.unwrap_or(0.0)),
-                );
-                StudyCertificate {
-                    source: source.clone(),
-                    converged: axes.iter().all(|a| a.converged),
-                    axes,
-                    bound,
-                    certificate: baseline_error.map(|e| Certificate::new(bound, e)),
-                }
-            })
-            .collect())
+                    .collect(),
+                baseline_error,
+            };
+            let certified = soundness::certify(&evidence).map_err(|refusal| {
+                let hint = match &refusal {
+                    Refusal::NoEstimate { axis, .. } if self.config.axes.contains(axis) => {
+                        "; fly and ingest what `shareguard study next` plans"
+                    }
+                    Refusal::NoEstimate { .. } => "; this study measures only its axes",
+                    Refusal::NotFinite { .. } => "",
+                };
+                StudyError::Usage(format!(
+                    "{}: source `{source}`: {refusal}{hint} (its axes: {})",
+                    self.file,
+                    self.config.axes.join(", ")
+                ))
+            })?;
+            let axes: Vec<AxisBound> = status
+                .axes
+                .iter()
+                .zip(&norms)
+                .enumerate()
+                .filter_map(|(i, (axis, &desired_norm))| {
+                    // An axis without an estimate is one the trajectory does not use (checked).
+                    let e_hat = axis.estimates[n]?.e_hat;
+                    let source_residual = residual.map(|r| r[i]);
+                    Some(AxisBound {
+                        axis: axis.axis.clone(),
+                        e_hat,
+                        desired_norm,
+                        source_residual,
+                        bound: residual_bound(
+                            &[e_hat],
+                            &[desired_norm],
+                            &[source_residual.unwrap_or(0.0)],
+                        ),
+                        converged: axis.converged,
+                    })
+                })
+                .collect();
+            let bound = certified.bound;
+            certificates.push(StudyCertificate {
+                source: source.clone(),
+                converged: axes.iter().all(|a| a.converged),
+                axes,
+                bound,
+                certificate: baseline_error.map(|e| {
+                    let mut certificate = Certificate::new(bound, e);
+                    if certified.verdict == Verdict::NotCertified {
+                        certificate.verdict = Verdict::NotCertified;
+                    }
+                    certificate
+                }),
+                certified,
+            });
+        }
+        Ok(certificates)
     }
 }

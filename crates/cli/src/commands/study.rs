@@ -9,9 +9,12 @@ use std::path::{Path, PathBuf};
 use serde_json::json;
 use shareguard::limits::{checked_sample_count, MAX_SIGNAL_SAMPLES, MIN_SAMPLE_PERIOD_S};
 use shareguard::settings::MIN_SAMPLES_PER_PERIOD;
+use shareguard::soundness::{check_logged_trajectory, BoundKind, Verdict};
 use shareguard_lti::signal::two_norm;
+use shareguard_study::flight_log::tracking_log;
+use shareguard_study::study::DesiredAxis;
 use shareguard_study::text::quote;
-use shareguard_study::{tracking_errors, Columns, Ingested, NextExperiment, Study, StudyError};
+use shareguard_study::{Columns, Ingested, NextExperiment, Study, StudyError};
 
 use crate::commands::fly;
 use crate::error::{CliError, CliResult};
@@ -432,39 +435,56 @@ fn certify(
 ) -> CliResult<()> {
     let opened = Study::open_read_only(study).map_err(study_error)?;
     let axes = &opened.config.axes;
-    let reference = trajectory.sample()?;
-    let mut desired = Vec::new();
+    const NAMES: [&str; 3] = ["x", "y", "z"];
+    let mut indices = Vec::new();
     for axis in axes {
-        let index = ["x", "y", "z"]
-            .iter()
-            .position(|a| a == axis)
-            .ok_or_else(|| {
+        let index = NAMES.iter().position(|a| a == axis).ok_or_else(|| {
+            CliError::Input(format!(
+                "{}: axis `{axis}`: `study certify` takes trajectories on axes x, y, z",
+                study.display()
+            ))
+        })?;
+        indices.push(index);
+    }
+    let reference = trajectory.sample()?;
+    let dt = reference.sample_period_s;
+    // Every axis of the trajectory, the study's and the others: one that moves without an
+    // estimate is refused by the soundness rules.
+    let trajectory_axes: Vec<DesiredAxis> = NAMES
+        .iter()
+        .zip(&reference.axes)
+        .map(|(name, values)| DesiredAxis {
+            axis: name.to_string(),
+            norm: two_norm(values, dt),
+            has_content: values.iter().any(|v| *v != 0.0),
+        })
+        .collect();
+    let desired: Vec<f64> = indices.iter().map(|&i| trajectory_axes[i].norm).collect();
+    let no_residuals = std::collections::BTreeMap::new();
+    if baseline_log.is_some() || !source_residuals.is_empty() {
+        // The axes first: a trajectory the study cannot certify is refused before any log.
+        opened
+            .certify_trajectory(&trajectory_axes, None, &no_residuals)
+            .map_err(study_error)?;
+    }
+    // Per-axis ‖y_a − y_d‖₂ of a log that must have flown this trajectory, sample by sample.
+    let log_errors = |path: &Path, flag: &str| -> CliResult<Vec<f64>> {
+        let log = tracking_log(&read(path)?, axes)
+            .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?;
+        for ((axis, &i), logged) in axes.iter().zip(&indices).zip(&log.desired) {
+            check_logged_trajectory(&log.time, logged, &reference.axes[i], dt).map_err(|e| {
                 CliError::Input(format!(
-                    "{}: axis `{axis}`: `study certify` takes trajectories on axes x, y, z",
-                    study.display()
+                    "{} ({flag}): column {axis}_d is not the trajectory {}: {e}",
+                    path.display(),
+                    trajectory.describe()
                 ))
             })?;
-        desired.push(two_norm(&reference.axes[index], reference.sample_period_s));
-    }
-    // Per-axis ‖y_a − y_d‖₂ of a log that must have flown this trajectory.
-    let log_errors = |path: &Path| -> CliResult<Vec<f64>> {
-        let (errors, logged) = tracking_errors(&read(path)?, axes)
-            .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?;
-        for ((axis, logged), wanted) in axes.iter().zip(&logged).zip(&desired) {
-            if (logged - wanted).abs() > 0.02 * wanted.max(1e-9) {
-                return Err(CliError::Input(format!(
-                    "{}: its {axis}_d has ‖y_d‖₂ = {} but the trajectory's is {}: log the same trajectory, duration, hold and ramp",
-                    path.display(),
-                    significant(*logged, 4),
-                    significant(*wanted, 4)
-                )));
-            }
         }
-        Ok(errors)
+        Ok(log.errors)
     };
     let baseline = match baseline_log {
         Some(path) => Some(
-            log_errors(path)?
+            log_errors(path, "--baseline-log")?
                 .iter()
                 .fold(0.0, |sum: f64, e| sum.hypot(*e)),
         ),
@@ -478,7 +498,7 @@ fn certify(
                 quote(spec)
             ))
         })?;
-        let errors = log_errors(Path::new(path))?;
+        let errors = log_errors(Path::new(path), "--source-residual")?;
         if residuals.insert(source.to_string(), errors).is_some() {
             return Err(CliError::Input(format!(
                 "--source-residual: source `{}` given twice",
@@ -487,7 +507,7 @@ fn certify(
         }
     }
     let certificates = opened
-        .certify(&desired, baseline, &residuals)
+        .certify_trajectory(&trajectory_axes, baseline, &residuals)
         .map_err(study_error)?;
     if json {
         let mut out = json!({
@@ -514,19 +534,20 @@ fn certify(
         }
     );
     for c in &certificates {
-        let verdict = match &c.certificate {
-            Some(certificate) => format!(
+        let verdict = match (&c.certificate, c.certified.verdict) {
+            (Some(certificate), Verdict::GuaranteedPositive | Verdict::NotGuaranteed) => format!(
                 "{} (margin {})",
-                certificate.verdict,
+                c.certified.verdict,
                 significant(certificate.margin, 4)
             ),
-            None => "give --baseline-log for the verdict".into(),
+            (None, _) => "not certified: give --baseline-log for the verdict".into(),
+            (Some(_), verdict) => verdict.to_string(),
         };
         println!(
-            "  {:<12} bound e* = {:<10} {verdict}{}{}",
+            "  {:<12} bound e* = {:<10} {verdict}{}{}: {}",
             c.source,
             significant(c.bound, 5),
-            if c.axes.iter().any(|a| a.source_residual.is_some()) {
+            if c.certified.kind == BoundKind::Residual {
                 "  (with its module's residual)"
             } else {
                 ""
@@ -535,7 +556,8 @@ fn certify(
                 ""
             } else {
                 "  [an axis did NOT converge]"
-            }
+            },
+            c.certified.reasons.join("; ")
         );
     }
     Ok(())

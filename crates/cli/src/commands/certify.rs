@@ -16,6 +16,9 @@ use shareguard::limits::MAX_SIGNAL_SECONDS;
 use shareguard::names::check_name;
 use shareguard::robot::{LtiRobot, Robot, RobotError};
 use shareguard::settings::{check_noise_std, number, InvalidSetting, MAX_RUN_SAMPLES, MAX_SOURCES};
+use shareguard::soundness::{
+    self, AxisEstimate, AxisEvidence, CertifiedVerdict, Evidence, Verdict,
+};
 use shareguard_lti::{ErrorSystem, FrequencyResponse, TransferFunction};
 
 use crate::config::{CertifySpec, SystemsFile};
@@ -258,6 +261,8 @@ struct Run {
     source_seconds: Vec<f64>,
     baseline_seconds: f64,
     certificates: Vec<TrajectoryCertificate>,
+    /// The verdict of every certificate, in the same order ([`soundness::certify`]).
+    certified: Vec<CertifiedVerdict>,
     baselines: Vec<(String, f64, f64)>,
     truths: Vec<Option<f64>>,
 }
@@ -402,10 +407,18 @@ fn certify(spec: &CertifySpec, checked: &Checked, file: &SystemsFile) -> CliResu
         }
     }
     let mut certificates_all = Vec::new();
+    let mut certified = Vec::new();
     let mut baselines = Vec::new();
+    // Remark 1 with measurement noise on neither side: Ê* estimates |E| of the noiseless systems
+    // (the noise only widens σ), so the baseline error it is compared with is that of the
+    // noiseless target too. A baseline measured in noise would add ~noise_std·√T to it and make
+    // a guarantee easier (noise_std = 0.3 on a 20 s trajectory: +1.3 m·√s).
+    let mut noiseless = LtiRobot::new(&spec.target, checked.target.clone(), 0.0, 0)
+        .map_err(|e| CliError::Input(format!("{path}: [systems.{}]: {e}", spec.target)))?;
+    let converged = estimator.converged();
     for (i, trajectory) in file.trajectories.iter().enumerate() {
         let entry = i + 1;
-        let (baseline, desired_norm) = baseline_error(&mut target, trajectory, sample_period)
+        let (baseline, desired_norm) = baseline_error(&mut noiseless, trajectory, sample_period)
             .map_err(|e| match e {
                 DriverError::Trajectory(e) => CliError::Input(format!(
                     "{path}: [[trajectories]] entry {entry} at [certify] sample_period = {} s: {e}",
@@ -422,6 +435,29 @@ fn certify(spec: &CertifySpec, checked: &Checked, file: &SystemsFile) -> CliResu
             ));
         }
         baselines.push((trajectory.expression.clone(), desired_norm, baseline));
+        for (name, estimate) in &estimates {
+            let evidence = Evidence {
+                axes: vec![AxisEvidence {
+                    // The systems are SISO: their one output is y (y_d its desired value).
+                    axis: "y".into(),
+                    desired_norm,
+                    has_content: !trajectory.terms.is_empty() && desired_norm > 0.0,
+                    estimate: Some(AxisEstimate {
+                        e_hat: estimate.e_hat,
+                        omega_star_rad_s: estimate.omega_star_rad_s,
+                        converged,
+                    }),
+                    band: (band_low, band_high),
+                    source_residual: None,
+                }],
+                baseline_error: Some(baseline),
+            };
+            certified.push(soundness::certify(&evidence).map_err(|e| {
+                CliError::Input(format!(
+                    "{path}: [[trajectories]] entry {entry}, source `{name}`: {e}"
+                ))
+            })?);
+        }
         certificates_all.extend(certificates(trajectory, desired_norm, baseline, &estimates));
     }
     let truths = checked
@@ -436,11 +472,12 @@ fn certify(spec: &CertifySpec, checked: &Checked, file: &SystemsFile) -> CliResu
         })
         .collect();
     Ok(Run {
-        baseline_seconds: target.seconds_flown() - target_seconds,
+        baseline_seconds: noiseless.seconds_flown(),
         estimator,
         target_seconds,
         source_seconds,
         certificates: certificates_all,
+        certified,
         baselines,
         truths,
     })
@@ -492,18 +529,16 @@ fn json_report(spec: &CertifySpec, path: &str, run: &Run) -> Value {
         "target_baseline_seconds": run.baseline_seconds,
         "source_seconds": run.source_seconds.iter().sum::<f64>(),
         "sources": sources,
-        "certificates": run.certificates.iter().map(|c| json!({
+        "baseline_noise_std": 0.0,
+        "certificates": run.certificates.iter().zip(&run.certified).map(|(c, certified)| json!({
             "trajectory": c.trajectory,
             "source": c.source,
             "desired_norm": c.desired_norm,
             "bound": c.certificate.bound,
             "baseline_error": c.certificate.baseline_error,
             "margin": c.certificate.margin,
-            "verdict": if converged {
-                json!(c.certificate.verdict)
-            } else {
-                json!("not_certified")
-            },
+            "verdict": certified.verdict,
+            "certified": certified,
         })).collect::<Vec<_>>(),
     });
     if !converged {
@@ -569,30 +604,31 @@ fn text_report(spec: &CertifySpec, path: &str, run: &Run) -> String {
         let _ = writeln!(out);
         let _ = writeln!(
             out,
-            "trajectory `{expression}`: ‖y_d‖₂ = {}, baseline ‖e_t,b‖₂ = {} (flown on the target)",
+            "trajectory `{expression}`: ‖y_d‖₂ = {}, baseline ‖e_t,b‖₂ = {} (flown on the target without measurement noise)",
             significant(*desired_norm, 5),
             significant(*baseline, 5)
         );
-        for c in run
+        for (c, certified) in run
             .certificates
             .iter()
+            .zip(&run.certified)
             .skip(i * per_trajectory)
             .take(per_trajectory)
         {
-            let verdict = if e.converged() {
-                format!(
-                    "{} (margin {})",
-                    c.certificate.verdict,
+            let verdict = match certified.verdict {
+                Verdict::NotCertified if !certified.converged => NOT_CONVERGED_VERDICT.to_string(),
+                Verdict::NotCertified => certified.verdict.to_string(),
+                verdict => format!(
+                    "{verdict} (margin {})",
                     significant(c.certificate.margin, 4)
-                )
-            } else {
-                NOT_CONVERGED_VERDICT.to_string()
+                ),
             };
             let _ = writeln!(
                 out,
-                "  {:<18} bound ē = Ê*‖y_d‖₂ = {:<10} {verdict}",
+                "  {:<18} bound ē = Ê*‖y_d‖₂ = {:<10} {verdict}: {}",
                 c.source,
                 significant(c.certificate.bound, 5),
+                certified.reasons.join("; ")
             );
         }
     }

@@ -278,7 +278,9 @@ pub fn check_logged_trajectory(
         } else {
             logged[j]
         };
-        if !((value - want).abs() <= tolerance) {
+        // A NaN sample differs too.
+        let within = (value - want).abs() <= tolerance;
+        if !within {
             return Err(LogMismatch::Differs {
                 time: number(t),
                 logged: number(value),

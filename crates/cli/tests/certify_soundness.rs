@@ -1,0 +1,413 @@
+//! Issue 12, "Why" (1): verdicts on evidence that does not cover the question. Each case is
+//! refused or gets the verdict its evidence supports, in `study certify` (studies built from
+//! `shareguard fly` logs as in `tests/study.rs`) and in `certify`.
+
+mod common;
+
+use common::{refused_cleanly, shareguard, temp_dir};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+/// The README's study: t against s1 on x, W = [0.3, 3] rad/s.
+const CONFIG: &str = include_str!("../../../examples/study.toml");
+
+/// The same study on x, y and z (the paper's trajectories move all three).
+fn three_axes() -> String {
+    let mut text = CONFIG.replace("axes = [\"x\"]", "axes = [\"x\", \"y\", \"z\"]");
+    for robot in ["t", "s1"] {
+        for axis in ["y", "z"] {
+            text.push_str(&format!(
+                "\n[envelope.{robot}.{axis}]\nmax_amplitude = 1.0\nmax_velocity = 2.0\nmax_acceleration = 8.0\nmax_duration_s = 120.0\n"
+            ));
+        }
+    }
+    text
+}
+
+fn run(dir: &Path, args: &[&str]) -> std::process::Output {
+    shareguard().current_dir(dir).args(args).output().unwrap()
+}
+
+fn json_in(dir: &Path, args: &[&str]) -> Value {
+    let out = run(dir, args);
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// A new study `study.db` in a fresh directory, flown for `rounds` rounds of `study next`
+/// (`None`: until it is done). Returns the directory.
+fn study(name: &str, config: &str, rounds: Option<usize>) -> PathBuf {
+    let dir = temp_dir(name);
+    std::fs::write(dir.join("study.toml"), config).unwrap();
+    json_in(
+        &dir,
+        &[
+            "study",
+            "new",
+            "study.db",
+            "--config",
+            "study.toml",
+            "--json",
+        ],
+    );
+    let mut round = 0;
+    while rounds.is_none_or(|r| round < r) {
+        let next = json_in(&dir, &["study", "next", "study.db", "--json"]);
+        let experiments = next["experiments"].as_array().unwrap().clone();
+        if experiments.is_empty() {
+            break;
+        }
+        for e in &experiments {
+            let axis = e["axis"].as_str().unwrap();
+            let robot = e["robot"].as_str().unwrap();
+            let plan = e["plan_id"].as_str().unwrap();
+            let dt = e["sample_period_s"].as_f64().unwrap();
+            let duration = ((e["duration_s"].as_f64().unwrap() / dt).ceil() + 1.0) * dt;
+            let log = format!("{plan}.csv");
+            let trajectory = format!(
+                "{axis}={}*sin({}*t)",
+                e["amplitude"].as_f64().unwrap(),
+                e["omega_rad_s"].as_f64().unwrap()
+            );
+            let seed =
+                (1000 * e["iteration"].as_u64().unwrap() + u64::from(robot == "s1")).to_string();
+            json_in(
+                &dir,
+                &[
+                    "fly",
+                    robot,
+                    "--trajectory",
+                    &trajectory,
+                    "--duration",
+                    &format!("{duration}"),
+                    "--seed",
+                    &seed,
+                    "--out",
+                    &log,
+                    "--json",
+                ],
+            );
+            let (reference, output) = (format!("{axis}_r"), format!("{axis}_a"));
+            json_in(
+                &dir,
+                &[
+                    "study",
+                    "ingest",
+                    "study.db",
+                    "--robot",
+                    robot,
+                    "--plan",
+                    plan,
+                    &log,
+                    "--reference-column",
+                    &reference,
+                    "--output-column",
+                    &output,
+                    "--json",
+                ],
+            );
+        }
+        round += 1;
+    }
+    dir
+}
+
+/// `fly ROBOT --trajectory TRAJECTORY --out LOG` in `dir` (30 s, the default onset).
+fn fly_log(dir: &Path, robot: &str, trajectory: &str, log: &str) {
+    json_in(
+        dir,
+        &[
+            "fly",
+            robot,
+            "--trajectory",
+            trajectory,
+            "--seed",
+            "9",
+            "--out",
+            log,
+            "--json",
+        ],
+    );
+}
+
+#[test]
+fn an_axis_the_study_did_not_measure_is_refused_not_certified_with_bound_0() {
+    let dir = study("unmeasured", CONFIG, Some(1));
+    fly_log(&dir, "t", "y=0.25*sin(1*t)", "y_baseline.csv");
+    for extra in [&[][..], &["--baseline-log", "y_baseline.csv"][..]] {
+        let mut args = vec![
+            "study",
+            "certify",
+            "study.db",
+            "--trajectory",
+            "y=0.25*sin(1*t)",
+        ];
+        args.extend(extra);
+        refused_cleanly(&dir, &args, 2, &["study.db", "axis y", "no estimate"]);
+    }
+    // The axis it did measure is certified (not converged after one round: not certified).
+    let v = json_in(
+        &dir,
+        &[
+            "study",
+            "certify",
+            "study.db",
+            "--trajectory",
+            "x=0.25*sin(1*t)",
+            "--json",
+        ],
+    );
+    assert!(v["certificates"][0]["bound"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn an_unconverged_study_certifies_nothing() {
+    let dir = study("unconverged", CONFIG, Some(1));
+    let trajectory = "x=0.25*sin(1.087*t)";
+    fly_log(&dir, "t", trajectory, "baseline.csv");
+    let args = [
+        "study",
+        "certify",
+        "study.db",
+        "--trajectory",
+        trajectory,
+        "--baseline-log",
+        "baseline.csv",
+    ];
+    let out = run(&dir, &args);
+    assert_eq!(out.status.code(), Some(0));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(!text.contains("guaranteed"), "{text}");
+    assert!(
+        text.contains("not certified") && text.contains("not converged"),
+        "{text}"
+    );
+    let mut with_json = args.to_vec();
+    with_json.push("--json");
+    let v = json_in(&dir, &with_json);
+    let c = &v["certificates"][0];
+    assert_eq!(c["converged"], false);
+    assert_eq!(c["certified"]["verdict"], "not_certified");
+    assert_eq!(c["certified"]["kind"], "paper");
+    assert_eq!(c["certificate"]["verdict"], "not_certified");
+    assert_eq!(c["certified"]["bound"], c["bound"]);
+    let reasons = c["certified"]["reasons"].as_array().unwrap();
+    assert!(
+        reasons
+            .iter()
+            .any(|r| r.as_str().unwrap().starts_with("not converged")),
+        "{reasons:?}"
+    );
+}
+
+#[test]
+fn a_converged_study_decides_and_flags_a_peak_on_the_band_edge() {
+    let dir = study("converged", CONFIG, None);
+    let trajectory = "x=0.25*sin(1.087*t)";
+    fly_log(&dir, "t", trajectory, "baseline.csv");
+    let v = json_in(
+        &dir,
+        &[
+            "study",
+            "certify",
+            "study.db",
+            "--trajectory",
+            trajectory,
+            "--baseline-log",
+            "baseline.csv",
+            "--json",
+        ],
+    );
+    let c = &v["certificates"][0];
+    assert_eq!(c["converged"], true);
+    let bound = c["bound"].as_f64().unwrap();
+    let baseline = v["baseline_error"].as_f64().unwrap();
+    let expected = if bound < baseline {
+        "guaranteed_positive"
+    } else {
+        "not_guaranteed"
+    };
+    assert_eq!(c["certified"]["verdict"], expected);
+    assert_eq!(c["certificate"]["verdict"], expected);
+    // ω* of t against s1 sits at ω_max = 3 rad/s (|E| grows with ω on this band).
+    let status = json_in(&dir, &["study", "status", "study.db", "--json"]);
+    let omega_star = status["axes"][0]["sources"][0]["estimate"]["omega_star_rad_s"]
+        .as_f64()
+        .unwrap();
+    let on_edge = omega_star >= 3.0 - 0.027 || omega_star <= 0.3 + 0.027;
+    assert!(
+        on_edge,
+        "ω* = {omega_star}: the issue's case is a peak on the edge"
+    );
+    assert_eq!(c["certified"]["peak_on_band_edge"], true);
+    let reasons = c["certified"]["reasons"].as_array().unwrap();
+    assert!(reasons.iter().any(|r| r
+        .as_str()
+        .unwrap()
+        .contains("the bound depends on the choice of W")));
+    let out = run(
+        &dir,
+        &[
+            "study",
+            "certify",
+            "study.db",
+            "--trajectory",
+            trajectory,
+            "--baseline-log",
+            "baseline.csv",
+        ],
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("the bound depends on the choice of W"),
+        "{text}"
+    );
+}
+
+#[test]
+fn a_log_of_another_trajectory_is_refused_sample_by_sample() {
+    let dir = study("logs", &three_axes(), Some(1));
+    fly_log(&dir, "t", "paper-1", "paper1.csv");
+    fly_log(&dir, "s1", "paper-1", "s1_paper1.csv");
+    // Accepted for its own trajectory.
+    let v = json_in(
+        &dir,
+        &[
+            "study",
+            "certify",
+            "study.db",
+            "--trajectory",
+            "paper-1",
+            "--baseline-log",
+            "paper1.csv",
+            "--source-residual",
+            "s1=s1_paper1.csv",
+            "--json",
+        ],
+    );
+    assert!(v["baseline_error"].as_f64().unwrap() > 0.0);
+    assert_eq!(v["certificates"][0]["certified"]["kind"], "residual");
+    // paper-1 has ‖y_d‖₂ within 2 % of paper-2's and of x = 0.25 sin(0.25 t)'s: refused anyway,
+    // naming the log, the column and the first time they part.
+    for trajectory in ["paper-2", "x=0.25*sin(0.25*t)"] {
+        refused_cleanly(
+            &dir,
+            &[
+                "study",
+                "certify",
+                "study.db",
+                "--trajectory",
+                trajectory,
+                "--baseline-log",
+                "paper1.csv",
+            ],
+            2,
+            &[
+                "paper1.csv",
+                "--baseline-log",
+                "_d is not the trajectory",
+                "at t = ",
+            ],
+        );
+        refused_cleanly(
+            &dir,
+            &[
+                "study",
+                "certify",
+                "study.db",
+                "--trajectory",
+                trajectory,
+                "--source-residual",
+                "s1=s1_paper1.csv",
+            ],
+            2,
+            &[
+                "s1_paper1.csv",
+                "--source-residual",
+                "_d is not the trajectory",
+            ],
+        );
+    }
+    // The same trajectory with another onset or duration is another y_d.
+    refused_cleanly(
+        &dir,
+        &[
+            "study",
+            "certify",
+            "study.db",
+            "--trajectory",
+            "paper-1",
+            "--hold",
+            "0",
+            "--ramp",
+            "0",
+            "--baseline-log",
+            "paper1.csv",
+        ],
+        2,
+        &["paper1.csv", "x_d is not the trajectory", "at t = "],
+    );
+    refused_cleanly(
+        &dir,
+        &[
+            "study",
+            "certify",
+            "study.db",
+            "--trajectory",
+            "paper-1",
+            "--duration",
+            "20",
+            "--baseline-log",
+            "paper1.csv",
+        ],
+        2,
+        &["paper1.csv", "log the same trajectory"],
+    );
+}
+
+fn certify_config(dir: &Path, noise: &str, max_iterations: Option<u32>) -> Value {
+    let mut text = std::fs::read_to_string(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/certify.toml"),
+    )
+    .unwrap()
+    .replace("noise_std = 0.01", &format!("noise_std = {noise}"));
+    if let Some(n) = max_iterations {
+        text = text.replace("seed = 0", &format!("seed = 0\nmax_iterations = {n}"));
+    }
+    let name = format!("n{}.toml", noise.replace('.', "_"));
+    std::fs::write(dir.join(&name), text).unwrap();
+    let out = run(dir, &["certify", &name, "--json"]);
+    assert!(
+        matches!(out.status.code(), Some(0 | 1)),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn certify_measures_the_baseline_without_noise_and_never_guarantees_unconverged() {
+    let dir = temp_dir("certify-noise");
+    let quiet = certify_config(&dir, "0.01", None);
+    let noisy = certify_config(&dir, "1.0", Some(12));
+    assert_eq!(quiet["converged"], true);
+    assert_eq!(noisy["converged"], false);
+    let quiet_c = quiet["certificates"].as_array().unwrap();
+    let noisy_c = noisy["certificates"].as_array().unwrap();
+    assert_eq!(quiet_c.len(), noisy_c.len());
+    for (q, n) in quiet_c.iter().zip(noisy_c) {
+        // Noise on neither side: the baseline is the noiseless target's, whatever noise_std.
+        assert_eq!(q["baseline_error"], n["baseline_error"]);
+        assert_eq!(n["verdict"], "not_certified");
+        assert_eq!(n["certified"]["verdict"], "not_certified");
+        assert!(!q["certified"]["reasons"].as_array().unwrap().is_empty());
+        assert_eq!(q["verdict"], q["certified"]["verdict"]);
+        assert_eq!(q["certified"]["kind"], "paper");
+        assert_eq!(q["certified"]["bound"], q["bound"]);
+    }
+    assert_eq!(quiet["baseline_noise_std"], 0.0);
+}

@@ -8,14 +8,13 @@
 //! it is the continuous signal whose norm is exactly the sampled one:
 //! ‖y_h‖₂² = ∫ y_h² dt = Σ y_k² Δt (units² · s). Its Fourier transform, for every ω ∈ ℝ (rad/s),
 //!
-//! Y_h(jω) = Δt · sinc(ωΔt/2) · e^{−jωΔt/2} · Σ_k y_k e^{−jωkΔt},   sinc(x) = sin(x)/x,
+//! Y_h(jω) = sinc(ωΔt/2) · e^{−jωΔt/2} · Y_d(jω),   Y_d(jω) = Δt Σ_k y_k e^{−jωkΔt},
 //!
-//! (units · s) is exact: there is no aliasing to account for, the energy beyond the Nyquist
-//! frequency π/Δt (the staircase's, about (Δt²/12)‖ẏ‖₂² for a smooth y) is simply energy outside
-//! W, and Parseval holds on the whole axis, (1/2π) ∫_ℝ |Y_h|² dω = Σ y_k² Δt.
-//! [`Interpolant::Samples`] gives the bare sum Y_d(jω) = Δt Σ_k y_k e^{−jωkΔt} instead: the
-//! transform of the band-limited interpolant, with (1/2π) ∫_{−π/Δt}^{π/Δt} |Y_d|² dω = Σ y_k² Δt;
-//! |Y_h| = |sinc(ωΔt/2)| |Y_d| ≤ |Y_d|.
+//! (units · s, sinc(x) = sin(x)/x) is exact: there is no aliasing to account for. The energy of
+//! y_h beyond the Nyquist frequency π/Δt (the staircase's, about (Δt²/12)‖ẏ‖₂² for a smooth y) is
+//! simply energy outside W, and Parseval holds on the whole axis, (1/2π) ∫_ℝ |Y_h|² dω = Σ y_k² Δt.
+//! Y_d alone ([`Interpolant::Samples`]) is the transform of the band-limited interpolant, with
+//! (1/2π) ∫_{−π/Δt}^{π/Δt} |Y_d|² dω = Σ y_k² Δt; |Y_h| = |sinc(ωΔt/2)| |Y_d| ≤ |Y_d|.
 //!
 //! # The bound
 //!
@@ -24,39 +23,57 @@
 //! Parseval and the symmetry |Y(−jω)| = |Y(jω)|, |E(−jω)| = |E(jω)| of real signals and systems,
 //!
 //! ‖e_[0,T]‖₂² ≤ ‖E y_h‖₂² = (1/π) ∫_0^∞ |E(jω)|² |Y_h(jω)|² dω
-//!            ≤ (1/π) ∫_W U(ω)² |Y_h|² dω + S² · (1/π) ∫_{ℝ₊∖W} |Y_h|² dω
+//!            ≤ (1/π) ∫_W U(ω)² |Y_h|² dω + S² · (1/π) ∫_{[0,∞)∖W} |Y_h|² dω
 //!
 //! whenever U(ω) ≥ |E(jω)| on W = [ω_min, ω_max] and S ≥ sup_{ω ≥ 0, ω ∉ W} |E(jω)| (up to ω → ∞).
 //! The last integral is the out-of-band energy ‖y_h‖₂² − (1/π) ∫_W |Y_h|² dω. Without an S the
 //! out-of-band part is not covered: [`SpectralBound::combined`] is then `None` and a caller must
-//! not certify (it refuses, or the out-of-band fraction is under its documented threshold and it
-//! says so); it must never drop that part silently.
+//! not certify from it (it refuses, or the out-of-band fraction is below its documented threshold
+//! and it says so); it must never drop that part silently.
 //!
-//! # Making the computed integrals bounds
+//! # Computing the integrals as bounds
 //!
-//! |Y_h| is evaluated on a uniform grid over W with spacing h = 2π/(m T_y), T_y the length of the
-//! support of y (first to last non-zero sample), m = [`SpectralOptions::points_per_resolution`].
-//! Between grid points |Y_h| is bounded rigorously: Y_h is the transform of a signal supported on
-//! [a, b], so for c = (a + b)/2, |d/dω (e^{jωc} Y_h)| ≤ ∫ |t − c| |y_h(t)| dt =: L, and |Y_h| is
-//! L-Lipschitz. On a half cell of width h/2 next to a grid value |Y_i|,
-//! ∫ (max(0, |Y_i| − Ls))² ds ≤ ∫ |Y_h|² ≤ ∫ (|Y_i| + Ls)² ds (closed forms below). U is taken at
-//! the cell's two ends and its middle and the largest value used for the whole cell (an upper bound
-//! of U on the cell whenever U has no spike narrower than h/2, which holds for a GP's μ + 3σ with
-//! length scales ≫ h and for any rational |E| with poles farther than h from the axis). So the
-//! in-band bound and the out-of-band energy are upper bounds of the exact integrals, not estimates;
-//! the quadrature's own size is reported ([`SpectralBound::in_band_estimate`], the trapezoidal
-//! value) so a caller can see how much slack the grid adds (about 1/m relative at a spectral peak).
+//! The energy of Y_d between 0 and ω has a closed form. With the autocorrelation
+//! r(d) = Σ_k y_k y_{k+d} (by FFT, O(N log N)),
+//! |Y_d(jω)|² = Δt² (r(0) + 2 Σ_{d≥1} r(d) cos(ωdΔt)), so
 //!
-//! The sampled error norm √(Σ e_k² Δt) that a simulation or a log gives is a Riemann sum of
-//! ‖e_[0,T]‖₂; for e varying slowly on the scale of Δt (ω_max Δt ≪ 1) the two differ by
-//! O(ω_max Δt) relative at most, and far less on average.
+//! F(ω) = (1/π) ∫_0^ω |Y_d|² dω′ = (1/π) (Δt² r(0) ω + 2Δt Σ_{d≥1} (r(d)/d) sin(ωdΔt)),
+//!
+//! and F(π/Δt) = Σ y_k² Δt (Parseval). W is cut into cells [ω_i, ω_{i+1}] (uniform, at most
+//! 2π/(m T_y) wide, T_y the support of y, m = [`SpectralOptions::cells_per_resolution`], between
+//! [`MIN_CELLS`] and [`MAX_CELLS`] cells, fewer if the work cap needs it), F is evaluated at their
+//! ends, and each cell's energy of Y_h is bracketed exactly, up to rounding, because sinc² decreases
+//! on [0, π/Δt] (W must lie below the Nyquist frequency):
+//! sinc²(ω_{i+1}Δt/2) ΔF_i ≤ (1/π) ∫_cell |Y_h|² ≤ sinc²(ω_iΔt/2) ΔF_i.
+//! U is taken at the cell's two ends and its middle and the largest value used for the whole cell:
+//! an upper bound of U on the cell whenever U has no spike narrower than half a cell, which holds
+//! for a GP's μ + 3σ with length scales ≫ the cell and for any rational |E| with no pole closer to
+//! the axis than a cell. So [`SpectralBound::in_band`] and the out-of-band energy are upper bounds
+//! of the exact integrals (not estimates); the cells' only slack is U's variation over a cell and
+//! sinc²'s, reported as [`SpectralBound::in_band_estimate`] (U and sinc² at the middles).
+//!
+//! # The sampled norm
+//!
+//! The norm √(Σ e_k² Δt) of the samples e_k = e(kΔt⁺) that a simulation or a log gives is not
+//! ‖e_[0,T]‖₂ but the norm of the held samples e_◦ (e_k on [kΔt, (k+1)Δt)), and it can exceed it:
+//! when E has a direct feed-through E(∞) ≠ 0, e jumps by E(∞)Δy_k at every step of y_h and the
+//! samples always see the jump's far side. Measured on a long 1 rad/s sinusoid through
+//! E = −0.15s/(0.3s + 1) at Δt = 0.02 s: the sampled norm 3 % above the continuous one, where
+//! |E(j1)| is small. Within each step e − e_k vanishes at the step's start, so (Wirtinger)
+//! ∫_step (e − e_k)² ≤ (2Δt/π)² ∫_step ė², and ė inside the steps is (s(E − E(∞))) y_h:
+//!
+//! √(Σ e_k² Δt) ≤ ‖e_[0,T]‖₂ + (2Δt/π) ‖s(E − E(∞)) y_h‖₂,
+//!
+//! the last norm bounded by the same spectral bound with U₁(ω) ≥ ω|E(jω) − E(∞)|
+//! ([`sampling_margin`]). A caller comparing the bound with sampled norms adds it (or samples
+//! finely enough that it is negligible, and says so).
 //!
 //! # Work
 //!
-//! Evaluating |Y_h| costs (non-zero samples) × (grid points) complex multiply-adds; both factors
-//! and their product are checked against [`MAX_SPECTRUM_GRID_POINTS`] and
-//! [`MAX_SPECTRUM_EVALUATIONS`] (and the samples against [`limits::MAX_SIGNAL_SAMPLES`]) before
-//! anything is allocated.
+//! (non-zero samples) × (cells + 1) phasor steps, plus an FFT of at most 2²² points for
+//! N ≤ [`limits::MAX_SIGNAL_SAMPLES`]; the product is kept within [`MAX_SPECTRUM_EVALUATIONS`] by
+//! using fewer cells (the bound stays a bound, U is only resolved more coarsely), and refused with
+//! a typed error when even [`MIN_CELLS`] cells would exceed it, before anything is allocated.
 
 use rayon::prelude::*;
 use shareguard_lti::Complex64;
@@ -64,19 +81,22 @@ use shareguard_lti::Complex64;
 use crate::limits::{self, MAX_FREQUENCY_RAD_S, MAX_SIGNAL_SAMPLES, MIN_SAMPLE_PERIOD_S};
 use crate::text::number;
 
-/// Frequencies of one spectrum's grid over W (8 MB of f64 for frequencies and magnitudes).
-pub const MAX_SPECTRUM_GRID_POINTS: usize = 1_000_000;
+/// Samples × evaluation points of one spectrum (about a second of one core per 5·10⁸).
+pub const MAX_SPECTRUM_EVALUATIONS: usize = 1_000_000_000;
 
-/// Samples × grid points of one spectrum (about a second of one core per 10⁸).
-pub const MAX_SPECTRUM_EVALUATIONS: usize = 400_000_000;
+/// The fewest cells W is cut into.
+pub const MIN_CELLS: usize = 64;
 
-/// Grid points per resolution 2π/T_y when not told otherwise.
-pub const DEFAULT_POINTS_PER_RESOLUTION: usize = 32;
+/// The most cells W is cut into (U resolved to 1/4096 of the band).
+pub const MAX_CELLS: usize = 4096;
 
-/// The smallest `points_per_resolution` accepted.
-pub const MIN_POINTS_PER_RESOLUTION: usize = 2;
-/// The largest `points_per_resolution` accepted.
-pub const MAX_POINTS_PER_RESOLUTION: usize = 1024;
+/// Cells per resolution 2π/T_y when not told otherwise.
+pub const DEFAULT_CELLS_PER_RESOLUTION: usize = 4;
+
+/// The smallest `cells_per_resolution` accepted.
+pub const MIN_CELLS_PER_RESOLUTION: usize = 1;
+/// The largest `cells_per_resolution` accepted.
+pub const MAX_CELLS_PER_RESOLUTION: usize = 1024;
 
 /// Samples between exact re-evaluations of the phasor e^{−jωkΔt} (the recurrence in between
 /// loses about 1e-16 per step).
@@ -91,17 +111,18 @@ pub enum Interpolant {
     ZeroOrderHold,
 }
 
-/// How finely the band is gridded.
+/// How finely the band is cut.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SpectralOptions {
-    /// m: grid points per 2π/T_y rad/s (T_y the support of the signal), from 2 to 1024.
-    pub points_per_resolution: usize,
+    /// m: cells per 2π/T_y rad/s (T_y the support of the signal), from 1 to 1024; the count is
+    /// then kept within [`MIN_CELLS`]…[`MAX_CELLS`].
+    pub cells_per_resolution: usize,
 }
 
 impl Default for SpectralOptions {
     fn default() -> Self {
         Self {
-            points_per_resolution: DEFAULT_POINTS_PER_RESOLUTION,
+            cells_per_resolution: DEFAULT_CELLS_PER_RESOLUTION,
         }
     }
 }
@@ -119,13 +140,13 @@ pub enum SpectralError {
     SamplePeriod(f64),
     #[error("band [{}, {}] rad/s is invalid: give 0 ≤ ω_min < ω_max ≤ {MAX_FREQUENCY_RAD_S:e} rad/s", number(*.low), number(*.high))]
     Band { low: f64, high: f64 },
+    #[error("band [{}, {}] rad/s reaches above the Nyquist frequency π/Δt = {} rad/s: sample faster or lower ω_max", number(*.low), number(*.high), number(*.nyquist))]
+    AboveNyquist { low: f64, high: f64, nyquist: f64 },
     #[error("frequency {} rad/s is invalid: give finite frequencies with |ω| ≤ {MAX_FREQUENCY_RAD_S:e} rad/s", number(*.0))]
     Frequency(f64),
-    #[error("points_per_resolution {0} is out of range: give {MIN_POINTS_PER_RESOLUTION} to {MAX_POINTS_PER_RESOLUTION}")]
-    PointsPerResolution(usize),
-    #[error("{points:.3e} grid points over the band exceed the limit of {MAX_SPECTRUM_GRID_POINTS}: narrow the band, shorten the signal or lower points_per_resolution")]
-    TooManyGridPoints { points: f64 },
-    #[error("{samples} samples × {points} grid points = {work:.3e} evaluations exceed the limit of {MAX_SPECTRUM_EVALUATIONS:e}: narrow the band, shorten the signal or lengthen the sample period")]
+    #[error("cells_per_resolution {0} is out of range: give {MIN_CELLS_PER_RESOLUTION} to {MAX_CELLS_PER_RESOLUTION}")]
+    CellsPerResolution(usize),
+    #[error("{samples} samples × {points} frequencies = {work:.3e} evaluations exceed the limit of {MAX_SPECTRUM_EVALUATIONS:e}: shorten the signal or lengthen the sample period")]
     TooMuchWork {
         samples: usize,
         points: usize,
@@ -135,7 +156,9 @@ pub enum SpectralError {
     Upper { omega: f64, value: f64 },
     #[error("the out-of-band upper value {} is not a finite non-negative number", number(*.0))]
     OutsideUpper(f64),
-    #[error("the spectrum is not a finite number: the signal's values are beyond double precision")]
+    #[error(
+        "the spectrum is not a finite number: the signal's values are beyond double precision"
+    )]
     NonFinite,
 }
 
@@ -158,11 +181,7 @@ fn check_signal(samples: &[f64], sample_period: f64) -> Result<(), SpectralError
     Ok(())
 }
 
-fn check_work(samples: usize, points: f64) -> Result<usize, SpectralError> {
-    if !(points.is_finite() && points <= MAX_SPECTRUM_GRID_POINTS as f64) {
-        return Err(SpectralError::TooManyGridPoints { points });
-    }
-    let points = points as usize;
+fn check_work(samples: usize, points: usize) -> Result<(), SpectralError> {
     let work = samples as f64 * points as f64;
     if work > MAX_SPECTRUM_EVALUATIONS as f64 {
         return Err(SpectralError::TooMuchWork {
@@ -171,11 +190,10 @@ fn check_work(samples: usize, points: f64) -> Result<usize, SpectralError> {
             work,
         });
     }
-    Ok(points)
+    Ok(())
 }
 
-/// Σ_{k ∈ range} y_k e^{−jω t_k}, t_k = kΔt, by a phasor recurrence re-synchronised every
-/// [`RESYNC`] samples.
+/// Σ_k y_k e^{−jω (first + k) Δt}, by a phasor recurrence re-synchronised every [`RESYNC`] samples.
 fn phasor_sum(samples: &[f64], first: usize, sample_period: f64, omega: f64) -> Complex64 {
     let (s, c) = (-omega * sample_period).sin_cos();
     let step = Complex64::new(c, s);
@@ -202,8 +220,8 @@ fn sinc(x: f64) -> f64 {
 
 /// The transform of `samples` (every `sample_period` s, from t = 0) at each ω of `omegas` (rad/s),
 /// as [`Interpolant`] says; units of y times s. Refused before any work: more than
-/// [`limits::MAX_SIGNAL_SAMPLES`] samples, more than [`MAX_SPECTRUM_GRID_POINTS`] frequencies or
-/// samples × frequencies beyond [`MAX_SPECTRUM_EVALUATIONS`]; a non-finite sample or frequency.
+/// [`limits::MAX_SIGNAL_SAMPLES`] samples, samples × frequencies beyond
+/// [`MAX_SPECTRUM_EVALUATIONS`]; a non-finite sample or frequency.
 pub fn transform(
     samples: &[f64],
     sample_period: f64,
@@ -211,7 +229,7 @@ pub fn transform(
     interpolant: Interpolant,
 ) -> Result<Vec<Complex64>, SpectralError> {
     check_signal(samples, sample_period)?;
-    check_work(samples.len(), omegas.len() as f64)?;
+    check_work(samples.len(), omegas.len())?;
     if let Some(&omega) = omegas
         .iter()
         .find(|w| !(w.is_finite() && w.abs() <= MAX_FREQUENCY_RAD_S))
@@ -232,24 +250,82 @@ pub fn transform(
             }
         })
         .collect();
-    if values.iter().any(|v| !(v.re.is_finite() && v.im.is_finite())) {
+    if values
+        .iter()
+        .any(|v| !(v.re.is_finite() && v.im.is_finite()))
+    {
         return Err(SpectralError::NonFinite);
     }
     Ok(values)
 }
 
-/// |Y_h| of a signal on a uniform grid over a band W (ω ≥ 0; the negative side is its mirror), with
-/// what it takes to bound the integrals between the grid points.
+/// In-place radix-2 FFT (length a power of two); `inverse` conjugates the twiddles (no 1/n).
+fn fft(data: &mut [Complex64], inverse: bool) {
+    let n = data.len();
+    let mut j = 0;
+    for i in 1..n {
+        let mut bit = n >> 1;
+        while j & bit != 0 {
+            j ^= bit;
+            bit >>= 1;
+        }
+        j |= bit;
+        if i < j {
+            data.swap(i, j);
+        }
+    }
+    let sign = if inverse { 1.0 } else { -1.0 };
+    let mut len = 2;
+    while len <= n {
+        let angle = sign * 2.0 * std::f64::consts::PI / len as f64;
+        for start in (0..n).step_by(len) {
+            for k in 0..len / 2 {
+                let (s, c) = (angle * k as f64).sin_cos();
+                let w = Complex64::new(c, s);
+                let a = data[start + k];
+                let b = data[start + k + len / 2] * w;
+                data[start + k] = a + b;
+                data[start + k + len / 2] = a - b;
+            }
+        }
+        len <<= 1;
+    }
+}
+
+/// r(d) = Σ_k y_k y_{k+d}, d = 0 … N − 1 (by FFT, zero-padded to avoid wrap-around).
+fn autocorrelation(y: &[f64]) -> Vec<f64> {
+    let n = y.len();
+    let size = (2 * n).next_power_of_two();
+    let mut data: Vec<Complex64> = y
+        .iter()
+        .map(|&v| Complex64::new(v, 0.0))
+        .chain(std::iter::repeat(Complex64::new(0.0, 0.0)))
+        .take(size)
+        .collect();
+    fft(&mut data, false);
+    for v in data.iter_mut() {
+        *v = Complex64::new(v.norm_sqr(), 0.0);
+    }
+    fft(&mut data, true);
+    data.iter().take(n).map(|v| v.re / size as f64).collect()
+}
+
+/// (2Δt/π) · `derivative_bound`: what a sampled norm √(Σ e_k² Δt) may exceed ‖e_[0,T]‖₂ by, given
+/// `derivative_bound` ≥ ‖s(E − E(∞)) y_h‖₂ (a [`SpectralBound::combined`] with U₁(ω) ≥
+/// ω|E(jω) − E(∞)|); see the module's "The sampled norm". Units of the bound.
+pub fn sampling_margin(derivative_bound: f64, sample_period: f64) -> f64 {
+    2.0 * sample_period / std::f64::consts::PI * derivative_bound
+}
+
+/// The energy of a signal in each cell of a band W (ω ≥ 0; the negative side is its mirror).
 #[derive(Clone, Debug, PartialEq)]
 pub struct BandSpectrum {
     /// ω_min, ω_max in rad/s.
     pub band: (f64, f64),
-    /// Grid ω_0 = ω_min < … < ω_n = ω_max, rad/s (uniform).
+    /// Cell ends ω_0 = ω_min < … < ω_n = ω_max, rad/s (uniform).
     pub omegas: Vec<f64>,
-    /// |Y_h(jω_i)|, units of y times s.
-    pub magnitudes: Vec<f64>,
-    /// L, the Lipschitz constant of |Y_h| in ω (units of y times s²).
-    pub lipschitz: f64,
+    /// ΔF_i = (1/π) ∫_{ω_i}^{ω_{i+1}} |Y_d|² dω per cell (units² · s), ≥ 0.
+    pub cell_energies: Vec<f64>,
     /// ‖y_h‖₂² = Σ y_k² Δt (units² · s).
     pub energy: f64,
     /// N Δt, s.
@@ -257,19 +333,21 @@ pub struct BandSpectrum {
     pub sample_period_s: f64,
 }
 
-/// Energy of y in the band: upper and lower bounds and the trapezoidal estimate, all of
-/// (1/π) ∫_W |Y_h|² dω (units² · s).
+/// Energy of y in the band, (1/π) ∫_W |Y_h|² dω (units² · s): bounds and the midpoint value.
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct InBand {
-    lower: f64,
-    estimate: f64,
-    upper: f64,
+pub struct InBand {
+    /// A lower bound of the exact integral.
+    pub lower: f64,
+    /// sinc² at the cells' middles (not a bound).
+    pub estimate: f64,
+    /// An upper bound of the exact integral.
+    pub upper: f64,
 }
 
 /// The fraction of ‖y_h‖₂² outside W (both signs of ω, and beyond the Nyquist frequency).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OutOfBand {
-    /// Trapezoidal estimate, in [0, 1].
+    /// Midpoint estimate, in [0, 1].
     pub fraction: f64,
     /// An upper bound of the exact fraction (from the lower bound of the in-band energy): the
     /// value a soundness threshold must be compared with.
@@ -281,8 +359,8 @@ pub struct OutOfBand {
 pub struct SpectralBound {
     /// ((1/2π) ∫_{±W} U² |Y_h|² dω)^½, an upper bound of the exact integral (see the module).
     pub in_band: f64,
-    /// The same by the trapezoidal rule with U at the grid points: what the grid's slack is
-    /// measured against (not a bound).
+    /// The same with U and sinc² at the cells' middles: what the cells' slack is measured against
+    /// (not a bound).
     pub in_band_estimate: f64,
     /// The energy outside W, as a fraction of ‖y_h‖₂².
     pub out_of_band: OutOfBand,
@@ -293,23 +371,9 @@ pub struct SpectralBound {
     pub combined: Option<f64>,
 }
 
-/// ∫_0^w (a + L s)² ds.
-fn square_integral_up(a: f64, lipschitz: f64, w: f64) -> f64 {
-    a * a * w + a * lipschitz * w * w + lipschitz * lipschitz * w * w * w / 3.0
-}
-
-/// ∫_0^w max(0, a − L s)² ds.
-fn square_integral_down(a: f64, lipschitz: f64, w: f64) -> f64 {
-    if lipschitz <= 0.0 {
-        return a * a * w;
-    }
-    let w = w.min(a / lipschitz);
-    a * a * w - a * lipschitz * w * w + lipschitz * lipschitz * w * w * w / 3.0
-}
-
 impl BandSpectrum {
-    /// Grids W = [`low`, `high`] (rad/s, 0 ≤ low < high ≤ MAX_FREQUENCY_RAD_S) with spacing at most
-    /// 2π/(m T_y) and evaluates |Y_h| there; refused before the work as [`transform`] is.
+    /// Cuts W = [`low`, `high`] (rad/s, 0 ≤ low < high ≤ π/Δt) into cells and computes each cell's
+    /// energy; refused before the work (see the module's "Work").
     pub fn new(
         samples: &[f64],
         sample_period: f64,
@@ -326,55 +390,46 @@ impl BandSpectrum {
         {
             return Err(SpectralError::Band { low, high });
         }
-        let m = options.points_per_resolution;
-        if !(MIN_POINTS_PER_RESOLUTION..=MAX_POINTS_PER_RESOLUTION).contains(&m) {
-            return Err(SpectralError::PointsPerResolution(m));
+        let nyquist = std::f64::consts::PI / sample_period;
+        if high > nyquist {
+            return Err(SpectralError::AboveNyquist { low, high, nyquist });
+        }
+        let m = options.cells_per_resolution;
+        if !(MIN_CELLS_PER_RESOLUTION..=MAX_CELLS_PER_RESOLUTION).contains(&m) {
+            return Err(SpectralError::CellsPerResolution(m));
         }
         let energy: f64 = samples.iter().map(|y| y * y).sum::<f64>() * sample_period;
         if !energy.is_finite() {
             return Err(SpectralError::NonFinite);
         }
         let duration_s = samples.len() as f64 * sample_period;
-        let first = samples.iter().position(|&y| y != 0.0);
-        let last = samples.iter().rposition(|&y| y != 0.0);
-        let (first, last) = match (first, last) {
+        let zero = |cells: usize| Self {
+            band: (low, high),
+            omegas: (0..=cells)
+                .map(|i| low + (high - low) * i as f64 / cells as f64)
+                .collect(),
+            cell_energies: vec![0.0; cells],
+            energy: 0.0,
+            duration_s,
+            sample_period_s: sample_period,
+        };
+        let (first, last) = match (
+            samples.iter().position(|&y| y != 0.0),
+            samples.iter().rposition(|&y| y != 0.0),
+        ) {
             (Some(f), Some(l)) => (f, l),
-            _ => {
-                // y = 0: no energy anywhere.
-                return Ok(Self {
-                    band: (low, high),
-                    omegas: vec![low, high],
-                    magnitudes: vec![0.0, 0.0],
-                    lipschitz: 0.0,
-                    energy: 0.0,
-                    duration_s,
-                    sample_period_s: sample_period,
-                });
-            }
+            _ => return Ok(zero(MIN_CELLS)),
         };
         let support = &samples[first..=last];
-        let start = first as f64 * sample_period;
-        let end = (last + 1) as f64 * sample_period;
-        let support_s = end - start;
-        let centre = (start + end) / 2.0;
-        // L = Σ |y_k| ∫_{t_k}^{t_k+Δt} |t − c| dt.
-        let lipschitz: f64 = support
-            .iter()
-            .enumerate()
-            .map(|(i, y)| {
-                let a = (first + i) as f64 * sample_period - centre;
-                let b = a + sample_period;
-                let integral = if a >= 0.0 || b <= 0.0 {
-                    (b * b - a * a).abs() / 2.0
-                } else {
-                    (a * a + b * b) / 2.0
-                };
-                y.abs() * integral
-            })
-            .sum();
-        let spacing = 2.0 * std::f64::consts::PI / (m as f64 * support_s);
-        let cells = ((high - low) / spacing).ceil().max(1.0);
-        let cells = check_work(support.len(), cells + 1.0)? - 1;
+        let support_s = support.len() as f64 * sample_period;
+        let wanted = ((high - low) * m as f64 * support_s / (2.0 * std::f64::consts::PI)).ceil();
+        let affordable = (MAX_SPECTRUM_EVALUATIONS / support.len()).saturating_sub(1);
+        if affordable < MIN_CELLS {
+            check_work(support.len(), MIN_CELLS + 1)?;
+        }
+        let cells = (wanted.min(MAX_CELLS as f64) as usize)
+            .max(MIN_CELLS)
+            .min(affordable);
         let omegas: Vec<f64> = (0..=cells)
             .map(|i| {
                 if i == cells {
@@ -384,65 +439,57 @@ impl BandSpectrum {
                 }
             })
             .collect();
-        let magnitudes: Vec<f64> = omegas
+        let r = autocorrelation(support);
+        // S(ω) = Σ_{d≥1} (r(d)/d) sin(ωdΔt): the imaginary part of −Σ (r(d)/d) e^{−jωdΔt}.
+        let weights: Vec<f64> = r
+            .iter()
+            .enumerate()
+            .map(|(d, v)| if d == 0 { 0.0 } else { v / d as f64 })
+            .collect();
+        let pi = std::f64::consts::PI;
+        let primitive: Vec<f64> = omegas
             .par_iter()
             .map(|&omega| {
-                let half = omega * sample_period / 2.0;
-                (phasor_sum(support, first, sample_period, omega) * sample_period).norm()
-                    * sinc(half).abs()
+                let s = -phasor_sum(&weights, 0, sample_period, omega).im;
+                (sample_period * sample_period * r[0] * omega + 2.0 * sample_period * s) / pi
             })
             .collect();
-        if !lipschitz.is_finite() || magnitudes.iter().any(|v| !v.is_finite()) {
+        let cell_energies: Vec<f64> = primitive
+            .windows(2)
+            .map(|p| (p[1] - p[0]).max(0.0))
+            .collect();
+        if cell_energies.iter().any(|v| !v.is_finite()) {
             return Err(SpectralError::NonFinite);
         }
         Ok(Self {
             band: (low, high),
             omegas,
-            magnitudes,
-            lipschitz,
+            cell_energies,
             energy,
             duration_s,
             sample_period_s: sample_period,
         })
     }
 
-    /// Grid spacing h, rad/s.
-    pub fn spacing(&self) -> f64 {
-        self.omegas[1] - self.omegas[0]
+    /// sinc²(ωΔt/2) at ω.
+    fn hold(&self, omega: f64) -> f64 {
+        sinc(omega * self.sample_period_s / 2.0).powi(2)
     }
 
-    /// Energy in W per cell: (lower, estimate, upper) of (1/π) ∫_cell |Y_h|² dω, and the cell's
-    /// three U points if asked.
-    fn cells(&self) -> impl Iterator<Item = (usize, InBand)> + '_ {
-        let l = self.lipschitz;
-        self.magnitudes.windows(2).enumerate().map(move |(i, pair)| {
-            let h = self.omegas[i + 1] - self.omegas[i];
-            let (a, b) = (pair[0], pair[1]);
-            let pi = std::f64::consts::PI;
-            let cell = InBand {
-                lower: (square_integral_down(a, l, h / 2.0) + square_integral_down(b, l, h / 2.0))
-                    / pi,
-                estimate: (a * a + b * b) * h / 2.0 / pi,
-                upper: (square_integral_up(a, l, h / 2.0) + square_integral_up(b, l, h / 2.0))
-                    / pi,
-            };
-            (i, cell)
-        })
-    }
-
-    fn in_band(&self) -> InBand {
-        self.cells().fold(
-            InBand {
-                lower: 0.0,
-                estimate: 0.0,
-                upper: 0.0,
-            },
-            |sum, (_, c)| InBand {
-                lower: sum.lower + c.lower,
-                estimate: sum.estimate + c.estimate,
-                upper: sum.upper + c.upper,
-            },
-        )
+    /// The energy of y in W (both signs of ω): lower bound, estimate, upper bound.
+    pub fn in_band(&self) -> InBand {
+        let mut sum = InBand {
+            lower: 0.0,
+            estimate: 0.0,
+            upper: 0.0,
+        };
+        for (i, de) in self.cell_energies.iter().enumerate() {
+            let (a, b) = (self.omegas[i], self.omegas[i + 1]);
+            sum.lower += self.hold(b) * de;
+            sum.estimate += self.hold((a + b) / 2.0) * de;
+            sum.upper += self.hold(a) * de;
+        }
+        sum
     }
 
     /// The fraction of ‖y_h‖₂² outside W (ω of both signs; 0 for a zero signal).
@@ -460,8 +507,8 @@ impl BandSpectrum {
         }
     }
 
-    /// The spectral bound with `upper` = U(ω) ≥ |E(jω)| on W (called at the grid points and the
-    /// cells' middles, ω in rad/s) and, optionally, `outside` = S ≥ sup_{ω ≥ 0, ω ∉ W} |E(jω)|
+    /// The spectral bound with `upper` = U(ω) ≥ |E(jω)| on W (called at the cells' ends and
+    /// middles, ω in rad/s) and, optionally, `outside` = S ≥ sup_{ω ≥ 0, ω ∉ W} |E(jω)|
     /// (including ω → ∞). See the module for the theorem and why each part is an upper bound.
     pub fn spectral_bound(
         &self,
@@ -481,7 +528,7 @@ impl BandSpectrum {
                 Err(SpectralError::Upper { omega, value })
             }
         };
-        let at_points = self
+        let at_ends = self
             .omegas
             .par_iter()
             .map(|&w| checked(w))
@@ -492,20 +539,16 @@ impl BandSpectrum {
             .map(|w| checked((w[0] + w[1]) / 2.0))
             .collect::<Result<Vec<f64>, _>>()?;
         let (mut bound, mut estimate) = (0.0, 0.0);
-        for (i, cell) in self.cells() {
-            let u = at_points[i].max(at_points[i + 1]).max(at_middles[i]);
-            bound += u * u * cell.upper;
-            let h = self.omegas[i + 1] - self.omegas[i];
-            let (a, b) = (self.magnitudes[i], self.magnitudes[i + 1]);
-            estimate += (at_points[i].powi(2) * a * a + at_points[i + 1].powi(2) * b * b) * h
-                / 2.0
-                / std::f64::consts::PI;
+        for (i, de) in self.cell_energies.iter().enumerate() {
+            let u = at_ends[i].max(at_ends[i + 1]).max(at_middles[i]);
+            let (a, b) = (self.omegas[i], self.omegas[i + 1]);
+            bound += u * u * self.hold(a) * de;
+            estimate += at_middles[i].powi(2) * self.hold((a + b) / 2.0) * de;
         }
         let out_of_band = self.energy_outside();
         let norm = self.energy.sqrt();
-        let combined = outside.map(|s| {
-            (bound + s * s * out_of_band.fraction_upper * self.energy).sqrt()
-        });
+        let combined =
+            outside.map(|s| (bound + s * s * out_of_band.fraction_upper * self.energy).sqrt());
         if !(bound.is_finite() && combined.is_none_or(f64::is_finite)) {
             return Err(SpectralError::NonFinite);
         }
@@ -524,36 +567,28 @@ mod tests {
     use super::*;
 
     #[test]
-    fn half_cell_integrals_match_quadrature() {
-        let (a, l, w) = (0.7, 2.0, 0.2);
-        let n = 100_000;
-        let mut up = 0.0;
-        let mut down = 0.0;
-        for i in 0..n {
-            let s = (i as f64 + 0.5) * w / n as f64;
-            up += (a + l * s).powi(2) * w / n as f64;
-            down += (a - l * s).max(0.0).powi(2) * w / n as f64;
+    fn autocorrelation_matches_the_direct_sum() {
+        let y: Vec<f64> = (0..37).map(|k| ((k * k) as f64 * 0.37).sin()).collect();
+        let r = autocorrelation(&y);
+        for (d, value) in r.iter().enumerate() {
+            let direct: f64 = (0..y.len() - d).map(|k| y[k] * y[k + d]).sum();
+            assert!((value - direct).abs() < 1e-12, "lag {d}");
         }
-        assert!((square_integral_up(a, l, w) - up).abs() < 1e-9);
-        assert!((square_integral_down(a, l, w) - down).abs() < 1e-9);
-        assert!((square_integral_down(0.1, l, w) - 0.1f64.powi(3) / (3.0 * l)).abs() < 1e-12);
     }
 
     #[test]
     fn work_is_refused_before_it_is_done() {
         let y = vec![1.0; 1_000_000];
         assert!(matches!(
-            BandSpectrum::new(&y, 1e-3, 0.0, 1e6, SpectralOptions::default()),
-            Err(SpectralError::TooManyGridPoints { .. })
-        ));
-        assert!(matches!(
-            BandSpectrum::new(&y, 1e-3, 0.0, 100.0, SpectralOptions::default()),
+            transform(&y, 1e-3, &[1.0; 1001], Interpolant::Samples),
             Err(SpectralError::TooMuchWork { .. })
         ));
-        assert!(matches!(
-            transform(&y, 1e-3, &[1.0; 1000], Interpolant::Samples),
-            Err(SpectralError::TooMuchWork { .. })
-        ));
+        // A long signal on a wide band gets at most MAX_CELLS cells.
+        let s =
+            BandSpectrum::new(&y[..20_000], 1e-3, 0.0, 1000.0, SpectralOptions::default()).unwrap();
+        assert_eq!(s.cell_energies.len(), MAX_CELLS);
+        let total: f64 = s.cell_energies.iter().sum();
+        assert!(total <= s.energy * (1.0 + 1e-9));
     }
 
     #[test]
@@ -570,13 +605,17 @@ mod tests {
         assert!(BandSpectrum::new(&[1.0], 0.0, 0.0, 1.0, opts).is_err());
         assert!(BandSpectrum::new(&[1.0], 0.01, 2.0, 1.0, opts).is_err());
         assert!(BandSpectrum::new(&[1.0], 0.01, 0.0, f64::INFINITY, opts).is_err());
+        assert!(matches!(
+            BandSpectrum::new(&[1.0], 0.1, 0.0, 40.0, opts),
+            Err(SpectralError::AboveNyquist { .. })
+        ));
         assert!(BandSpectrum::new(
             &[1.0],
             0.01,
             0.0,
             1.0,
             SpectralOptions {
-                points_per_resolution: 0
+                cells_per_resolution: 0
             }
         )
         .is_err());
@@ -593,7 +632,13 @@ mod tests {
             s.spectral_bound(|_| 1.0, Some(f64::INFINITY)),
             Err(SpectralError::OutsideUpper(_))
         ));
-        for e in [SpectralError::Empty, SpectralError::Band { low: 2.0, high: 1.0 }] {
+        for e in [
+            SpectralError::Empty,
+            SpectralError::Band {
+                low: 2.0,
+                high: 1.0,
+            },
+        ] {
             assert!(!e.to_string().contains('\n'));
         }
     }

@@ -45,7 +45,8 @@
 //! ends, and each cell's energy of Y_h is bracketed exactly, up to rounding, because sinc² decreases
 //! on [0, π/Δt] (W must lie below the Nyquist frequency):
 //! sinc²(ω_{i+1}Δt/2) ΔF_i ≤ (1/π) ∫_cell |Y_h|² ≤ sinc²(ω_iΔt/2) ΔF_i.
-//! U is taken at the cell's two ends and its middle and the largest value used for the whole cell:
+//! Since each cell's energy is exact, the cells need not resolve 2π/T_y for the energies to be
+//! right: their width only sets how finely U is followed. U is taken at the cell's two ends and its middle and the largest value used for the whole cell:
 //! an upper bound of U on the cell whenever U has no spike narrower than half a cell, which holds
 //! for a GP's μ + 3σ with length scales ≫ the cell and for any rational |E| with no pole closer to
 //! the axis than a cell. So [`SpectralBound::in_band`] and the out-of-band energy are upper bounds
@@ -81,7 +82,8 @@ use shareguard_lti::Complex64;
 use crate::limits::{self, MAX_FREQUENCY_RAD_S, MAX_SIGNAL_SAMPLES, MIN_SAMPLE_PERIOD_S};
 use crate::text::number;
 
-/// Samples × evaluation points of one spectrum (about a second of one core per 5·10⁸).
+/// Samples × evaluation points of one spectrum: 2·10⁶ samples on 499 cells (the most it allows)
+/// took 4 s on two cores (`examples/spectral_tightness.rs`), with an FFT of 2²² points (64 MB).
 pub const MAX_SPECTRUM_EVALUATIONS: usize = 1_000_000_000;
 
 /// The fewest cells W is cut into.

@@ -5,7 +5,9 @@
 //! A sampled signal y_k = y(kΔt), k = 0 … N − 1 (units of y, e.g. m; Δt in s), is taken to be its
 //! **zero-order-hold interpolant** y_h(t) = y_k on [kΔt, (k + 1)Δt), zero outside [0, NΔt). That is
 //! the signal [`shareguard_lti::simulate`] feeds to a system, so the simulated error is E y_h, and
-//! it is the continuous signal whose norm is exactly the sampled one:
+//! it is the continuous signal whose norm is exactly the sampled one (the smooth trajectory y_d it
+//! was sampled from differs from it by the staircase, of norm about Δt‖ẏ_d‖₂/√12, which moves
+//! ‖E y‖₂ by at most ‖E‖∞ times that):
 //! ‖y_h‖₂² = ∫ y_h² dt = Σ y_k² Δt (units² · s). Its Fourier transform, for every ω ∈ ℝ (rad/s),
 //!
 //! Y_h(jω) = sinc(ωΔt/2) · e^{−jωΔt/2} · Y_d(jω),   Y_d(jω) = Δt Σ_k y_k e^{−jωkΔt},
@@ -39,15 +41,16 @@
 //!
 //! F(ω) = (1/π) ∫_0^ω |Y_d|² dω′ = (1/π) (Δt² r(0) ω + 2Δt Σ_{d≥1} (r(d)/d) sin(ωdΔt)),
 //!
-//! and F(π/Δt) = Σ y_k² Δt (Parseval). W is cut into cells [ω_i, ω_{i+1}] (uniform, at most
-//! 2π/(m T_y) wide, T_y the support of y, m = [`SpectralOptions::cells_per_resolution`], between
-//! [`MIN_CELLS`] and [`MAX_CELLS`] cells, fewer if the work cap needs it), F is evaluated at their
-//! ends, and each cell's energy of Y_h is bracketed exactly, up to rounding, because sinc² decreases
-//! on [0, π/Δt] (W must lie below the Nyquist frequency):
+//! and F(π/Δt) = Σ y_k² Δt (Parseval). W is cut into uniform cells [ω_i, ω_{i+1}] (2π/(m T_y)
+//! wide, T_y the support of y, m = [`SpectralOptions::cells_per_resolution`], but no fewer than
+//! [`MIN_CELLS`] and no more than [`MAX_CELLS`] cells, fewer if the work cap needs it), F is
+//! evaluated at their ends, and each cell's energy of Y_h is bracketed exactly, up to rounding,
+//! because sinc² decreases on [0, π/Δt] (W must lie below the Nyquist frequency):
 //! sinc²(ω_{i+1}Δt/2) ΔF_i ≤ (1/π) ∫_cell |Y_h|² ≤ sinc²(ω_iΔt/2) ΔF_i.
 //! Since each cell's energy is exact, the cells need not resolve 2π/T_y for the energies to be
-//! right: their width only sets how finely U is followed. U is taken at the cell's two ends and its middle and the largest value used for the whole cell:
-//! an upper bound of U on the cell whenever U has no spike narrower than half a cell, which holds
+//! right: their width only sets how finely U is followed. U is taken at the cell's two ends and
+//! its middle and the largest value used for the whole cell: an upper bound of U on the cell
+//! whenever U has no spike narrower than half a cell, which holds
 //! for a GP's μ + 3σ with length scales ≫ the cell and for any rational |E| with no pole closer to
 //! the axis than a cell. So [`SpectralBound::in_band`] and the out-of-band energy are upper bounds
 //! of the exact integrals (not estimates); the cells' only slack is U's variation over a cell and

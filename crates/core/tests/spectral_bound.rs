@@ -224,6 +224,7 @@ fn spectral_bound_covers_the_exact_inverse_error_and_beats_the_paper() {
     let cases = 200;
     let (mut held, mut tightness, mut paper_tightness, mut ratio) = (0, vec![], vec![], vec![]);
     let (mut held_sampled, mut held_sampled_bare, mut margins) = (0, 0, vec![]);
+    let mut loosest = String::new();
     for case in 0..cases {
         let target_order = rng.random_range(1..=2);
         let target = if target_order == 1 {
@@ -289,6 +290,13 @@ fn spectral_bound_covers_the_exact_inverse_error_and_beats_the_paper() {
             combined <= paper * (1.0 + slack).sqrt() * (1.0 + 1e-9),
             "case {case}: spectral {combined} above the paper's {paper} (slack {slack})"
         );
+        if tightness.iter().all(|&t| t > actual / combined) {
+            loosest = format!(
+                "case {case}: ‖e‖₂ {actual:.3e}, in band {:.3e}, out of band {:.2e} of ‖y_d‖₂² × S {outside:.3}, \
+                 W [{low:.2}, {high:.2}], T {duration:.0} s, {}",
+                bound.in_band, bound.out_of_band.fraction_upper, trajectory.expression
+            );
+        }
         tightness.push(actual / combined);
         paper_tightness.push(actual / paper);
         ratio.push(combined / paper);
@@ -306,6 +314,7 @@ fn spectral_bound_covers_the_exact_inverse_error_and_beats_the_paper() {
          paper ‖e‖₂/(‖E‖∞‖y_d‖₂) median {p_median:.3} (min {p_min:.3}, max {p_max:.3}); \
          spectral/paper median {r_median:.3} (min {r_min:.3}, max {r_max:.3})"
     );
+    println!("loosest: {loosest}");
     let margin_median = median(&mut margins);
     println!(
         "sampled norm √(Σe_k²Δt) at Δt = {dt} s: below the bound on {held_sampled_bare}/{cases}, \

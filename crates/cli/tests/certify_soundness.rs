@@ -411,3 +411,72 @@ fn certify_measures_the_baseline_without_noise_and_never_guarantees_unconverged(
     }
     assert_eq!(quiet["baseline_noise_std"], 0.0);
 }
+
+#[test]
+fn a_trajectory_outside_the_band_is_not_certified() {
+    let dir = study("outside", CONFIG, None);
+    let certify = |trajectory: &str, log: &str| {
+        fly_log(&dir, "t", trajectory, log);
+        json_in(
+            &dir,
+            &[
+                "study",
+                "certify",
+                "study.db",
+                "--trajectory",
+                trajectory,
+                "--baseline-log",
+                log,
+                "--json",
+            ],
+        )
+    };
+    // Inside W = [0.3, 3] rad/s: Remark 1 decides, the share outside W is reported and small.
+    let v = certify("x=0.25*sin(1.087*t)", "inside.csv");
+    let baseline = v["baseline_error"].as_f64().unwrap();
+    for c in v["certificates"].as_array().unwrap() {
+        let bound = c["bound"].as_f64().unwrap();
+        let expected = if bound < baseline {
+            "guaranteed_positive"
+        } else {
+            "not_guaranteed"
+        };
+        assert_eq!(c["certified"]["verdict"], expected, "{c}");
+        let fraction = c["axes"][0]["energy_outside_band"].as_f64().unwrap();
+        assert!(fraction < 0.01, "{fraction}");
+        assert_eq!(c["certified"]["energy_outside_band"]["x"], fraction);
+    }
+    // At 0.25 rad/s, below W: not certified, whatever the bound, the share named.
+    let trajectory = "x=0.25*sin(0.25*t)";
+    let v = certify(trajectory, "below.csv");
+    for c in v["certificates"].as_array().unwrap() {
+        assert_eq!(c["certified"]["verdict"], "not_certified", "{c}");
+        assert_eq!(c["certificate"]["verdict"], "not_certified", "{c}");
+        let fraction = c["axes"][0]["energy_outside_band"].as_f64().unwrap();
+        assert!(fraction > 0.5, "{fraction}");
+        let reasons = c["certified"]["reasons"].as_array().unwrap();
+        assert!(
+            reasons.iter().any(|r| {
+                let r = r.as_str().unwrap();
+                r.starts_with("not certified: y_d has ")
+                    && r.contains("% of its energy outside W = [0.3, 3] rad/s")
+            }),
+            "{reasons:?}"
+        );
+    }
+    let out = run(
+        &dir,
+        &[
+            "study",
+            "certify",
+            "study.db",
+            "--trajectory",
+            trajectory,
+            "--baseline-log",
+            "below.csv",
+        ],
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("of its energy outside W"), "{text}");
+    assert!(!text.contains("guaranteed"), "{text}");
+}

@@ -8,14 +8,27 @@
 //! 3. a maximiser ω* within [`BAND_EDGE_FRACTION`] of the band's width from ω_min or ω_max is
 //!    flagged (`peak_on_band_edge`): the bound then depends on the choice of W;
 //! 4. a baseline or residual log must have flown the trajectory: [`check_logged_trajectory`]
-//!    compares its y_d column with the trajectory sample by sample.
+//!    compares its y_d column with the trajectory sample by sample;
+//! 5. the trajectory must lie in W: the fraction of ‖y_d‖₂² outside W (its spectrum as flown,
+//!    with its onset, on [0, T]: [`energy_outside_band`]) above [`MAX_ENERGY_OUTSIDE_BAND`] gives
+//!    `not_certified` ("y_d has X % of its energy outside W = [..]"): Ê* says nothing there.
 //!
 //! The verdict is `guaranteed_positive` only when every rule holds, a baseline error is known
 //! and the bound is below it (Remark 1).
 
 use serde::Serialize;
 
+use crate::spectral::{BandSpectrum, SpectralOptions};
 use crate::text::number;
+
+/// The largest fraction of ‖y_d,axis‖₂² outside W (upper bound, [`energy_outside_band`]) a
+/// certificate accepts: 1 %. Ê* bounds |E| on W only; the part of y_d outside W meets a gain S
+/// nobody measured, and adds up to √f·S‖y_d‖₂ to ‖e‖₂ (in quadrature with the in-band part). At
+/// f ≤ 1 % that is ≤ 0.1·S‖y_d‖₂: with S ≤ Ê* the bound Ê*‖y_d‖₂ still holds, with S = 3Ê* it is
+/// exceeded by at most 4 % (√(0.99 + 0.09) − 1); beyond 1 % the excess grows as √f and a
+/// trajectory such as 0.25 sin(0.25 t) against W = [0.3, 3] rad/s (almost all of it outside) would
+/// be certified by extrapolation. A sinusoid well inside W, flown with its onset, leaks far less.
+pub const MAX_ENERGY_OUTSIDE_BAND: f64 = 0.01;
 
 /// ω* counts as on W's edge when it lies within this fraction of the band's width (ω_max − ω_min)
 /// of ω_min or ω_max: 1 %, so the end points of the estimator's grid (≤ 100 points per band by
@@ -54,6 +67,10 @@ pub struct AxisEvidence {
     pub band: (f64, f64),
     /// ‖e_s,s,axis‖₂, the source's module's own residual on y_d, when a log of it is given.
     pub source_residual: Option<f64>,
+    /// The fraction of ‖y_d,axis‖₂² outside W (an upper bound, [`energy_outside_band`]);
+    /// `None` when only the norm of y_d is known (the rule then cannot be applied, and a reason
+    /// says so).
+    pub energy_outside_band: Option<f64>,
 }
 
 /// The evidence of one source's certificate.
@@ -88,6 +105,8 @@ pub struct CertifiedVerdict {
     pub peak_on_band_edge: bool,
     /// Every estimate the bound uses has converged.
     pub converged: bool,
+    /// Per axis the certificate uses: the fraction of ‖y_d,axis‖₂² outside W (upper bound).
+    pub energy_outside_band: std::collections::BTreeMap<String, f64>,
 }
 
 /// Evidence that cannot give a certificate at all: the front ends exit 2.
@@ -101,6 +120,33 @@ pub enum Refusal {
         what: &'static str,
         value: String,
     },
+    #[error("axis {axis}: the spectrum of y_d on W cannot be computed: {reason}")]
+    Spectrum { axis: String, reason: String },
+}
+
+/// Rule 5's measure: the fraction of ‖y_d‖₂² outside W = `band` (an upper bound:
+/// [`crate::spectral::OutOfBand::fraction_upper`]) of `samples` (y_d as flown, with its onset,
+/// every `sample_period` s from t = 0, zero-order hold), default [`SpectralOptions`]. Its work
+/// is bounded by [`crate::spectral::MAX_SPECTRUM_EVALUATIONS`] (the samples are capped by the
+/// caller); 0 for a zero signal.
+pub fn energy_outside_band(
+    axis: &str,
+    samples: &[f64],
+    sample_period: f64,
+    band: (f64, f64),
+) -> Result<f64, Refusal> {
+    BandSpectrum::new(
+        samples,
+        sample_period,
+        band.0,
+        band.1,
+        SpectralOptions::default(),
+    )
+    .map(|spectrum| spectrum.energy_outside().fraction_upper)
+    .map_err(|e| Refusal::Spectrum {
+        axis: axis.to_string(),
+        reason: e.to_string(),
+    })
 }
 
 /// ω* on W's edge: within [`BAND_EDGE_FRACTION`] × (ω_max − ω_min) of either end.
@@ -116,6 +162,8 @@ pub fn certify(evidence: &Evidence) -> Result<CertifiedVerdict, Refusal> {
     let mut terms = Vec::new();
     let mut converged = true;
     let mut edge = false;
+    let mut outside = false;
+    let mut energy_outside = std::collections::BTreeMap::new();
     let residual = evidence.axes.iter().any(|a| a.source_residual.is_some());
     for axis in &evidence.axes {
         let finite = |what: &'static str, value: f64| {
@@ -150,6 +198,34 @@ pub fn certify(evidence: &Evidence) -> Result<CertifiedVerdict, Refusal> {
                 axis.axis
             ));
         }
+        match axis.energy_outside_band {
+            Some(fraction) => {
+                if !(0.0..=1.0).contains(&fraction) {
+                    return Err(Refusal::NotFinite {
+                        axis: axis.axis.clone(),
+                        what: "the fraction of ‖y_d‖₂² outside W",
+                        value: number(fraction),
+                    });
+                }
+                energy_outside.insert(axis.axis.clone(), fraction);
+                if axis.has_content && fraction > MAX_ENERGY_OUTSIDE_BAND {
+                    outside = true;
+                    reasons.push(format!(
+                        "not certified: y_d has {} % of its energy outside W = [{}, {}] rad/s on axis {} (at most {} % is accepted): Ê* says nothing there",
+                        significant_percent(fraction),
+                        number(axis.band.0),
+                        number(axis.band.1),
+                        axis.axis,
+                        number(MAX_ENERGY_OUTSIDE_BAND * 100.0)
+                    ));
+                }
+            }
+            None if axis.has_content => reasons.push(format!(
+                "the spectrum of y_d on axis {} was not given: its energy outside W is not checked",
+                axis.axis
+            )),
+            None => {}
+        }
         if on_band_edge(estimate.omega_star_rad_s, axis.band) {
             edge = true;
             reasons.push(format!(
@@ -164,7 +240,7 @@ pub fn certify(evidence: &Evidence) -> Result<CertifiedVerdict, Refusal> {
     }
     let bound = terms.iter().map(|t| t * t).sum::<f64>().sqrt();
     let verdict = match evidence.baseline_error {
-        _ if !converged => Verdict::NotCertified,
+        _ if !converged || outside => Verdict::NotCertified,
         None => {
             reasons.push("no baseline error ‖e_t,b‖₂: the bound alone decides nothing".into());
             Verdict::NotCertified
@@ -211,7 +287,18 @@ pub fn certify(evidence: &Evidence) -> Result<CertifiedVerdict, Refusal> {
         reasons,
         peak_on_band_edge: edge,
         converged,
+        energy_outside_band: energy_outside,
     })
+}
+
+/// A fraction as a percentage with 3 significant digits (0.0123 → "1.23").
+fn significant_percent(fraction: f64) -> String {
+    let percent = fraction * 100.0;
+    if percent == 0.0 {
+        return "0".into();
+    }
+    let digits = (2 - percent.abs().log10().floor() as i32).max(0) as usize;
+    format!("{percent:.digits$}")
 }
 
 /// Where a logged y_d first leaves the trajectory.
@@ -304,6 +391,7 @@ mod tests {
             estimate,
             band: (0.3, 3.0),
             source_residual: None,
+            energy_outside_band: Some(0.0),
         }
     }
 
@@ -483,5 +571,84 @@ mod tests {
         let mut nan = wanted.clone();
         nan[10] = f64::NAN;
         assert!(check_logged_trajectory(&time, &nan, &wanted, dt).is_err());
+    }
+
+    #[test]
+    fn a_trajectory_outside_the_band_is_not_certified() {
+        let dt = 0.01;
+        // 60 s of 0.25 sin(ωt), faded in and out over 5 s (a smooth onset and end).
+        let flown = |omega: f64| -> Vec<f64> {
+            (0..6000)
+                .map(|k| {
+                    let t = k as f64 * dt;
+                    let fade = (t / 5.0).min((60.0 - t) / 5.0).clamp(0.0, 1.0);
+                    let ramp = fade * fade * (3.0 - 2.0 * fade);
+                    0.25 * ramp * (omega * t).sin()
+                })
+                .collect()
+        };
+        let band = (0.3, 3.0);
+        let decide = |samples: &[f64]| {
+            let fraction = energy_outside_band("x", samples, dt, band).unwrap();
+            let mut x = axis("x", two(samples, dt), estimate(0.1, 1.0, true));
+            x.energy_outside_band = Some(fraction);
+            (
+                fraction,
+                certify(&Evidence {
+                    axes: vec![x],
+                    baseline_error: Some(1.0),
+                })
+                .unwrap(),
+            )
+        };
+        // Inside W: decided as before (Remark 1), its fraction reported.
+        let (inside, c) = decide(&flown(1.0));
+        assert!(inside < MAX_ENERGY_OUTSIDE_BAND, "{inside}");
+        assert_eq!(c.verdict, Verdict::GuaranteedPositive);
+        assert_eq!(c.energy_outside_band["x"], inside);
+        assert!(!c.reasons.iter().any(|r| r.contains("outside W")));
+        // At ω = 0.25 rad/s with W = [0.3, 3]: not certified, the share named.
+        let (below, c) = decide(&flown(0.25));
+        assert!(below > 0.5, "{below}");
+        assert_eq!(c.verdict, Verdict::NotCertified);
+        let reason = c
+            .reasons
+            .iter()
+            .find(|r| r.starts_with("not certified: y_d has "))
+            .unwrap();
+        assert!(
+            reason.contains(&format!(
+                "{} % of its energy outside W = [0.3, 3] rad/s",
+                significant_percent(below)
+            )),
+            "{reason}"
+        );
+        // Without a spectrum the rule cannot apply, and a reason says so.
+        let mut unknown = axis("x", 1.0, estimate(0.1, 1.0, true));
+        unknown.energy_outside_band = None;
+        let c = certify(&Evidence {
+            axes: vec![unknown],
+            baseline_error: Some(1.0),
+        })
+        .unwrap();
+        assert!(c.reasons.iter().any(|r| r.contains("was not given")));
+        // Out of range, and a band above Nyquist: refused.
+        let mut bad = axis("x", 1.0, estimate(0.1, 1.0, true));
+        bad.energy_outside_band = Some(f64::NAN);
+        assert!(certify(&Evidence {
+            axes: vec![bad],
+            baseline_error: Some(1.0),
+        })
+        .is_err());
+        assert!(matches!(
+            energy_outside_band("x", &[1.0; 10], 10.0, band),
+            Err(Refusal::Spectrum { .. })
+        ));
+        assert_eq!(significant_percent(0.0123456), "1.23");
+        assert_eq!(significant_percent(0.5), "50.0");
+    }
+
+    fn two(samples: &[f64], dt: f64) -> f64 {
+        (samples.iter().map(|v| v * v).sum::<f64>() * dt).sqrt()
     }
 }

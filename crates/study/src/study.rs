@@ -329,6 +329,9 @@ pub struct AxisBound {
     pub source_residual: Option<f64>,
     pub bound: f64,
     pub converged: bool,
+    /// The fraction of ‖y_d,axis‖₂² outside W (upper bound), when the trajectory's samples
+    /// were given ([`shareguard::soundness::energy_outside_band`]).
+    pub energy_outside_band: Option<f64>,
 }
 
 /// One source's certificate for a desired trajectory (Theorem 1 per axis, combined; Remark 1 when
@@ -358,6 +361,10 @@ pub struct DesiredAxis {
     pub norm: f64,
     /// y_d,axis is not identically zero.
     pub has_content: bool,
+    /// y_d,axis as flown (with its onset) every `.1` s from t = 0, when known: the study then
+    /// checks how much of its energy lies outside its W (soundness rule 5). `None` (norms only)
+    /// leaves that rule unapplied, and the certificate's reasons say so.
+    pub samples: Option<(Vec<f64>, f64)>,
 }
 
 /// One axis' state.
@@ -749,6 +756,7 @@ impl Study {
                 axis: axis.clone(),
                 norm,
                 has_content: norm != 0.0,
+                samples: None,
             })
             .collect();
         self.certify_trajectory(&desired, baseline_error, source_residuals)
@@ -796,13 +804,27 @@ impl Study {
         }
         let status = self.status()?;
         let band = self.config.band;
+        // Rule 5 once per axis (the same for every source).
+        let outside: Vec<Option<f64>> = desired
+            .iter()
+            .map(|d| {
+                d.samples
+                    .as_ref()
+                    .map(|(samples, dt)| {
+                        soundness::energy_outside_band(&d.axis, samples, *dt, band)
+                    })
+                    .transpose()
+            })
+            .collect::<Result<_, Refusal>>()
+            .map_err(|refusal| StudyError::Usage(format!("{}: {refusal}", self.file)))?;
         let mut certificates = Vec::with_capacity(self.config.sources.len());
         for (n, source) in self.config.sources.iter().enumerate() {
             let residual = source_residuals.get(source);
             let evidence = Evidence {
                 axes: desired
                     .iter()
-                    .map(|d| {
+                    .zip(&outside)
+                    .map(|(d, &energy_outside_band)| {
                         let index = self.config.axes.iter().position(|a| a == &d.axis);
                         let status = index.map(|i| &status.axes[i]);
                         AxisEvidence {
@@ -818,6 +840,7 @@ impl Study {
                             }),
                             band,
                             source_residual: index.and_then(|i| residual.map(|r| r[i])),
+                            energy_outside_band,
                         }
                     })
                     .collect(),
@@ -829,7 +852,7 @@ impl Study {
                         "; fly and ingest what `shareguard study next` plans"
                     }
                     Refusal::NoEstimate { .. } => "; this study measures only its axes",
-                    Refusal::NotFinite { .. } => "",
+                    Refusal::NotFinite { .. } | Refusal::Spectrum { .. } => "",
                 };
                 StudyError::Usage(format!(
                     "{}: source `{source}`: {refusal}{hint} (its axes: {})",
@@ -857,6 +880,7 @@ impl Study {
                             &[source_residual.unwrap_or(0.0)],
                         ),
                         converged: axis.converged,
+                        energy_outside_band: certified.energy_outside_band.get(&axis.axis).copied(),
                     })
                 })
                 .collect();

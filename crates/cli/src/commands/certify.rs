@@ -435,6 +435,19 @@ fn certify(spec: &CertifySpec, checked: &Checked, file: &SystemsFile) -> CliResu
             ));
         }
         baselines.push((trajectory.expression.clone(), desired_norm, baseline));
+        // Rule 5: the share of y_d (as flown, the same samples) outside W.
+        let flown = trajectory.sample(sample_period).map_err(|e| {
+            CliError::Input(format!(
+                "{path}: [[trajectories]] entry {entry} at [certify] sample_period = {} s: {e}",
+                number(sample_period)
+            ))
+        })?;
+        let outside = soundness::energy_outside_band("y", &flown, sample_period, (band_low, band_high))
+            .map_err(|e| {
+                CliError::Input(format!(
+                    "{path}: [[trajectories]] entry {entry}: {e}: lower [certify] band's ω_max or sample_period"
+                ))
+            })?;
         for (name, estimate) in &estimates {
             let evidence = Evidence {
                 axes: vec![AxisEvidence {
@@ -449,6 +462,7 @@ fn certify(spec: &CertifySpec, checked: &Checked, file: &SystemsFile) -> CliResu
                     }),
                     band: (band_low, band_high),
                     source_residual: None,
+                    energy_outside_band: Some(outside),
                 }],
                 baseline_error: Some(baseline),
             };

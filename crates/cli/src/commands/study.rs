@@ -457,6 +457,7 @@ fn certify(
             axis: name.to_string(),
             norm: two_norm(values, dt),
             has_content: values.iter().any(|v| *v != 0.0),
+            samples: Some((values.clone(), dt)),
         })
         .collect();
     let desired: Vec<f64> = indices.iter().map(|&i| trajectory_axes[i].norm).collect();

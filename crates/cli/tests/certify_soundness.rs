@@ -443,7 +443,7 @@ fn a_trajectory_outside_the_band_is_not_certified() {
         };
         assert_eq!(c["certified"]["verdict"], expected, "{c}");
         let fraction = c["axes"][0]["energy_outside_band"].as_f64().unwrap();
-        assert!(fraction < 0.01, "{fraction}");
+        assert!(fraction < 0.05, "{fraction}");
         assert_eq!(c["certified"]["energy_outside_band"]["x"], fraction);
     }
     // At 0.25 rad/s, below W: not certified, whatever the bound, the share named.

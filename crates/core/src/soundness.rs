@@ -21,14 +21,16 @@ use serde::Serialize;
 use crate::spectral::{BandSpectrum, SpectralOptions};
 use crate::text::number;
 
-/// The largest fraction of ‖y_d,axis‖₂² outside W (upper bound, [`energy_outside_band`]) a
-/// certificate accepts: 1 %. Ê* bounds |E| on W only; the part of y_d outside W meets a gain S
-/// nobody measured, and adds up to √f·S‖y_d‖₂ to ‖e‖₂ (in quadrature with the in-band part). At
-/// f ≤ 1 % that is ≤ 0.1·S‖y_d‖₂: with S ≤ Ê* the bound Ê*‖y_d‖₂ still holds, with S = 3Ê* it is
-/// exceeded by at most 4 % (√(0.99 + 0.09) − 1); beyond 1 % the excess grows as √f and a
-/// trajectory such as 0.25 sin(0.25 t) against W = [0.3, 3] rad/s (almost all of it outside) would
-/// be certified by extrapolation. A sinusoid well inside W, flown with its onset, leaks far less.
-pub const MAX_ENERGY_OUTSIDE_BAND: f64 = 0.01;
+/// The largest fraction f of ‖y_d,axis‖₂² outside W (upper bound, [`energy_outside_band`]) a
+/// certificate accepts: 5 %. Ê* bounds |E| on W only; the part of y_d outside W meets a gain S
+/// nobody measured and adds up to √f·S‖y_d‖₂ to ‖e‖₂ (in quadrature with the in-band part), so
+/// the bound Ê*‖y_d‖₂ still holds when S ≤ Ê*, and with S = 2Ê* it is exceeded by at most
+/// √(0.95 + 0.2) − 1 = 7 % at f = 5 %. Lower is not usable: a trajectory ends at T, and that cut
+/// alone puts energy just outside W (measured: 0.25 sin(1.087 t) with the default onset on
+/// W = [0.3, 3] rad/s has 1.28 % outside for T = 20 s, 0.99 % for 30 s, 0.40 % for 60 s), where
+/// |E| is close to its value on W's edge. Far outside, e.g. 0.25 sin(0.25 t) on the same W
+/// (more than half of it outside), it is refused: never a silent extrapolation.
+pub const MAX_ENERGY_OUTSIDE_BAND: f64 = 0.05;
 
 /// ω* counts as on W's edge when it lies within this fraction of the band's width (ω_max − ω_min)
 /// of ω_min or ω_max: 1 %, so the end points of the estimator's grid (≤ 100 points per band by

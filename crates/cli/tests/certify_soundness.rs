@@ -24,6 +24,13 @@ fn three_axes() -> String {
     text
 }
 
+/// `study certify study.db --trajectory TRAJECTORY` followed by `extra`.
+fn study_certify<'a>(trajectory: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut args = vec!["study", "certify", "study.db", "--trajectory", trajectory];
+    args.extend(extra);
+    args
+}
+
 fn run(dir: &Path, args: &[&str]) -> std::process::Output {
     shareguard().current_dir(dir).args(args).output().unwrap()
 }
@@ -62,54 +69,10 @@ fn study(name: &str, config: &str, rounds: Option<usize>) -> PathBuf {
             break;
         }
         for e in &experiments {
-            let axis = e["axis"].as_str().unwrap();
-            let robot = e["robot"].as_str().unwrap();
-            let plan = e["plan_id"].as_str().unwrap();
-            let dt = e["sample_period_s"].as_f64().unwrap();
-            let duration = ((e["duration_s"].as_f64().unwrap() / dt).ceil() + 1.0) * dt;
-            let log = format!("{plan}.csv");
-            let trajectory = format!(
-                "{axis}={}*sin({}*t)",
-                e["amplitude"].as_f64().unwrap(),
-                e["omega_rad_s"].as_f64().unwrap()
-            );
-            let seed =
-                (1000 * e["iteration"].as_u64().unwrap() + u64::from(robot == "s1")).to_string();
-            json_in(
-                &dir,
-                &[
-                    "fly",
-                    robot,
-                    "--trajectory",
-                    &trajectory,
-                    "--duration",
-                    &format!("{duration}"),
-                    "--seed",
-                    &seed,
-                    "--out",
-                    &log,
-                    "--json",
-                ],
-            );
-            let (reference, output) = (format!("{axis}_r"), format!("{axis}_a"));
-            json_in(
-                &dir,
-                &[
-                    "study",
-                    "ingest",
-                    "study.db",
-                    "--robot",
-                    robot,
-                    "--plan",
-                    plan,
-                    &log,
-                    "--reference-column",
-                    &reference,
-                    "--output-column",
-                    &output,
-                    "--json",
-                ],
-            );
+            let log = common::fly_experiment(&dir, e);
+            let arguments = common::ingest_arguments("study.db", e, &log);
+            let arguments: Vec<&str> = arguments.iter().map(String::as_str).collect();
+            json_in(&dir, &arguments);
         }
         round += 1;
     }
@@ -150,17 +113,7 @@ fn an_axis_the_study_did_not_measure_is_refused_not_certified_with_bound_0() {
         refused_cleanly(&dir, &args, 2, &["study.db", "axis y", "no estimate"]);
     }
     // The axis it did measure is certified (not converged after one round: not certified).
-    let v = json_in(
-        &dir,
-        &[
-            "study",
-            "certify",
-            "study.db",
-            "--trajectory",
-            "x=0.25*sin(1*t)",
-            "--json",
-        ],
-    );
+    let v = json_in(&dir, &study_certify("x=0.25*sin(1*t)", &["--json"]));
     assert!(v["certificates"][0]["bound"].as_f64().unwrap() > 0.0);
 }
 
@@ -211,16 +164,7 @@ fn a_converged_study_decides_and_flags_a_peak_on_the_band_edge() {
     fly_log(&dir, "t", trajectory, "baseline.csv");
     let v = json_in(
         &dir,
-        &[
-            "study",
-            "certify",
-            "study.db",
-            "--trajectory",
-            trajectory,
-            "--baseline-log",
-            "baseline.csv",
-            "--json",
-        ],
+        &study_certify(trajectory, &["--baseline-log", "baseline.csv", "--json"]),
     );
     let c = &v["certificates"][0];
     assert_eq!(c["converged"], true);
@@ -251,15 +195,7 @@ fn a_converged_study_decides_and_flags_a_peak_on_the_band_edge() {
         .contains("the bound depends on the choice of W")));
     let out = run(
         &dir,
-        &[
-            "study",
-            "certify",
-            "study.db",
-            "--trajectory",
-            trajectory,
-            "--baseline-log",
-            "baseline.csv",
-        ],
+        &study_certify(trajectory, &["--baseline-log", "baseline.csv"]),
     );
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(
@@ -276,18 +212,16 @@ fn a_log_of_another_trajectory_is_refused_sample_by_sample() {
     // Accepted for its own trajectory.
     let v = json_in(
         &dir,
-        &[
-            "study",
-            "certify",
-            "study.db",
-            "--trajectory",
+        &study_certify(
             "paper-1",
-            "--baseline-log",
-            "paper1.csv",
-            "--source-residual",
-            "s1=s1_paper1.csv",
-            "--json",
-        ],
+            &[
+                "--baseline-log",
+                "paper1.csv",
+                "--source-residual",
+                "s1=s1_paper1.csv",
+                "--json",
+            ],
+        ),
     );
     assert!(v["baseline_error"].as_f64().unwrap() > 0.0);
     assert_eq!(v["certificates"][0]["certified"]["kind"], "residual");
@@ -296,15 +230,7 @@ fn a_log_of_another_trajectory_is_refused_sample_by_sample() {
     for trajectory in ["paper-2", "x=0.25*sin(0.25*t)"] {
         refused_cleanly(
             &dir,
-            &[
-                "study",
-                "certify",
-                "study.db",
-                "--trajectory",
-                trajectory,
-                "--baseline-log",
-                "paper1.csv",
-            ],
+            &study_certify(trajectory, &["--baseline-log", "paper1.csv"]),
             2,
             &[
                 "paper1.csv",
@@ -315,15 +241,7 @@ fn a_log_of_another_trajectory_is_refused_sample_by_sample() {
         );
         refused_cleanly(
             &dir,
-            &[
-                "study",
-                "certify",
-                "study.db",
-                "--trajectory",
-                trajectory,
-                "--source-residual",
-                "s1=s1_paper1.csv",
-            ],
+            &study_certify(trajectory, &["--source-residual", "s1=s1_paper1.csv"]),
             2,
             &[
                 "s1_paper1.csv",
@@ -335,35 +253,19 @@ fn a_log_of_another_trajectory_is_refused_sample_by_sample() {
     // The same trajectory with another onset or duration is another y_d.
     refused_cleanly(
         &dir,
-        &[
-            "study",
-            "certify",
-            "study.db",
-            "--trajectory",
+        &study_certify(
             "paper-1",
-            "--hold",
-            "0",
-            "--ramp",
-            "0",
-            "--baseline-log",
-            "paper1.csv",
-        ],
+            &["--hold", "0", "--ramp", "0", "--baseline-log", "paper1.csv"],
+        ),
         2,
         &["paper1.csv", "x_d is not the trajectory", "at t = "],
     );
     refused_cleanly(
         &dir,
-        &[
-            "study",
-            "certify",
-            "study.db",
-            "--trajectory",
+        &study_certify(
             "paper-1",
-            "--duration",
-            "20",
-            "--baseline-log",
-            "paper1.csv",
-        ],
+            &["--duration", "20", "--baseline-log", "paper1.csv"],
+        ),
         2,
         &["paper1.csv", "log the same trajectory"],
     );
@@ -419,16 +321,7 @@ fn a_trajectory_outside_the_band_is_not_certified() {
         fly_log(&dir, "t", trajectory, log);
         json_in(
             &dir,
-            &[
-                "study",
-                "certify",
-                "study.db",
-                "--trajectory",
-                trajectory,
-                "--baseline-log",
-                log,
-                "--json",
-            ],
+            &study_certify(trajectory, &["--baseline-log", log, "--json"]),
         )
     };
     // Inside W = [0.3, 3] rad/s: Remark 1 decides, the share outside W is reported and small.
@@ -466,15 +359,7 @@ fn a_trajectory_outside_the_band_is_not_certified() {
     }
     let out = run(
         &dir,
-        &[
-            "study",
-            "certify",
-            "study.db",
-            "--trajectory",
-            trajectory,
-            "--baseline-log",
-            "below.csv",
-        ],
+        &study_certify(trajectory, &["--baseline-log", "below.csv"]),
     );
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains("of its energy outside W"), "{text}");

@@ -33,11 +33,6 @@ fn new_study(name: &str, config: &str) -> (PathBuf, PathBuf) {
     (dir, db)
 }
 
-/// The seed `fly` is given for an experiment (any fixed rule will do).
-fn seed_of(iteration: u64, robot: &str) -> u64 {
-    1000 * iteration + u64::from(robot == "s1")
-}
-
 #[test]
 fn a_study_of_fly_logs_reaches_algorithm_1_on_the_same_flights() {
     let (dir, db) = new_study("study", CONFIG);
@@ -63,7 +58,7 @@ fn a_study_of_fly_logs_reaches_algorithm_1_on_the_same_flights() {
             let log = dir.join(format!("{}.csv", e["plan_id"].as_str().unwrap()));
             let trajectory = format!("x={}*sin({}*t)", plan.amplitude, plan.omega_rad_s);
             let duration = format!("{}", plan.sample_count() as f64 * plan.sample_period_s);
-            let seed = seed_of(iteration, &robot).to_string();
+            let seed = common::seed_of(iteration, &robot).to_string();
             shareguard()
                 .args([
                     "fly",
@@ -124,7 +119,7 @@ fn a_study_of_fly_logs_reaches_algorithm_1_on_the_same_flights() {
     let fly = |robot: &str, iteration: u64, plan: &ExperimentPlan| {
         let spec = fleet::robot(robot).unwrap();
         let reference = Reference3::single_axis(Axis::X, plan.reference(), 0.01, [0.0; 3]);
-        let flight = Quadrotor::new(spec, seed_of(iteration, robot))
+        let flight = Quadrotor::new(spec, common::seed_of(iteration, robot))
             .unwrap()
             .fly(&reference)
             .unwrap();
@@ -367,47 +362,6 @@ fn bad_study_input_exits_with_2_and_names_it() {
     );
 }
 
-/// Flies experiment `e` of `study next --json` with `shareguard fly`; returns the log's path.
-fn fly_experiment(dir: &std::path::Path, e: &Value) -> PathBuf {
-    let robot = e["robot"].as_str().unwrap();
-    let dt = e["sample_period_s"].as_f64().unwrap();
-    let count = (e["duration_s"].as_f64().unwrap() / dt).ceil() + 1.0;
-    let log = dir.join(format!("{}.csv", e["plan_id"].as_str().unwrap()));
-    let trajectory = format!(
-        "x={}*sin({}*t)",
-        e["amplitude"].as_f64().unwrap(),
-        e["omega_rad_s"].as_f64().unwrap()
-    );
-    let seed = seed_of(e["iteration"].as_u64().unwrap(), robot).to_string();
-    shareguard()
-        .args(["fly", robot, "--trajectory", &trajectory])
-        .args(["--duration", &format!("{}", count * dt), "--seed", &seed])
-        .args(["--out", log.to_str().unwrap()])
-        .assert()
-        .success();
-    log
-}
-
-fn ingest_arguments(db: &str, e: &Value, log: &std::path::Path) -> Vec<String> {
-    [
-        "study",
-        "ingest",
-        db,
-        "--robot",
-        e["robot"].as_str().unwrap(),
-        "--plan",
-        e["plan_id"].as_str().unwrap(),
-        log.to_str().unwrap(),
-        "--reference-column",
-        "x_r",
-        "--output-column",
-        "x_a",
-        "--json",
-    ]
-    .map(String::from)
-    .to_vec()
-}
-
 /// Runs a whole study; with `kills`, every ingest is first attempted six times, each attempt
 /// SIGKILLed after a seeded random delay, the store checked after each, then run to completion.
 /// Returns `study status --json`.
@@ -424,8 +378,8 @@ fn run_study(name: &str, kills: bool) -> Value {
             break;
         }
         for e in &experiments {
-            let log = fly_experiment(&dir, e);
-            let arguments = ingest_arguments(db_arg, e, &log);
+            let log = common::fly_experiment(&dir, e);
+            let arguments = common::ingest_arguments(db_arg, e, &log);
             // Several attempts per log, each SIGKILLed after a seeded delay of 0–10 ms (an ingest
             // takes a few ms: the kills land in start-up, parsing, fitting and the commit).
             for _ in 0..if kills { 6 } else { 0 } {

@@ -140,3 +140,56 @@ pub fn refused_cleanly(
     );
     err
 }
+
+/// The seed `fly` is given for a study's experiment (any fixed rule will do).
+#[allow(dead_code)]
+pub fn seed_of(iteration: u64, robot: &str) -> u64 {
+    1000 * iteration + u64::from(robot == "s1")
+}
+
+/// Flies experiment `e` of `study next --json` with `shareguard fly` on its axis, with
+/// [`seed_of`]; returns the log's path (`DIR/PLAN_ID.csv`).
+#[allow(dead_code)]
+pub fn fly_experiment(dir: &std::path::Path, e: &serde_json::Value) -> PathBuf {
+    let robot = e["robot"].as_str().unwrap();
+    let dt = e["sample_period_s"].as_f64().unwrap();
+    let count = (e["duration_s"].as_f64().unwrap() / dt).ceil() + 1.0;
+    let log = dir.join(format!("{}.csv", e["plan_id"].as_str().unwrap()));
+    let trajectory = format!(
+        "{}={}*sin({}*t)",
+        e["axis"].as_str().unwrap(),
+        e["amplitude"].as_f64().unwrap(),
+        e["omega_rad_s"].as_f64().unwrap()
+    );
+    let seed = seed_of(e["iteration"].as_u64().unwrap(), robot).to_string();
+    shareguard()
+        .args(["fly", robot, "--trajectory", &trajectory])
+        .args(["--duration", &format!("{}", count * dt), "--seed", &seed])
+        .args(["--out", log.to_str().unwrap()])
+        .assert()
+        .success();
+    log
+}
+
+/// `study ingest DB` of experiment `e`'s log, its axis' `fly` columns mapped, with `--json`.
+#[allow(dead_code)]
+pub fn ingest_arguments(db: &str, e: &serde_json::Value, log: &std::path::Path) -> Vec<String> {
+    let axis = e["axis"].as_str().unwrap();
+    [
+        "study",
+        "ingest",
+        db,
+        "--robot",
+        e["robot"].as_str().unwrap(),
+        "--plan",
+        e["plan_id"].as_str().unwrap(),
+        log.to_str().unwrap(),
+        "--reference-column",
+        &format!("{axis}_r"),
+        "--output-column",
+        &format!("{axis}_a"),
+        "--json",
+    ]
+    .map(String::from)
+    .to_vec()
+}

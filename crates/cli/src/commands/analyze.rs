@@ -3,7 +3,6 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
 use serde_json::{json, Value};
 use shareguard::analysis::{Direction, NormOutcome};
 use shareguard::example1::{example1, time_constant};
@@ -734,8 +733,7 @@ fn write_plots(
     source: &TransferFunction,
     options: &PairOptions,
 ) -> CliResult<()> {
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("cannot create the plot directory {}", dir.display()))?;
+    crate::files::create_folder(dir)?;
     let (t, s) = (&a.target.name, &a.source.name);
     let forward = ErrorSystem::new(target, source).map_err(|e| CliError::Runtime(e.to_string()))?;
     let reverse = ErrorSystem::new(source, target).map_err(|e| CliError::Runtime(e.to_string()))?;

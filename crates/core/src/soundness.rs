@@ -222,10 +222,14 @@ pub fn certify(evidence: &Evidence) -> Result<CertifiedVerdict, Refusal> {
                     ));
                 }
             }
-            None if axis.has_content => reasons.push(format!(
-                "the spectrum of y_d on axis {} was not given: its energy outside W is not checked",
-                axis.axis
-            )),
+            None if axis.has_content => {
+                // Missing evidence is a refusal, never a guarantee.
+                outside = true;
+                reasons.push(format!(
+                    "not certified: the spectrum of y_d on axis {} was not given, so its energy outside W cannot be checked",
+                    axis.axis
+                ));
+            }
             None => {}
         }
         if on_band_edge(estimate.omega_star_rad_s, axis.band) {
@@ -634,6 +638,7 @@ mod tests {
         })
         .unwrap();
         assert!(c.reasons.iter().any(|r| r.contains("was not given")));
+        assert_eq!(c.verdict, Verdict::NotCertified);
         // Out of range, and a band above Nyquist: refused.
         let mut bad = axis("x", 1.0, estimate(0.1, 1.0, true));
         bad.energy_outside_band = Some(f64::NAN);

@@ -363,8 +363,20 @@ pub struct DesiredAxis {
     pub has_content: bool,
     /// y_d,axis as flown (with its onset) every `.1` s from t = 0, when known: the study then
     /// checks how much of its energy lies outside its W (soundness rule 5). `None` (norms only)
-    /// leaves that rule unapplied, and the certificate's reasons say so.
+    /// cannot be checked: such a certificate is not certified, and its reasons say why.
     pub samples: Option<(Vec<f64>, f64)>,
+}
+
+impl DesiredAxis {
+    /// The axis from y_d,axis sampled every `sample_period_s` from t = 0, as flown.
+    pub fn sampled(axis: &str, samples: &[f64], sample_period_s: f64) -> Self {
+        Self {
+            axis: axis.to_string(),
+            norm: shareguard_lti::signal::two_norm(samples, sample_period_s),
+            has_content: samples.iter().any(|v| *v != 0.0),
+            samples: Some((samples.to_vec(), sample_period_s)),
+        }
+    }
 }
 
 /// One axis' state.
@@ -731,18 +743,19 @@ impl Study {
         })
     }
 
-    /// [`Study::certify_trajectory`] for a trajectory on the study's axes only, with
-    /// ‖y_d,axis‖₂ = `desired_norms` (one per axis of the study, in its order; an axis with
-    /// ‖y_d,axis‖₂ = 0 does not move).
+    /// [`Study::certify_trajectory`] for a trajectory on the study's axes only: `desired` holds
+    /// y_d,axis as flown, sampled every `sample_period_s` from t = 0, one per axis of the study in
+    /// its order (an axis of zeros does not move).
     pub fn certify(
         &self,
-        desired_norms: &[f64],
+        desired: &[Vec<f64>],
+        sample_period_s: f64,
         baseline_error: Option<f64>,
         source_residuals: &BTreeMap<String, Vec<f64>>,
     ) -> Result<Vec<StudyCertificate>, StudyError> {
-        if desired_norms.len() != self.config.axes.len() {
+        if desired.len() != self.config.axes.len() {
             return Err(StudyError::Usage(format!(
-                "give ‖y_d‖₂ for each of the {} axes ({})",
+                "give y_d for each of the {} axes ({})",
                 self.config.axes.len(),
                 self.config.axes.join(", ")
             )));
@@ -751,13 +764,8 @@ impl Study {
             .config
             .axes
             .iter()
-            .zip(desired_norms)
-            .map(|(axis, &norm)| DesiredAxis {
-                axis: axis.clone(),
-                norm,
-                has_content: norm != 0.0,
-                samples: None,
-            })
+            .zip(desired)
+            .map(|(axis, samples)| DesiredAxis::sampled(axis, samples, sample_period_s))
             .collect();
         self.certify_trajectory(&desired, baseline_error, source_residuals)
     }

@@ -95,31 +95,40 @@ fn a_study_reaches_the_estimates_of_algorithm_1() {
     assert_eq!(status.axes[0].estimates, estimator.estimates());
     assert_eq!(status.axes[0].converged, estimator.converged());
     // Certificates as `certify` makes them from the same estimates (ē = Ê* ‖y_d‖₂ per source).
+    // y_d = 0.25 sin(2t) for 20 s, inside W, sampled every 0.01 s.
+    let dt = 0.01;
+    let y_d: Vec<f64> = (0..2000)
+        .map(|k| 0.25 * (2.0 * k as f64 * dt).sin())
+        .collect();
+    let norm = shareguard_lti::signal::two_norm(&y_d, dt);
+    let desired = [y_d.clone()];
     let none = std::collections::BTreeMap::new();
-    let certificates = study.certify(&[0.8], Some(0.3), &none).unwrap();
+    let certificates = study.certify(&desired, dt, Some(0.3), &none).unwrap();
     for (c, e) in certificates.iter().zip(estimator.estimates()) {
-        let expected = shareguard::Certificate::new(e.unwrap().e_hat * 0.8, 0.3);
+        let expected = shareguard::Certificate::new(e.unwrap().e_hat * norm, 0.3);
         assert_eq!(c.certificate, Some(expected));
         assert_eq!(c.bound, expected.bound);
         assert_eq!(c.axes[0].source_residual, None);
     }
-    assert!(study.certify(&[0.8, 0.1], None, &none).is_err());
+    assert!(study
+        .certify(&[y_d.clone(), y_d.clone()], dt, None, &none)
+        .is_err());
     // A learned module's own residual on y_d: Ê*‖y_d‖₂ + (1 + Ê*)‖e_s,s‖₂ for that source only.
     let first = study.config.sources[0].clone();
     let residuals = std::collections::BTreeMap::from([(first.clone(), vec![0.05])]);
-    let with = study.certify(&[0.8], Some(0.3), &residuals).unwrap();
+    let with = study.certify(&desired, dt, Some(0.3), &residuals).unwrap();
     let e_hat = estimator.estimates()[0].unwrap().e_hat;
-    assert_eq!(with[0].bound, e_hat * 0.8 + (1.0 + e_hat) * 0.05);
+    assert_eq!(with[0].bound, e_hat * norm + (1.0 + e_hat) * 0.05);
     assert_eq!(with[0].axes[0].source_residual, Some(0.05));
     assert_eq!(with[1], certificates[1]);
     let unknown = std::collections::BTreeMap::from([("t".to_string(), vec![0.05])]);
     let e = study
-        .certify(&[0.8], None, &unknown)
+        .certify(&desired, dt, None, &unknown)
         .unwrap_err()
         .to_string();
     assert!(e.contains("`t` is not a source"), "{e}");
     let short = std::collections::BTreeMap::from([(first, vec![])]);
-    assert!(study.certify(&[0.8], None, &short).is_err());
+    assert!(study.certify(&desired, dt, None, &short).is_err());
     let target_seconds = status.robot_seconds["t"];
     assert!((target_seconds - target.seconds_flown()).abs() < 1e-6 * target_seconds);
     study.store().integrity_check().unwrap();

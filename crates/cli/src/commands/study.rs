@@ -10,7 +10,6 @@ use serde_json::json;
 use shareguard::limits::{checked_sample_count, MAX_SIGNAL_SAMPLES, MIN_SAMPLE_PERIOD_S};
 use shareguard::settings::MIN_SAMPLES_PER_PERIOD;
 use shareguard::soundness::{check_logged_trajectory, BoundKind, Verdict};
-use shareguard_lti::signal::two_norm;
 use shareguard_study::flight_log::tracking_log;
 use shareguard_study::study::DesiredAxis;
 use shareguard_study::text::quote;
@@ -453,12 +452,7 @@ fn certify(
     let trajectory_axes: Vec<DesiredAxis> = NAMES
         .iter()
         .zip(&reference.axes)
-        .map(|(name, values)| DesiredAxis {
-            axis: name.to_string(),
-            norm: two_norm(values, dt),
-            has_content: values.iter().any(|v| *v != 0.0),
-            samples: Some((values.clone(), dt)),
-        })
+        .map(|(name, values)| DesiredAxis::sampled(name, values, dt))
         .collect();
     let desired: Vec<f64> = indices.iter().map(|&i| trajectory_axes[i].norm).collect();
     let no_residuals = std::collections::BTreeMap::new();

@@ -18,23 +18,7 @@ target="t"'
 echo "$F" > F.toml
 C=$(cat "$ROOT/examples/certify.toml")
 cfg() { printf '%s\n' "$C" | sed "s/^seed = 0/seed = 0\n$1/" > "$2"; }
-S='target = "t"
-sources = ["s1"]
-axes = ["x"]
-band = [0.3, 3.0]
-amplitude = 0.25
-min_amplitude = 0.05
-seed = 5
-[envelope.t.x]
-max_amplitude = 1.0
-max_velocity = 2.0
-max_acceleration = 8.0
-max_duration_s = 120.0
-[envelope.s1.x]
-max_amplitude = 1.0
-max_velocity = 2.0
-max_acceleration = 8.0
-max_duration_s = 120.0'
+S=$(cat "$ROOT/examples/study.toml")
 run() { local item="$1"; shift
   /usr/bin/time -f "%e %M" -o .t timeout -s KILL 60 "$@" >/dev/null 2>.err; local rc=$?
   printf '%-4s rc=%-3s %-14s lines=%s %s\n' "$item" "$rc" "$(tail -1 .t)" "$(wc -l <.err)" "$(head -c 150 .err)"

@@ -1,0 +1,1 @@
+//! System identification from time-domain data (in progress).

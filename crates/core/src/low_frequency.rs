@@ -1,0 +1,1 @@
+//! The frequency response near DC from a hold experiment (in progress).

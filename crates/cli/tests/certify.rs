@@ -60,9 +60,22 @@ fn example_estimates_cover_the_truth_and_are_deterministic() {
     assert_eq!(certificates.len(), 10);
     for c in certificates {
         let guaranteed = c["verdict"] == "guaranteed_positive";
+        let certified = &c["certified"];
+        let bound = certified["bound"].as_f64().unwrap();
+        assert_eq!(guaranteed, bound < c["baseline_error"].as_f64().unwrap());
+        // The exact inverse: the tighter of the paper's and the spectral bound, the paper's
+        // alongside.
+        assert_eq!(certified["paper_bound"], c["bound"]);
+        let paper = c["bound"].as_f64().unwrap();
+        let spectral = certified["bounds"]["spectral"].as_f64().unwrap();
+        assert_eq!(bound, paper.min(spectral));
         assert_eq!(
-            guaranteed,
-            c["bound"].as_f64().unwrap() < c["baseline_error"].as_f64().unwrap()
+            certified["kind"],
+            if spectral < paper {
+                "spectral"
+            } else {
+                "paper"
+            }
         );
     }
     // The agile near-copy is certified on both trajectories, the Parrot-like robots on neither.

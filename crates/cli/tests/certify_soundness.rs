@@ -145,9 +145,10 @@ fn an_unconverged_study_certifies_nothing() {
     let c = &v["certificates"][0];
     assert_eq!(c["converged"], false);
     assert_eq!(c["certified"]["verdict"], "not_certified");
-    assert_eq!(c["certified"]["kind"], "paper");
-    assert_eq!(c["certificate"]["verdict"], "not_certified");
+    // One axis: its Ê*‖y_d‖₂ is the paper's bound; the study's `bound` is the certified one.
+    assert_exact_inverse_bound(&c["certified"], &c["axes"][0]["bound"]);
     assert_eq!(c["certified"]["bound"], c["bound"]);
+    assert_eq!(c["certificate"]["verdict"], "not_certified");
     let reasons = c["certified"]["reasons"].as_array().unwrap();
     assert!(
         reasons
@@ -308,8 +309,7 @@ fn certify_measures_the_baseline_without_noise_and_never_guarantees_unconverged(
         assert_eq!(n["certified"]["verdict"], "not_certified");
         assert!(!q["certified"]["reasons"].as_array().unwrap().is_empty());
         assert_eq!(q["verdict"], q["certified"]["verdict"]);
-        assert_eq!(q["certified"]["kind"], "paper");
-        assert_eq!(q["certified"]["bound"], q["bound"]);
+        assert_exact_inverse_bound(&q["certified"], &q["bound"]);
     }
     assert_eq!(quiet["baseline_noise_std"], 0.0);
 }
@@ -364,4 +364,16 @@ fn a_trajectory_outside_the_band_is_not_certified() {
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains("of its energy outside W"), "{text}");
     assert!(!text.contains("guaranteed"), "{text}");
+}
+
+/// Without module evidence the certified bound is the tighter of the paper's (reported alongside
+/// as `paper_bound`) and the spectral one.
+fn assert_exact_inverse_bound(certified: &Value, paper: &Value) {
+    assert_eq!(&certified["paper_bound"], paper);
+    assert_eq!(&certified["bounds"]["paper"], paper);
+    let bound = certified["bound"].as_f64().unwrap();
+    let spectral = certified["bounds"]["spectral"].as_f64().unwrap();
+    assert_eq!(bound, paper.as_f64().unwrap().min(spectral));
+    let kind = certified["kind"].as_str().unwrap();
+    assert!(kind == "paper" || kind == "spectral", "{kind}");
 }

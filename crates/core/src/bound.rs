@@ -87,6 +87,40 @@ pub fn residual_bound(e_star: &[f64], desired_norms: &[f64], residuals: &[f64]) 
         .sqrt()
 }
 
+/// The spectral form of one axis' bound on ‖E x‖₂ for a signal x (y_d, or the source's output z):
+/// (B² + S² f ‖x‖₂²)^½, with B = ((1/2π) ∫_{±W} U² |X|² dω)^½ the in-band part
+/// ([`crate::spectral::BandSpectrum::spectral_bound`], U ≥ |E| on W), f the fraction of ‖x‖₂²
+/// outside W and S ≥ sup_{ω∉W} |E(jω)| (Parseval on the two parts of the axis). With U ≡ S ≡ ‖E‖∞
+/// it is the paper's ‖E‖∞‖x‖₂; it is smaller whenever x's energy sits where U is below its peak.
+pub fn spectral_term(in_band: f64, outside_gain: f64, fraction_outside: f64, norm: f64) -> f64 {
+    (in_band * in_band + (outside_gain * norm).powi(2) * fraction_outside.clamp(0.0, 1.0)).sqrt()
+}
+
+/// The bound of a learned module from the source's side only, per axis (units of y times √s).
+///
+/// With z = G_s y_r the source's output under its own module (y_r = M y_d the module's reference)
+/// and e_s,s = z − y_d its own residual, the target flies G_t y_r = G_t G_s⁻¹ z = (1 + E) z, so
+///
+/// e_t,s = (1 + E) z − y_d = E z + e_s,s,   ‖e_t,s‖₂ ≤ ‖E z‖₂ + ‖e_s,s‖₂.
+///
+/// Assumptions: E = G_s⁻¹G_t − 1 is stable and LTI on the signals flown (the robots' linear
+/// regime), zero initial conditions (started from hover), and the module's output y_r does not
+/// depend on which robot flies it (it reads y_d only). Nothing else about the module is assumed: it
+/// need not be an inverse at all. When z is not flown but predicted, ẑ = Ĝ_s y_r from a model Ĝ_s
+/// identified on the source's own baseline data, with δ ≥ ‖z − ẑ‖₂ (the model's error on this
+/// y_r), then ‖E z‖₂ ≤ ‖E ẑ‖₂ + S δ and ‖e_s,s‖₂ ≤ ‖ẑ − y_d‖₂ + δ, S ≥ sup_ω |E(jω)|:
+///
+/// ‖e_t,s‖₂ ≤ `output_term` + S δ + `residual` + δ,
+///
+/// `output_term` ≥ ‖E ẑ‖₂ ([`spectral_term`] of ẑ), `residual` = ‖ẑ − y_d‖₂ (or the measured
+/// ‖e_s,s‖₂ with δ = 0). Against [`residual_bound`], which is E*‖y_d‖₂ + (1 + E*)‖e_s,s‖₂: since
+/// z = y_d + e_s,s, ‖E z‖₂ ≤ E*(‖y_d‖₂ + ‖e_s,s‖₂), so this bound is never larger for δ = 0, and it
+/// follows the spectrum of z where that one takes the supremum. It is attained when E z and e_s,s
+/// are aligned (a sinusoid at ω with E(jω) and the module's relative error real and positive).
+pub fn module_bound(output_term: f64, residual: f64, model_error: f64, outside_gain: f64) -> f64 {
+    output_term + outside_gain * model_error + residual + model_error
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

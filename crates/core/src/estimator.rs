@@ -558,6 +558,14 @@ impl Estimator {
         Some((m, v.sqrt()))
     }
 
+    /// U(ω) = max(μ(ω) + 3σ(ω), 0), source n's upper band for |E(jω)| at ω (rad/s): the curve
+    /// whose value at ω* is Ê*, and which the spectral bound integrates
+    /// ([`crate::soundness::signal_spectrum`]).
+    pub fn upper_band(&self, n: usize, omega: f64) -> Option<f64> {
+        self.posterior(n, omega)
+            .map(|(m, s)| (m + 3.0 * s).max(0.0))
+    }
+
     /// The fitted hyperparameters of source n.
     pub fn hyperparameters(&self, n: usize) -> Option<Hyperparameters> {
         self.gps[n].as_ref().map(|g| *g.hyperparameters())

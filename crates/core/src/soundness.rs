@@ -16,6 +16,8 @@
 //! The verdict is `guaranteed_positive` only when every rule holds, a baseline error is known
 //! and the bound is below it (Remark 1).
 
+use std::collections::BTreeMap;
+
 use serde::Serialize;
 
 use crate::spectral::{BandSpectrum, SpectralOptions};
@@ -55,6 +57,47 @@ pub struct AxisEstimate {
     pub converged: bool,
 }
 
+/// What the spectrum of one signal x (y_d, or the source's output z) brings, against an upper
+/// curve U(ω) ≥ |E(jω)| on the band it covers: [`signal_spectrum`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SignalSpectrum {
+    /// The band U covers, rad/s: the estimate's W, or [0, ω_max] when a hold experiment covers
+    /// the frequencies below W.
+    pub band: (f64, f64),
+    /// ‖x‖₂ = (Σ x_k² Δt)^½.
+    pub norm: f64,
+    /// ((1/2π) ∫_{±band} U² |X_h|² dω)^½, an upper bound of the exact integral
+    /// ([`crate::spectral::BandSpectrum::spectral_bound`]).
+    pub in_band_bound: f64,
+    /// The fraction of ‖x‖₂² outside the band (an upper bound).
+    pub energy_outside: f64,
+    /// The largest U at the points the bound evaluated it.
+    pub upper_supremum: f64,
+}
+
+/// Where a module's residual comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModuleOrigin {
+    /// The source flew y_d with its module: z and e_s,s = z − y_d are measured.
+    Measured,
+    /// ẑ = Ĝ_s y_r from a model identified on the source's own baseline data, y_r = M y_d
+    /// computed offline: nothing flown.
+    Predicted,
+}
+
+/// One axis of the source's module on y_d ([`crate::bound::module_bound`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct ModuleEvidence {
+    pub origin: ModuleOrigin,
+    /// ‖e_s,s‖₂ measured, or ‖ẑ − y_d‖₂ predicted.
+    pub residual: f64,
+    /// δ ≥ ‖z − ẑ‖₂, the identified model's error on this y_r; 0 when measured.
+    pub model_error: f64,
+    /// The spectrum of z (measured) or ẑ (predicted) against U, when its samples are known.
+    pub output: Option<SignalSpectrum>,
+}
+
 /// What one axis of the trajectory brings to a certificate.
 #[derive(Clone, Debug, PartialEq)]
 pub struct AxisEvidence {
@@ -67,12 +110,11 @@ pub struct AxisEvidence {
     pub estimate: Option<AxisEstimate>,
     /// W = (ω_min, ω_max) of the estimate, rad/s.
     pub band: (f64, f64),
-    /// ‖e_s,s,axis‖₂, the source's module's own residual on y_d, when a log of it is given.
-    pub source_residual: Option<f64>,
-    /// The fraction of ‖y_d,axis‖₂² outside W (an upper bound, [`energy_outside_band`]);
-    /// `None` when only the norm of y_d is known (the rule then cannot be applied, and a reason
-    /// says so).
-    pub energy_outside_band: Option<f64>,
+    /// The source's module on this axis, when it is known; `None` for the exact inverse.
+    pub module: Option<ModuleEvidence>,
+    /// The spectrum of y_d,axis as flown (with its onset, on [0, T]) against U; `None` when only
+    /// the norm of y_d is known (rule 5 then cannot be applied, and a reason says so).
+    pub spectrum: Option<SignalSpectrum>,
 }
 
 /// The evidence of one source's certificate.
@@ -83,14 +125,33 @@ pub struct Evidence {
     pub baseline_error: Option<f64>,
 }
 
-/// Which bound a certificate uses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+/// Which bound a certificate uses (every one per axis, combined in 3-D as the 2-norm of the
+/// axes' bounds).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum BoundKind {
-    /// The paper's Ê*‖y_d‖₂ (per axis, combined in 3-D).
+    /// The paper's Ê*‖y_d‖₂: the exact inverse.
     Paper,
-    /// Ê*‖y_d‖₂ + (1 + Ê*)‖e_s,s‖₂ from a measured residual of the source's module.
+    /// (B² + S²f‖y_d‖₂²)^½ from y_d's spectrum against U ([`crate::bound::spectral_term`]):
+    /// the exact inverse.
+    Spectral,
+    /// Ê*‖y_d‖₂ + (1 + Ê*)‖e_s,s‖₂ ([`crate::bound::residual_bound`]): any module.
     Residual,
+    /// ‖E z‖₂ + ‖e_s,s‖₂ from z's spectrum against U ([`crate::bound::module_bound`]): any
+    /// module.
+    Module,
+}
+
+impl BoundKind {
+    /// The JSON name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Paper => "paper",
+            Self::Spectral => "spectral",
+            Self::Residual => "residual",
+            Self::Module => "module",
+        }
+    }
 }
 
 pub use crate::bound::Verdict;
@@ -98,17 +159,26 @@ pub use crate::bound::Verdict;
 /// The certified bound and verdict with every reason for it.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct CertifiedVerdict {
+    /// The tightest valid bound ([`BoundKind`]): the smallest of the candidates that hold for the
+    /// module shared (the exact inverse when no module evidence is given).
     pub bound: f64,
     pub kind: BoundKind,
     pub verdict: Verdict,
     /// Sentences: why this verdict, and every caveat (a peak on W's edge).
     pub reasons: Vec<String>,
+    /// The paper's Ê*‖y_d‖₂ (combined in 3-D), always alongside.
+    pub paper_bound: f64,
+    /// Every candidate bound that could be computed, by kind name.
+    pub bounds: BTreeMap<String, f64>,
+    /// Where the module's residual came from, when one was given.
+    pub module_origin: Option<ModuleOrigin>,
     /// ω* of an axis that carries the trajectory lies on W's edge ([`BAND_EDGE_FRACTION`]).
     pub peak_on_band_edge: bool,
     /// Every estimate the bound uses has converged.
     pub converged: bool,
-    /// Per axis the certificate uses: the fraction of ‖y_d,axis‖₂² outside W (upper bound).
-    pub energy_outside_band: std::collections::BTreeMap<String, f64>,
+    /// Per axis the certificate uses: the fraction of ‖y_d,axis‖₂² outside the band its upper
+    /// curve covers (upper bound).
+    pub energy_outside_band: BTreeMap<String, f64>,
 }
 
 /// Evidence that cannot give a certificate at all: the front ends exit 2.
@@ -124,6 +194,8 @@ pub enum Refusal {
     },
     #[error("axis {axis}: the spectrum of y_d on W cannot be computed: {reason}")]
     Spectrum { axis: String, reason: String },
+    #[error("axis {axis}: the module's residual is given on other axes but not on this one: give it for every axis the trajectory moves along")]
+    PartialModule { axis: String },
 }
 
 /// Rule 5's measure: the fraction of ‖y_d‖₂² outside W = `band` (an upper bound:
@@ -137,6 +209,18 @@ pub fn energy_outside_band(
     sample_period: f64,
     band: (f64, f64),
 ) -> Result<f64, Refusal> {
+    band_spectrum(axis, samples, sample_period, band)
+        .map(|spectrum| spectrum.energy_outside().fraction_upper)
+}
+
+/// The spectrum of `samples` on `band` ([`BandSpectrum::new`], default options), its errors as a
+/// [`Refusal`] naming the axis.
+pub fn band_spectrum(
+    axis: &str,
+    samples: &[f64],
+    sample_period: f64,
+    band: (f64, f64),
+) -> Result<BandSpectrum, Refusal> {
     BandSpectrum::new(
         samples,
         sample_period,
@@ -144,10 +228,54 @@ pub fn energy_outside_band(
         band.1,
         SpectralOptions::default(),
     )
-    .map(|spectrum| spectrum.energy_outside().fraction_upper)
     .map_err(|e| Refusal::Spectrum {
         axis: axis.to_string(),
         reason: e.to_string(),
+    })
+}
+
+/// The spectrum of `samples` (a signal as flown, every `sample_period` s from t = 0, zero-order
+/// hold) on `band` against `upper` = U(ω) ≥ |E(jω)| there (rad/s in, a gain out): its in-band
+/// bound, its energy outside the band, and the largest U evaluated. Bounded like
+/// [`energy_outside_band`].
+pub fn signal_spectrum(
+    axis: &str,
+    samples: &[f64],
+    sample_period: f64,
+    band: (f64, f64),
+    upper: impl Fn(f64) -> f64 + Sync,
+) -> Result<SignalSpectrum, Refusal> {
+    spectrum_against(
+        axis,
+        &band_spectrum(axis, samples, sample_period, band)?,
+        upper,
+    )
+}
+
+/// [`signal_spectrum`] for a spectrum already computed (one per signal, a U per source).
+pub fn spectrum_against(
+    axis: &str,
+    spectrum: &BandSpectrum,
+    upper: impl Fn(f64) -> f64 + Sync,
+) -> Result<SignalSpectrum, Refusal> {
+    let bound = spectrum
+        .spectral_bound(&upper, None)
+        .map_err(|e| Refusal::Spectrum {
+            axis: axis.to_string(),
+            reason: e.to_string(),
+        })?;
+    let upper_supremum = spectrum
+        .omegas
+        .windows(2)
+        .flat_map(|w| [w[0], (w[0] + w[1]) / 2.0, w[1]])
+        .map(&upper)
+        .fold(0.0f64, f64::max);
+    Ok(SignalSpectrum {
+        band: spectrum.band,
+        norm: bound.norm,
+        in_band_bound: bound.in_band,
+        energy_outside: bound.out_of_band.fraction_upper,
+        upper_supremum,
     })
 }
 
@@ -158,65 +286,118 @@ pub fn on_band_edge(omega_star: f64, band: (f64, f64)) -> bool {
     omega_star <= low + margin || omega_star >= high - margin
 }
 
-/// The one verdict of a certificate from its evidence (the module's rules above).
-pub fn certify(evidence: &Evidence) -> Result<CertifiedVerdict, Refusal> {
-    let mut reasons = Vec::new();
-    let mut terms = Vec::new();
-    let mut converged = true;
-    let mut edge = false;
-    let mut outside = false;
-    let mut energy_outside = std::collections::BTreeMap::new();
-    let residual = evidence.axes.iter().any(|a| a.source_residual.is_some());
-    for axis in &evidence.axes {
-        let finite = |what: &'static str, value: f64| {
-            if value.is_finite() && value >= 0.0 {
-                Ok(())
-            } else {
-                Err(Refusal::NotFinite {
-                    axis: axis.axis.clone(),
-                    what,
-                    value: number(value),
-                })
-            }
-        };
-        finite("‖y_d‖₂", axis.desired_norm)?;
-        let own = axis.source_residual.unwrap_or(0.0);
-        finite("‖e_s,s‖₂", own)?;
-        // An axis matters when the trajectory moves along it or the module errs on it.
-        if !axis.has_content && own == 0.0 {
-            continue;
-        }
-        let Some(estimate) = axis.estimate else {
-            return Err(Refusal::NoEstimate {
+/// One axis' candidate bounds (units of y times √s); `None` where the evidence lacks a part.
+#[derive(Clone, Copy, Debug, Default)]
+struct AxisBounds {
+    paper: f64,
+    spectral: Option<f64>,
+    residual: Option<f64>,
+    module: Option<f64>,
+}
+
+fn axis_bounds(e_hat: f64, axis: &AxisEvidence) -> AxisBounds {
+    let gain = |s: &SignalSpectrum| e_hat.max(s.upper_supremum);
+    let term = |s: &SignalSpectrum| {
+        crate::bound::spectral_term(s.in_band_bound, gain(s), s.energy_outside, s.norm)
+    };
+    let module = axis.module.as_ref();
+    AxisBounds {
+        paper: e_hat * axis.desired_norm,
+        spectral: axis.spectrum.as_ref().map(term),
+        residual: module.map(|m| {
+            crate::bound::residual_bound(
+                &[e_hat],
+                &[axis.desired_norm],
+                &[m.residual + m.model_error],
+            )
+        }),
+        module: module.and_then(|m| {
+            m.output
+                .as_ref()
+                .map(|o| crate::bound::module_bound(term(o), m.residual, m.model_error, gain(o)))
+        }),
+    }
+}
+
+/// Checks one axis' numbers and returns its estimate when the axis matters (the trajectory moves
+/// along it or the module errs on it).
+fn checked_estimate(axis: &AxisEvidence) -> Result<Option<AxisEstimate>, Refusal> {
+    let finite = |what: &'static str, value: f64| {
+        if value.is_finite() && value >= 0.0 {
+            Ok(())
+        } else {
+            Err(Refusal::NotFinite {
                 axis: axis.axis.clone(),
-                norm: number(axis.desired_norm),
+                what,
+                value: number(value),
+            })
+        }
+    };
+    finite("‖y_d‖₂", axis.desired_norm)?;
+    if let Some(m) = &axis.module {
+        finite("‖e_s,s‖₂", m.residual)?;
+        finite("the model error δ", m.model_error)?;
+    }
+    for s in axis
+        .spectrum
+        .iter()
+        .chain(axis.module.iter().filter_map(|m| m.output.as_ref()))
+    {
+        finite("a spectral bound", s.in_band_bound)?;
+        finite("the largest U", s.upper_supremum)?;
+        finite("‖x‖₂", s.norm)?;
+        if !(0.0..=1.0).contains(&s.energy_outside) {
+            return Err(Refusal::NotFinite {
+                axis: axis.axis.clone(),
+                what: "the fraction of ‖y_d‖₂² outside W",
+                value: number(s.energy_outside),
             });
-        };
-        finite("Ê*", estimate.e_hat)?;
+        }
+    }
+    let own = axis.module.map_or(0.0, |m| m.residual + m.model_error);
+    if !axis.has_content && own == 0.0 {
+        return Ok(None);
+    }
+    let Some(estimate) = axis.estimate else {
+        return Err(Refusal::NoEstimate {
+            axis: axis.axis.clone(),
+            norm: number(axis.desired_norm),
+        });
+    };
+    finite("Ê*", estimate.e_hat)?;
+    Ok(Some(estimate))
+}
+
+/// The rules' findings over the axes.
+#[derive(Default)]
+struct Findings {
+    reasons: Vec<String>,
+    converged: bool,
+    edge: bool,
+    outside: bool,
+    energy_outside: BTreeMap<String, f64>,
+}
+
+impl Findings {
+    fn examine(&mut self, axis: &AxisEvidence, estimate: &AxisEstimate) {
         if !estimate.converged {
-            converged = false;
-            reasons.push(format!(
+            self.converged = false;
+            self.reasons.push(format!(
                 "not converged: the estimate of ‖E‖∞ on axis {} has not converged, so it certifies nothing",
                 axis.axis
             ));
         }
-        match axis.energy_outside_band {
-            Some(fraction) => {
-                if !(0.0..=1.0).contains(&fraction) {
-                    return Err(Refusal::NotFinite {
-                        axis: axis.axis.clone(),
-                        what: "the fraction of ‖y_d‖₂² outside W",
-                        value: number(fraction),
-                    });
-                }
-                energy_outside.insert(axis.axis.clone(), fraction);
-                if axis.has_content && fraction > MAX_ENERGY_OUTSIDE_BAND {
-                    outside = true;
-                    reasons.push(format!(
+        match &axis.spectrum {
+            Some(s) => {
+                self.energy_outside
+                    .insert(axis.axis.clone(), s.energy_outside);
+                if axis.has_content && s.energy_outside > MAX_ENERGY_OUTSIDE_BAND {
+                    self.outside = true;
+                    self.reasons.push(format!(
                         "not certified: y_d has {} % of its energy outside W = [{}, {}] rad/s on axis {} (at most {} % is accepted): Ê* says nothing there",
-                        significant_percent(fraction),
-                        number(axis.band.0),
-                        number(axis.band.1),
+                        significant_percent(s.energy_outside),
+                        number(s.band.0),
+                        number(s.band.1),
                         axis.axis,
                         number(MAX_ENERGY_OUTSIDE_BAND * 100.0)
                     ));
@@ -224,8 +405,8 @@ pub fn certify(evidence: &Evidence) -> Result<CertifiedVerdict, Refusal> {
             }
             None if axis.has_content => {
                 // Missing evidence is a refusal, never a guarantee.
-                outside = true;
-                reasons.push(format!(
+                self.outside = true;
+                self.reasons.push(format!(
                     "not certified: the spectrum of y_d on axis {} was not given, so its energy outside W cannot be checked",
                     axis.axis
                 ));
@@ -233,8 +414,8 @@ pub fn certify(evidence: &Evidence) -> Result<CertifiedVerdict, Refusal> {
             None => {}
         }
         if on_band_edge(estimate.omega_star_rad_s, axis.band) {
-            edge = true;
-            reasons.push(format!(
+            self.edge = true;
+            self.reasons.push(format!(
                 "the peak of |E| on axis {} is on W's edge (ω* = {} rad/s, W = [{}, {}] rad/s): the bound depends on the choice of W",
                 axis.axis,
                 number(estimate.omega_star_rad_s),
@@ -242,11 +423,109 @@ pub fn certify(evidence: &Evidence) -> Result<CertifiedVerdict, Refusal> {
                 number(axis.band.1)
             ));
         }
-        terms.push(estimate.e_hat * axis.desired_norm + (1.0 + estimate.e_hat) * own);
     }
-    let bound = terms.iter().map(|t| t * t).sum::<f64>().sqrt();
-    let verdict = match evidence.baseline_error {
-        _ if !converged || outside => Verdict::NotCertified,
+}
+
+/// The 2-norm over the axes of one kind's per-axis bounds, `None` if an axis lacks it.
+fn combined(per_axis: &[AxisBounds], pick: impl Fn(&AxisBounds) -> Option<f64>) -> Option<f64> {
+    per_axis
+        .iter()
+        .map(pick)
+        .try_fold(0.0, |sum, b| b.map(|b| sum + b * b))
+        .map(f64::sqrt)
+}
+
+/// The one verdict of a certificate from its evidence (the module's rules above). The bound is
+/// the smallest candidate valid for the module shared: with module evidence (a learned module)
+/// [`BoundKind::Residual`] or [`BoundKind::Module`], else (the exact inverse) [`BoundKind::Paper`]
+/// or [`BoundKind::Spectral`]; the paper's bound is always reported alongside.
+pub fn certify(evidence: &Evidence) -> Result<CertifiedVerdict, Refusal> {
+    let mut findings = Findings {
+        converged: true,
+        ..Findings::default()
+    };
+    let mut per_axis = Vec::new();
+    let learned = evidence.axes.iter().any(|a| a.module.is_some());
+    for axis in &evidence.axes {
+        let Some(estimate) = checked_estimate(axis)? else {
+            continue;
+        };
+        if learned && axis.module.is_none() {
+            return Err(Refusal::PartialModule {
+                axis: axis.axis.clone(),
+            });
+        }
+        findings.examine(axis, &estimate);
+        per_axis.push(axis_bounds(estimate.e_hat, axis));
+    }
+    let paper_bound = combined(&per_axis, |b| Some(b.paper)).unwrap_or(0.0);
+    let mut bounds = BTreeMap::new();
+    let kinds: &[BoundKind] = if learned {
+        &[BoundKind::Residual, BoundKind::Module]
+    } else {
+        &[BoundKind::Paper, BoundKind::Spectral]
+    };
+    let mut best: Option<(f64, BoundKind)> = None;
+    for &kind in kinds {
+        let value = combined(&per_axis, |b| match kind {
+            BoundKind::Paper => Some(b.paper),
+            BoundKind::Spectral => b.spectral,
+            BoundKind::Residual => b.residual,
+            BoundKind::Module => b.module,
+        });
+        if let Some(value) = value {
+            bounds.insert(kind.name().to_string(), value);
+            if best.is_none_or(|(b, _)| value < b) {
+                best = Some((value, kind));
+            }
+        }
+    }
+    bounds.insert(BoundKind::Paper.name().to_string(), paper_bound);
+    // A learned module always has its residual bound, the exact inverse its paper bound.
+    let (bound, kind) = best.unwrap_or((paper_bound, BoundKind::Paper));
+    let module_origin = evidence
+        .axes
+        .iter()
+        .find_map(|a| a.module.map(|m| m.origin));
+    if learned {
+        findings.reasons.push(format!(
+            "the shared module is a learned one ({} residual): the paper's bound {} assumes the exact inverse and is shown alongside only",
+            match module_origin {
+                Some(ModuleOrigin::Predicted) => "predicted",
+                _ => "measured",
+            },
+            number(paper_bound)
+        ));
+    }
+    let verdict = remark_one(
+        bound,
+        evidence.baseline_error,
+        findings.converged && !findings.outside,
+        &mut findings.reasons,
+    );
+    Ok(CertifiedVerdict {
+        bound,
+        kind,
+        verdict,
+        reasons: findings.reasons,
+        paper_bound,
+        bounds,
+        module_origin,
+        peak_on_band_edge: findings.edge,
+        converged: findings.converged,
+        energy_outside_band: findings.energy_outside,
+    })
+}
+
+/// Remark 1 on sound evidence (`sound`: every rule held), with its reason first.
+fn remark_one(
+    bound: f64,
+    baseline_error: Option<f64>,
+    sound: bool,
+    reasons: &mut Vec<String>,
+) -> Verdict {
+    match baseline_error {
+        _ if !sound => Verdict::NotCertified,
         None => {
             reasons.push("no baseline error ‖e_t,b‖₂: the bound alone decides nothing".into());
             Verdict::NotCertified
@@ -281,20 +560,7 @@ pub fn certify(evidence: &Evidence) -> Result<CertifiedVerdict, Refusal> {
             );
             Verdict::NotGuaranteed
         }
-    };
-    Ok(CertifiedVerdict {
-        bound,
-        kind: if residual {
-            BoundKind::Residual
-        } else {
-            BoundKind::Paper
-        },
-        verdict,
-        reasons,
-        peak_on_band_edge: edge,
-        converged,
-        energy_outside_band: energy_outside,
-    })
+    }
 }
 
 /// A fraction as a percentage with 3 significant digits (0.0123 → "1.23").
@@ -389,15 +655,23 @@ pub fn check_logged_trajectory(
 mod tests {
     use super::*;
 
+    /// An axis whose U is flat at Ê* on W and whose y_d lies inside W.
     fn axis(name: &str, norm: f64, estimate: Option<AxisEstimate>) -> AxisEvidence {
+        let e_hat = estimate.map_or(0.0, |e| e.e_hat);
         AxisEvidence {
             axis: name.into(),
             desired_norm: norm,
             has_content: norm > 0.0,
             estimate,
             band: (0.3, 3.0),
-            source_residual: None,
-            energy_outside_band: Some(0.0),
+            module: None,
+            spectrum: Some(SignalSpectrum {
+                band: (0.3, 3.0),
+                norm,
+                in_band_bound: e_hat * norm,
+                energy_outside: 0.0,
+                upper_supremum: e_hat,
+            }),
         }
     }
 
@@ -495,13 +769,71 @@ mod tests {
             axes: vec![axis("x", 2.0, estimate(0.5, 1.0, true))],
             baseline_error: Some(2.0),
         };
-        evidence.axes[0].source_residual = Some(0.4);
+        evidence.axes[0].module = Some(ModuleEvidence {
+            origin: ModuleOrigin::Measured,
+            residual: 0.4,
+            model_error: 0.0,
+            output: None,
+        });
         let c = certify(&evidence).unwrap();
         assert_eq!(c.kind, BoundKind::Residual);
+        assert_eq!(c.paper_bound, 1.0);
+        assert_eq!(c.module_origin, Some(ModuleOrigin::Measured));
         assert!((c.bound - (1.0 + 1.5 * 0.4)).abs() < 1e-12);
         assert_eq!(
             c.bound,
             crate::bound::residual_bound(&[0.5], &[2.0], &[0.4])
+        );
+    }
+
+    #[test]
+    fn the_tightest_valid_bound_is_certified() {
+        // y_d's energy where U is a tenth of Ê*: the spectral bound wins for the exact inverse.
+        let mut x = axis("x", 2.0, estimate(0.5, 1.0, true));
+        if let Some(s) = x.spectrum.as_mut() {
+            s.in_band_bound = 0.1;
+        }
+        let exact = Evidence {
+            axes: vec![x.clone()],
+            baseline_error: Some(0.5),
+        };
+        let c = certify(&exact).unwrap();
+        assert_eq!(
+            (c.kind, c.bound, c.paper_bound),
+            (BoundKind::Spectral, 0.1, 1.0)
+        );
+        assert_eq!(c.verdict, Verdict::GuaranteedPositive);
+        assert_eq!(c.bounds["paper"], 1.0);
+        // A learned module: the paper's and the spectral bound no longer count.
+        let output = x.spectrum.map(|s| SignalSpectrum { norm: 2.1, ..s });
+        x.module = Some(ModuleEvidence {
+            origin: ModuleOrigin::Predicted,
+            residual: 0.1,
+            model_error: 0.01,
+            output,
+        });
+        let learned = Evidence {
+            axes: vec![x.clone()],
+            baseline_error: Some(0.5),
+        };
+        let c = certify(&learned).unwrap();
+        assert_eq!(c.kind, BoundKind::Module);
+        let module = crate::bound::module_bound(0.1, 0.1, 0.01, 0.5);
+        assert!((c.bound - module).abs() < 1e-15, "{}", c.bound);
+        let residual = crate::bound::residual_bound(&[0.5], &[2.0], &[0.11]);
+        assert_eq!(c.bounds["residual"], residual);
+        assert!(c
+            .reasons
+            .iter()
+            .any(|r| r.contains("learned one (predicted residual)")));
+        // Residual evidence on one moving axis only: refused, naming the other.
+        let partial = Evidence {
+            axes: vec![x, axis("y", 1.0, estimate(0.5, 1.0, true))],
+            baseline_error: Some(0.5),
+        };
+        assert_eq!(
+            certify(&partial),
+            Err(Refusal::PartialModule { axis: "y".into() })
         );
     }
 
@@ -597,7 +929,8 @@ mod tests {
         let decide = |samples: &[f64]| {
             let fraction = energy_outside_band("x", samples, dt, band).unwrap();
             let mut x = axis("x", two(samples, dt), estimate(0.1, 1.0, true));
-            x.energy_outside_band = Some(fraction);
+            x.spectrum = Some(signal_spectrum("x", samples, dt, band, |_| 0.1).unwrap());
+            assert_eq!(x.spectrum.unwrap().energy_outside, fraction);
             (
                 fraction,
                 certify(&Evidence {
@@ -631,7 +964,7 @@ mod tests {
         );
         // Without a spectrum the rule cannot apply, and a reason says so.
         let mut unknown = axis("x", 1.0, estimate(0.1, 1.0, true));
-        unknown.energy_outside_band = None;
+        unknown.spectrum = None;
         let c = certify(&Evidence {
             axes: vec![unknown],
             baseline_error: Some(1.0),
@@ -641,7 +974,9 @@ mod tests {
         assert_eq!(c.verdict, Verdict::NotCertified);
         // Out of range, and a band above Nyquist: refused.
         let mut bad = axis("x", 1.0, estimate(0.1, 1.0, true));
-        bad.energy_outside_band = Some(f64::NAN);
+        if let Some(s) = bad.spectrum.as_mut() {
+            s.energy_outside = f64::NAN;
+        }
         assert!(certify(&Evidence {
             axes: vec![bad],
             baseline_error: Some(1.0),

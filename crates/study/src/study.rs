@@ -15,8 +15,10 @@ use shareguard::estimator::{
 };
 use shareguard::experiment::{DurationPolicy, ExperimentPlan, FrequencyResponseSample};
 use shareguard::soundness::{
-    self, AxisEstimate, AxisEvidence, CertifiedVerdict, Evidence, Refusal,
+    self, AxisEstimate, AxisEvidence, CertifiedVerdict, Evidence, ModuleEvidence, ModuleOrigin,
+    Refusal,
 };
+use shareguard::spectral::BandSpectrum;
 use shareguard::Certificate;
 
 use shareguard::limits::MAX_ITERATIONS;
@@ -713,6 +715,14 @@ impl Study {
         Ok(self.store.ingest(plan_id, content.as_bytes(), &sample)?)
     }
 
+    /// Every axis' estimator rebuilt from the store, in the study's axis order.
+    fn estimators(&self) -> Result<Vec<Estimator>, StudyError> {
+        let samples = self.stored_samples()?;
+        (0..self.config.axes.len())
+            .map(|a| self.replay(a, &samples).map(|(estimator, _, _)| estimator))
+            .collect()
+    }
+
     pub fn status(&self) -> Result<Status, StudyError> {
         let samples = self.stored_samples()?;
         let mut axes = Vec::new();
@@ -811,16 +821,15 @@ impl Study {
             }
         }
         let status = self.status()?;
+        let estimators = self.estimators()?;
         let band = self.config.band;
-        // Rule 5 once per axis (the same for every source).
-        let outside: Vec<Option<f64>> = desired
+        // Rule 5's spectrum once per axis; each source's U is applied to it below.
+        let spectra: Vec<Option<BandSpectrum>> = desired
             .iter()
             .map(|d| {
                 d.samples
                     .as_ref()
-                    .map(|(samples, dt)| {
-                        soundness::energy_outside_band(&d.axis, samples, *dt, band)
-                    })
+                    .map(|(samples, dt)| soundness::band_spectrum(&d.axis, samples, *dt, band))
                     .transpose()
             })
             .collect::<Result<_, Refusal>>()
@@ -828,30 +837,48 @@ impl Study {
         let mut certificates = Vec::with_capacity(self.config.sources.len());
         for (n, source) in self.config.sources.iter().enumerate() {
             let residual = source_residuals.get(source);
-            let evidence = Evidence {
-                axes: desired
-                    .iter()
-                    .zip(&outside)
-                    .map(|(d, &energy_outside_band)| {
-                        let index = self.config.axes.iter().position(|a| a == &d.axis);
-                        let status = index.map(|i| &status.axes[i]);
-                        AxisEvidence {
-                            axis: d.axis.clone(),
-                            desired_norm: d.norm,
-                            has_content: d.has_content,
-                            estimate: status.and_then(|a| {
-                                a.estimates[n].map(|e| AxisEstimate {
-                                    e_hat: e.e_hat,
-                                    omega_star_rad_s: e.omega_star_rad_s,
-                                    converged: a.converged,
-                                })
-                            }),
-                            band,
-                            source_residual: index.and_then(|i| residual.map(|r| r[i])),
-                            energy_outside_band,
-                        }
+            let mut axes = Vec::with_capacity(desired.len());
+            for (d, spectrum) in desired.iter().zip(&spectra) {
+                let index = self.config.axes.iter().position(|a| a == &d.axis);
+                let status = index.map(|i| &status.axes[i]);
+                let estimate = status.and_then(|a| {
+                    a.estimates[n].map(|e| AxisEstimate {
+                        e_hat: e.e_hat,
+                        omega_star_rad_s: e.omega_star_rad_s,
+                        converged: a.converged,
                     })
-                    .collect(),
+                });
+                // An axis outside the study has no U: it is refused when it moves.
+                let spectrum = match (spectrum, index, estimate) {
+                    (Some(spectrum), Some(i), Some(e)) => Some(
+                        soundness::spectrum_against(&d.axis, spectrum, |omega| {
+                            estimators[i].upper_band(n, omega).unwrap_or(e.e_hat)
+                        })
+                        .map_err(|refusal| {
+                            StudyError::Usage(format!("{}: {refusal}", self.file))
+                        })?,
+                    ),
+                    _ => None,
+                };
+                axes.push(AxisEvidence {
+                    axis: d.axis.clone(),
+                    desired_norm: d.norm,
+                    has_content: d.has_content,
+                    estimate,
+                    band,
+                    module: index.and_then(|i| {
+                        residual.map(|r| ModuleEvidence {
+                            origin: ModuleOrigin::Measured,
+                            residual: r[i],
+                            model_error: 0.0,
+                            output: None,
+                        })
+                    }),
+                    spectrum,
+                });
+            }
+            let evidence = Evidence {
+                axes,
                 baseline_error,
             };
             let certified = soundness::certify(&evidence).map_err(|refusal| {
@@ -860,7 +887,9 @@ impl Study {
                         "; fly and ingest what `shareguard study next` plans"
                     }
                     Refusal::NoEstimate { .. } => "; this study measures only its axes",
-                    Refusal::NotFinite { .. } | Refusal::Spectrum { .. } => "",
+                    Refusal::NotFinite { .. }
+                    | Refusal::Spectrum { .. }
+                    | Refusal::PartialModule { .. } => "",
                 };
                 StudyError::Usage(format!(
                     "{}: source `{source}`: {refusal}{hint} (its axes: {})",

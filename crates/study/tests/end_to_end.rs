@@ -104,10 +104,27 @@ fn a_study_reaches_the_estimates_of_algorithm_1() {
     let desired = [y_d.clone()];
     let none = std::collections::BTreeMap::new();
     let certificates = study.certify(&desired, dt, Some(0.3), &none).unwrap();
-    for (c, e) in certificates.iter().zip(estimator.estimates()) {
-        let expected = shareguard::Certificate::new(e.unwrap().e_hat * norm, 0.3);
-        assert_eq!(c.certificate, Some(expected));
-        assert_eq!(c.bound, expected.bound);
+    // The certified bound is the tighter of the paper's and the spectral one (U = μ + 3σ
+    // integrated against y_d's spectrum), the paper's alongside.
+    for (n, (c, e)) in certificates.iter().zip(estimator.estimates()).enumerate() {
+        let e_hat = e.unwrap().e_hat;
+        let paper = e_hat * norm;
+        let spectrum = shareguard::soundness::signal_spectrum("x", &y_d, dt, (0.1, 20.0), |w| {
+            estimator.upper_band(n, w).unwrap()
+        })
+        .unwrap();
+        let spectral = shareguard::bound::spectral_term(
+            spectrum.in_band_bound,
+            e_hat.max(spectrum.upper_supremum),
+            spectrum.energy_outside,
+            spectrum.norm,
+        );
+        assert_eq!(c.certified.paper_bound, paper);
+        assert_eq!(c.bound, paper.min(spectral));
+        assert_eq!(
+            c.certificate,
+            Some(shareguard::Certificate::new(c.bound, 0.3))
+        );
         assert_eq!(c.axes[0].source_residual, None);
     }
     assert!(study

@@ -442,13 +442,20 @@ fn certify(spec: &CertifySpec, checked: &Checked, file: &SystemsFile) -> CliResu
                 number(sample_period)
             ))
         })?;
-        let outside = soundness::energy_outside_band("y", &flown, sample_period, (band_low, band_high))
+        for (name, estimate) in &estimates {
+            let n = spec.sources.iter().position(|s| s == name).unwrap_or(0);
+            let spectrum = soundness::signal_spectrum(
+                "y",
+                &flown,
+                sample_period,
+                (band_low, band_high),
+                |omega| estimator.upper_band(n, omega).unwrap_or(estimate.e_hat),
+            )
             .map_err(|e| {
                 CliError::Input(format!(
                     "{path}: [[trajectories]] entry {entry}: {e}: lower [certify] band's ω_max or sample_period"
                 ))
             })?;
-        for (name, estimate) in &estimates {
             let evidence = Evidence {
                 axes: vec![AxisEvidence {
                     // The systems are SISO: their one output is y (y_d its desired value).
@@ -461,8 +468,8 @@ fn certify(spec: &CertifySpec, checked: &Checked, file: &SystemsFile) -> CliResu
                         converged,
                     }),
                     band: (band_low, band_high),
-                    source_residual: None,
-                    energy_outside_band: Some(outside),
+                    module: None,
+                    spectrum: Some(spectrum),
                 }],
                 baseline_error: Some(baseline),
             };
@@ -634,13 +641,15 @@ fn text_report(spec: &CertifySpec, path: &str, run: &Run) -> String {
                 Verdict::NotCertified => certified.verdict.to_string(),
                 verdict => format!(
                     "{verdict} (margin {})",
-                    significant(c.certificate.margin, 4)
+                    significant(c.certificate.baseline_error - certified.bound, 4)
                 ),
             };
             let _ = writeln!(
                 out,
-                "  {:<18} bound ē = Ê*‖y_d‖₂ = {:<10} {verdict}: {}",
+                "  {:<18} bound {:<10} ({}; the paper's Ê*‖y_d‖₂ = {}) {verdict}: {}",
                 c.source,
+                significant(certified.bound, 5),
+                certified.kind.name(),
                 significant(c.certificate.bound, 5),
                 certified.reasons.join("; ")
             );

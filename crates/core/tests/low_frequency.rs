@@ -1,0 +1,361 @@
+//! The hold experiment of `shareguard::low_frequency`, checked by simulation: on random stable
+//! systems of order 2–4 with DC gain 1, bandwidths 1–10 rad/s and delays of whole samples,
+//! noiseless fits match the exact G(jω); with white output noise the bound U_low lies above the
+//! true |E| on a dense grid; unsettled flights and bad inputs are refused.
+//!
+//! Figures: `cargo test -p shareguard --test low_frequency -- --nocapture`.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use shareguard::limits::MAX_GRID_POINTS;
+use shareguard::low_frequency::{
+    fit_hold, ramp_spectrum, usable_nu, HoldError, HoldPlan, LowFrequencyBound,
+    LowFrequencyResponse, USABLE_FRACTION,
+};
+use shareguard_lti::{simulate, Complex64, Polynomial, TransferFunction};
+
+const SAMPLE_PERIOD_S: f64 = 0.01;
+
+/// A random stable all-pole system of order 2–4 with DC gain 1, poles at 0.5–2 times a bandwidth
+/// in [1, 10] rad/s (complex pairs with damping 0.3–1), an optional left-half-plane zero, and a
+/// delay of 0–5 whole samples. Returns it with its slowest decay rate, 1/s.
+fn random_system(rng: &mut ChaCha8Rng) -> (TransferFunction, f64) {
+    let order = rng.random_range(2..=4);
+    let bandwidth: f64 = rng.random_range(1.0..10.0);
+    let mut poles = Vec::new();
+    while poles.len() < order {
+        let magnitude = bandwidth * rng.random_range(0.5..2.0);
+        if order - poles.len() >= 2 && rng.random_bool(0.5) {
+            let damping: f64 = rng.random_range(0.3..1.0);
+            let imaginary = magnitude * (1.0 - damping * damping).sqrt();
+            poles.push(Complex64::new(-damping * magnitude, imaginary));
+            poles.push(Complex64::new(-damping * magnitude, -imaginary));
+        } else {
+            poles.push(Complex64::new(-magnitude, 0.0));
+        }
+    }
+    let den = Polynomial::from_roots(&poles);
+    let constant = den.constant_term();
+    let num = if rng.random_bool(0.3) {
+        let zero = bandwidth * rng.random_range(0.5..3.0);
+        vec![constant / zero, constant]
+    } else {
+        vec![constant]
+    };
+    let delay = rng.random_range(0..=5) as f64 * SAMPLE_PERIOD_S;
+    let slowest = poles.iter().map(|p| -p.re).fold(f64::INFINITY, f64::min);
+    let system = TransferFunction::new(&num, den.coefficients(), delay).unwrap();
+    (system, slowest)
+}
+
+/// The plan's flight through G, plus white noise of `noise` standard deviation.
+fn fly(system: &TransferFunction, plan: &HoldPlan, noise: f64, rng: &mut ChaCha8Rng) -> Vec<f64> {
+    let reference = plan.reference().unwrap();
+    let output = simulate(system, &reference, plan.sample_period_s).unwrap();
+    if noise == 0.0 {
+        return output;
+    }
+    let normal = Normal::new(0.0, noise).unwrap();
+    output.iter().map(|y| y + normal.sample(rng)).collect()
+}
+
+fn exact(system: &TransferFunction, omega: f64) -> Complex64 {
+    system.evaluate(Complex64::new(0.0, omega))
+}
+
+fn true_error(target: &TransferFunction, source: &TransferFunction, omega: f64) -> f64 {
+    (exact(target, omega) / exact(source, omega) - 1.0).norm()
+}
+
+#[test]
+fn ramp_spectrum_matches_quadrature_and_is_continuous() {
+    // Simpson's rule with 20 000 intervals on ∫₀¹ 30u²(1−u)² e^{−jνu} du.
+    let simpson = |nu: f64| {
+        let n = 20_000;
+        let h = 1.0 / n as f64;
+        (0..=n)
+            .map(|i| {
+                let u = i as f64 * h;
+                let weight = if i == 0 || i == n {
+                    1.0
+                } else if i % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
+                Complex64::from_polar(weight * 30.0 * u * u * (1.0 - u) * (1.0 - u), -nu * u)
+            })
+            .sum::<Complex64>()
+            * (h / 3.0)
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(1301);
+    for _ in 0..50 {
+        let nu: f64 = rng.random_range(0.0..30.0);
+        let difference = (ramp_spectrum(nu) - simpson(nu)).norm();
+        assert!(difference < 1e-12, "ν = {nu}: {difference}");
+    }
+    assert!((ramp_spectrum(4.0 - 1e-12) - ramp_spectrum(4.0)).norm() < 1e-12);
+    assert!((ramp_spectrum(0.0) - 1.0).norm() < 1e-15);
+    let nu = usable_nu();
+    assert!((ramp_spectrum(nu).norm() - USABLE_FRACTION).abs() < 1e-12);
+    // |F| stays above the fraction below ν½.
+    assert!((0..1000).all(|i| ramp_spectrum(nu * i as f64 / 1000.0).norm() >= USABLE_FRACTION));
+    println!("ν½ = {nu:.4} rad");
+}
+
+/// The trapezoid rule's leading error on a relative-degree-1 output: ẏ jumps by h₁Δr_k at every
+/// sample (h₁ = lim sG(s)), which adds ωΔt²|h₁|/12 to |Ĝ − G|; 0 for relative degree ≥ 2.
+fn kink_error(system: &TransferFunction, omega: f64) -> f64 {
+    if system.relative_degree() != 1 {
+        return 0.0;
+    }
+    let first_markov = system.num().leading() / system.den().leading();
+    omega * SAMPLE_PERIOD_S.powi(2) * first_markov.abs() / 12.0
+}
+
+#[test]
+fn noiseless_fits_match_the_exact_response() {
+    let mut rng = ChaCha8Rng::seed_from_u64(1302);
+    let omega_max = 2.0;
+    let (mut worst, mut worst_smooth, mut worst_excess): (f64, f64, f64) = (0.0, 0.0, 0.0);
+    for _ in 0..60 {
+        let (system, slowest) = random_system(&mut rng);
+        let plan = HoldPlan::new(1.0, 40.0 / slowest, omega_max, SAMPLE_PERIOD_S).unwrap();
+        let output = fly(&system, &plan, 0.0, &mut rng);
+        let fit = fit_hold(&plan, &output, omega_max, 81).unwrap();
+        for (omega, estimate) in fit.omegas.iter().zip(&fit.response) {
+            let error = (estimate - exact(&system, *omega)).norm();
+            worst = worst.max(error);
+            if system.relative_degree() >= 2 {
+                worst_smooth = worst_smooth.max(error);
+            }
+            worst_excess = worst_excess.max(error - kink_error(&system, *omega));
+        }
+    }
+    println!(
+        "noiseless: max |Ĝ − G| on [0, 2] rad/s over 60 systems = {worst:.2e}; relative degree ≥ 2: \
+         {worst_smooth:.2e}; beyond ωΔt²|h₁|/12: {worst_excess:.2e}"
+    );
+    // Relative degree ≥ 2: the next Euler–Maclaurin term, O(Δt⁴) (it fell 16-fold at Δt/2).
+    assert!(worst_excess < 1e-6, "{worst_excess}");
+    assert!(worst_smooth < 1e-6, "{worst_smooth}");
+}
+
+/// Target and source fits at one noise level, on [0, ω_max].
+fn fit_pair(
+    systems: [&TransferFunction; 2],
+    plan: &HoldPlan,
+    noise: f64,
+    omega_max: f64,
+    rng: &mut ChaCha8Rng,
+) -> Result<[LowFrequencyResponse; 2], HoldError> {
+    let target = fit_hold(plan, &fly(systems[0], plan, noise, rng), omega_max, 61)?;
+    let source = fit_hold(plan, &fly(systems[1], plan, noise, rng), omega_max, 61)?;
+    Ok([target, source])
+}
+
+#[test]
+fn the_bound_covers_the_true_error_under_noise() {
+    let mut rng = ChaCha8Rng::seed_from_u64(1303);
+    let (omega_max, noise, amplitude) = (0.3, 1e-3, 0.25);
+    let (mut covered, mut total) = (0usize, 0usize);
+    let mut widest: f64 = 0.0;
+    for _ in 0..150 {
+        let (target, target_rate) = random_system(&mut rng);
+        let (source, source_rate) = random_system(&mut rng);
+        let settle = 15.0 / target_rate.min(source_rate);
+        let plan = HoldPlan::new(amplitude, settle, omega_max, SAMPLE_PERIOD_S).unwrap();
+        let [fit_t, fit_s] = fit_pair([&target, &source], &plan, noise, omega_max, &mut rng)
+            .expect("a flight of 15 time constants settles");
+        let bound = LowFrequencyBound::new(&fit_t, &fit_s).unwrap();
+        for i in 0..=1000 {
+            let omega = omega_max * i as f64 / 1000.0;
+            let truth = true_error(&target, &source, omega);
+            let upper = bound.upper_at(omega);
+            covered += usize::from(truth <= upper);
+            total += 1;
+            widest = widest.max(upper - truth);
+        }
+    }
+    let share = covered as f64 / total as f64;
+    println!(
+        "noisy: U_low ≥ |E| on {:.4} of {total} points; widest gap {widest:.2e}",
+        share
+    );
+    assert!(share >= 0.99, "{share}");
+    assert!(widest < 0.05, "{widest}");
+}
+
+#[test]
+fn the_bound_is_sharp_without_noise() {
+    let mut rng = ChaCha8Rng::seed_from_u64(1304);
+    let omega_max = 1.0;
+    for _ in 0..20 {
+        let (target, target_rate) = random_system(&mut rng);
+        let (source, source_rate) = random_system(&mut rng);
+        let settle = 40.0 / target_rate.min(source_rate);
+        let plan = HoldPlan::new(1.0, settle, omega_max, SAMPLE_PERIOD_S).unwrap();
+        let [fit_t, fit_s] = fit_pair([&target, &source], &plan, 0.0, omega_max, &mut rng).unwrap();
+        let bound = LowFrequencyBound::new(&fit_t, &fit_s).unwrap();
+        let (mut exact_sup, mut largest_slack): (f64, f64) = (0.0, 0.0);
+        for i in 0..=2000 {
+            let omega = omega_max * i as f64 / 2000.0;
+            let truth = true_error(&target, &source, omega);
+            exact_sup = exact_sup.max(truth);
+            let upper = bound.upper_at(omega);
+            // The only error left is the trapezoid rule's (see `kink_error`), propagated to E.
+            let (gt, gs) = (exact(&target, omega).norm(), exact(&source, omega).norm());
+            let slack = 1.1 * (kink_error(&target, omega) + kink_error(&source, omega) * gt / gs)
+                / gs
+                + 1e-6;
+            largest_slack = largest_slack.max(slack);
+            assert!(
+                truth <= upper + slack,
+                "ω = {omega}: {truth} > {upper} + {slack}"
+            );
+            // Sharp up to the envelope's step: the rise to the larger neighbour plus the allowance.
+            let interval = ((omega / omega_max * 60.0) as usize).min(59);
+            let step = (bound.upper[interval + 1] - bound.upper[interval]).abs()
+                + bound.allowance[interval];
+            assert!(
+                upper - truth <= step + slack,
+                "ω = {omega}: {upper} vs {truth}"
+            );
+        }
+        let supremum = bound.supremum();
+        let widest_allowance = bound.allowance.iter().cloned().fold(0.0, f64::max);
+        assert!(
+            supremum >= exact_sup - largest_slack
+                && supremum <= exact_sup + widest_allowance + largest_slack,
+            "{supremum} vs {exact_sup} ± {largest_slack}"
+        );
+    }
+}
+
+#[test]
+fn an_unsettled_flight_is_refused() {
+    let mut rng = ChaCha8Rng::seed_from_u64(1305);
+    for noise in [0.0, 1e-3] {
+        for _ in 0..20 {
+            let (system, slowest) = random_system(&mut rng);
+            // A short ramp (the default's smooth 20 s ramp for 0.3 rad/s leaves fast systems
+            // settled as it ends), then one time constant of the slowest mode.
+            let settle = 1.0 / slowest;
+            let plan = HoldPlan {
+                amplitude: 0.25,
+                hold_s: 1.0,
+                ramp_s: 0.5,
+                duration_s: 1.5 + settle,
+                sample_period_s: (settle / 400.0).min(SAMPLE_PERIOD_S),
+            };
+            let output = fly(&system, &plan, noise, &mut rng);
+            let error = fit_hold(&plan, &output, 0.3, 31).unwrap_err();
+            assert!(matches!(error, HoldError::NotSettled { .. }), "{error}");
+            assert!(error.to_string().contains("hold longer"));
+        }
+    }
+}
+
+#[test]
+fn bad_plans_and_logs_are_refused() {
+    let good = HoldPlan::new(0.25, 10.0, 0.3, SAMPLE_PERIOD_S).unwrap();
+    let samples = good.sample_count().unwrap();
+    let flat = vec![0.0; samples];
+    let bad_plans = [
+        HoldPlan {
+            amplitude: 0.0,
+            ..good
+        },
+        HoldPlan {
+            amplitude: f64::NAN,
+            ..good
+        },
+        HoldPlan {
+            hold_s: -1.0,
+            ..good
+        },
+        HoldPlan {
+            ramp_s: 0.0,
+            ..good
+        },
+        HoldPlan {
+            ramp_s: good.duration_s,
+            ..good
+        },
+        HoldPlan {
+            duration_s: f64::INFINITY,
+            ..good
+        },
+        HoldPlan {
+            duration_s: good.hold_s + good.ramp_s + 0.01,
+            ..good
+        },
+        HoldPlan {
+            sample_period_s: 1e-5,
+            duration_s: 3000.0,
+            ..good
+        },
+        HoldPlan {
+            sample_period_s: 0.0,
+            ..good
+        },
+    ];
+    for plan in bad_plans {
+        assert!(plan.reference().is_err(), "{plan:?}");
+        assert!(fit_hold(&plan, &flat, 0.3, 11).is_err(), "{plan:?}");
+    }
+    assert!(HoldPlan::new(0.25, -1.0, 0.3, 0.01).is_err());
+    assert!(HoldPlan::new(0.25, 10.0, 0.0, 0.01).is_err());
+    assert!(matches!(
+        fit_hold(&good, &flat[1..], 0.3, 11),
+        Err(HoldError::OutputLength { .. })
+    ));
+    let mut nan = flat.clone();
+    nan[7] = f64::NAN;
+    assert!(matches!(
+        fit_hold(&good, &nan, 0.3, 11),
+        Err(HoldError::NonFiniteOutput { index: 7 })
+    ));
+    for points in [0, 1, MAX_GRID_POINTS + 1] {
+        assert!(matches!(
+            fit_hold(&good, &flat, 0.3, points),
+            Err(HoldError::GridPoints { .. })
+        ));
+    }
+    assert!(matches!(
+        fit_hold(&good, &flat, good.usable_up_to() * 1.01, 11),
+        Err(HoldError::BeyondUsableRange { .. })
+    ));
+    assert!(matches!(
+        fit_hold(&good, &flat, f64::NAN, 11),
+        Err(HoldError::BeyondUsableRange { .. })
+    ));
+    let long = HoldPlan {
+        duration_s: 3000.0,
+        ..good
+    };
+    let many = vec![0.0; long.sample_count().unwrap()];
+    assert!(matches!(
+        fit_hold(&long, &many, 0.3, 1000),
+        Err(HoldError::Evaluations { .. })
+    ));
+}
+
+#[test]
+fn the_bound_refuses_mismatched_grids() {
+    let mut rng = ChaCha8Rng::seed_from_u64(1306);
+    let (system, slowest) = random_system(&mut rng);
+    let plan = HoldPlan::new(0.25, 20.0 / slowest, 0.3, SAMPLE_PERIOD_S).unwrap();
+    let output = fly(&system, &plan, 1e-3, &mut rng);
+    let coarse = fit_hold(&plan, &output, 0.3, 11).unwrap();
+    let fine = fit_hold(&plan, &output, 0.3, 21).unwrap();
+    assert_eq!(
+        LowFrequencyBound::new(&coarse, &fine),
+        Err(HoldError::GridMismatch)
+    );
+    // The same log gives the same fit (no hidden state).
+    assert_eq!(fit_hold(&plan, &output, 0.3, 11).unwrap(), coarse);
+    let bound = LowFrequencyBound::new(&coarse, &coarse).unwrap();
+    assert!(bound.upper_at(0.31).is_infinite() && bound.upper_at(-0.01).is_infinite());
+}

@@ -25,6 +25,11 @@
 //! instead of holding it sees a reference delayed by about Δt/2 less; the factor is the same for
 //! target and source, so it cancels in G_t/G_s.
 //!
+//! Without noise the error left is the trapezoid rule's: on an output of relative degree 1 (ẏ
+//! jumps by h₁Δr_k at each sample, h₁ = lim_{s→∞} sG(s)) it is ωΔt²|h₁|/12 in |Ĝ − G|, otherwise
+//! O(Δt⁴); measured on 60 random systems of order 2–4 at Δt = 0.01 s on [0, 2] rad/s: at most
+//! 1.5e-4 (relative degree 1, as predicted), 4.3e-7 otherwise (tests/low_frequency.rs).
+//!
 //! # Noise
 //!
 //! The output carries white noise of standard deviation σ, estimated from the residual of a least
@@ -43,6 +48,11 @@
 //! otherwise the flight is refused ("hold longer"). U̇(jω) = A e^{−jω(hold)} F(ωT_r) up to the hold's sampling, with
 //! F(ν) = ∫₀¹ 30u²(1−u)² e^{−jνu} du; a fit is given only where |F(ωT_r)| ≥ [`USABLE_FRACTION`], i.e.
 //! ω ≤ ν½/T_r (ν½ = [`usable_nu`] = 5.98 rad, measured), so that noise is amplified at most twofold.
+//!
+//! The check sees a transient only if it changes across the window: a tail much slower than the
+//! window passes it and biases ȳ. Measured on a Crazyflie-like pair (second order, 1.2 and
+//! 2 rad/s) with σ = 1 mm on A = 0.25 m: holds of 1–3 s after the ramp pass but keep a bias of one
+//! to two σ_E; from 5 s the bias is at the level of the noise's average (tests/low_frequency.rs).
 
 use shareguard_lti::Complex64;
 

@@ -359,3 +359,173 @@ fn the_bound_refuses_mismatched_grids() {
     let bound = LowFrequencyBound::new(&coarse, &coarse).unwrap();
     assert!(bound.upper_at(0.31).is_infinite() && bound.upper_at(-0.01).is_infinite());
 }
+
+/// rms over noise seeds of |Ĝ − G| against the reported standard error, per grid point.
+#[test]
+fn standard_errors_match_the_scatter() {
+    let mut rng = ChaCha8Rng::seed_from_u64(1307);
+    let (system, slowest) = random_system(&mut rng);
+    let plan = HoldPlan::new(0.25, 15.0 / slowest, 0.5, SAMPLE_PERIOD_S).unwrap();
+    let seeds = 400;
+    let mut squares = [0.0; 11];
+    let mut reported = [0.0; 11];
+    for _ in 0..seeds {
+        let fit = fit_hold(&plan, &fly(&system, &plan, 1e-3, &mut rng), 0.5, 11).unwrap();
+        for i in 0..11 {
+            squares[i] += (fit.response[i] - exact(&system, fit.omegas[i])).norm_sqr();
+            reported[i] += fit.standard_error[i] / seeds as f64;
+        }
+    }
+    let mut ratios = Vec::new();
+    for i in 0..11 {
+        let rms = (squares[i] / seeds as f64).sqrt();
+        ratios.push(rms / reported[i]);
+        // 400 draws: the rms of a two-component error is known to about ±5 % (1σ).
+        assert!(
+            (rms / reported[i] - 1.0).abs() < 0.2,
+            "point {i}: rms {rms:.3e} vs reported {:.3e}",
+            reported[i]
+        );
+    }
+    let (low, high) = ratios
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), r| (a.min(*r), b.max(*r)));
+    println!("rms |Ĝ − G| / reported standard error over 400 flights: {low:.3} … {high:.3}");
+}
+
+/// A Crazyflie-like pair (closed-loop position maps of about 1–2 rad/s bandwidth): how long the
+/// hold must last after the default 0.3 rad/s ramp, and how wide U_low is on [0, 0.3] rad/s with
+/// σ = 1 mm on A = 0.25 m.
+#[test]
+fn crazyflie_like_settle_time_and_width() {
+    let second_order = |natural: f64, damping: f64, delay: f64| {
+        TransferFunction::new(
+            &[natural * natural],
+            &[1.0, 2.0 * damping * natural, natural * natural],
+            delay,
+        )
+        .unwrap()
+    };
+    let target = second_order(1.2, 0.7, 0.05);
+    let source = second_order(2.0, 0.6, 0.03);
+    let (omega_max, noise, amplitude) = (0.3, 1e-3, 0.25);
+    let mut rng = ChaCha8Rng::seed_from_u64(1308);
+    let exact_sup = (0..=600)
+        .map(|i| true_error(&target, &source, omega_max * i as f64 / 600.0))
+        .fold(0.0, f64::max);
+    println!("sup |E| on [0, 0.3] = {exact_sup:.4}");
+    println!(
+        "design  settle_s  ramp_s  refused  covered  noiseless max|Ê−E|  max|mean(Ê−E)|  mean sup(U−|E|)  mean 3σ_E(0.3)  mean allowance"
+    );
+    for design in [omega_max, 2.0 * omega_max] {
+        for settle in [1.0, 2.0, 3.0, 5.0, 8.0, 12.0, 20.0] {
+            let plan = HoldPlan::new(amplitude, settle, design, SAMPLE_PERIOD_S).unwrap();
+            let row = width_statistics([&target, &source], &plan, noise, omega_max, &mut rng);
+            println!(
+                "{design:6.2}  {settle:8.1}  {:6.2}  {:7}  {:.4}  {:19.2e}  {:15.2e}  {:15.2e}  {:14.2e}  {:14.2e}",
+                plan.ramp_s,
+                row.refused,
+                row.covered,
+                row.noiseless_error,
+                row.mean_error,
+                row.gap,
+                row.three_sigma,
+                row.allowance
+            );
+            assert!(row.covered >= 0.99, "{}", row.covered);
+            assert!(row.gap < 0.02, "{}", row.gap);
+            // Shorter holds mostly pass the settle check but keep a bias of one to two σ_E
+            // (a tail slower than the short window barely changes across it).
+            if settle >= 5.0 {
+                assert_eq!(row.refused, 0);
+                assert!(row.mean_error < 1e-3, "{}", row.mean_error);
+            }
+            // Noiseless flights pass the check only when they move by less than DRIFT_FLOOR·|A|.
+            if settle >= 20.0 {
+                assert!(row.noiseless_error < 1e-5, "{}", row.noiseless_error);
+            }
+        }
+    }
+}
+
+/// Averages over 100 noisy flights of each robot (see the Crazyflie-like test).
+struct WidthRow {
+    refused: usize,
+    covered: f64,
+    noiseless_error: f64,
+    /// max over the grid of |mean over flights of (Ê − E)| (complex): bias plus noise/√100.
+    mean_error: f64,
+    gap: f64,
+    three_sigma: f64,
+    allowance: f64,
+}
+
+fn width_statistics(
+    systems: [&TransferFunction; 2],
+    plan: &HoldPlan,
+    noise: f64,
+    omega_max: f64,
+    rng: &mut ChaCha8Rng,
+) -> WidthRow {
+    let [target, source] = systems;
+    // NaN: the noiseless flight was refused (it still moves by more than DRIFT_FLOOR·|A|).
+    let noiseless_error = match fit_pair(systems, plan, 0.0, omega_max, rng) {
+        Ok([clean_t, clean_s]) => clean_t
+            .omegas
+            .iter()
+            .enumerate()
+            .map(|(i, &omega)| {
+                let estimate = (clean_t.response[i] / clean_s.response[i] - 1.0).norm();
+                (estimate - true_error(target, source, omega)).abs()
+            })
+            .fold(0.0, f64::max),
+        Err(_) => f64::NAN,
+    };
+    let (mut refused, mut covered, mut total) = (0, 0, 0);
+    let (mut gap, mut three_sigma, mut allowance) = (0.0, 0.0, 0.0);
+    let flights = 100;
+    let mut error_sums = vec![Complex64::new(0.0, 0.0); 61];
+    for _ in 0..flights {
+        let Ok([fit_t, fit_s]) = fit_pair(systems, plan, noise, omega_max, rng) else {
+            refused += 1;
+            continue;
+        };
+        for (i, sum) in error_sums.iter_mut().enumerate() {
+            let omega = fit_t.omegas[i];
+            *sum +=
+                fit_t.response[i] / fit_s.response[i] - exact(target, omega) / exact(source, omega);
+        }
+        let bound = LowFrequencyBound::new(&fit_t, &fit_s).unwrap();
+        let last = fit_t.omegas.len() - 1;
+        let ratio = (fit_t.response[last] / fit_s.response[last]).norm();
+        let gs = fit_s.response[last].norm();
+        three_sigma += 3.0
+            * ((fit_t.standard_error[last] / gs).powi(2)
+                + (ratio * fit_s.standard_error[last] / gs).powi(2))
+            .sqrt();
+        allowance += bound.allowance.iter().cloned().fold(0.0, f64::max);
+        let mut widest: f64 = 0.0;
+        for i in 0..=600 {
+            let omega = omega_max * i as f64 / 600.0;
+            let truth = true_error(target, source, omega);
+            let upper = bound.upper_at(omega);
+            covered += usize::from(truth <= upper);
+            total += 1;
+            widest = widest.max(upper - truth);
+        }
+        gap += widest;
+    }
+    let accepted = (flights - refused).max(1) as f64;
+    WidthRow {
+        refused,
+        covered: covered as f64 / total.max(1) as f64,
+        noiseless_error,
+        mean_error: error_sums
+            .iter()
+            .map(|sum| sum.norm() / accepted)
+            .fold(0.0, f64::max),
+        gap: gap / accepted,
+        three_sigma: three_sigma / accepted,
+        allowance: allowance / accepted,
+    }
+}

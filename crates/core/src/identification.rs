@@ -24,8 +24,9 @@
 //!    the unit circle and its simulated output is finite.
 //! 3. The selection error is max(training, held-out) simulation error: the held-out tails alone
 //!    would miss the start-up transient of a spurious slow mode, which a new input started from
-//!    rest shows and the training heads (simulated from rest) show too. For each order, the delay
-//!    with the smallest selection error is refined by up to [`REFINEMENT_ITERATIONS`]
+//!    rest shows and the training heads (simulated from rest) show too. For each order, the
+//!    [`REFINED_PER_ORDER`] delays with the smallest selection errors are refined by up to
+//!    [`REFINEMENT_ITERATIONS`]
 //!    Steiglitz–McBride iterations (u and y filtered by 1/Â, ARX refitted), each accepted only
 //!    while it lowers the training simulation error.
 //! 4. Among every kept model (ARX and refined): the lowest order whose selection error is within
@@ -54,6 +55,8 @@ pub const MAX_DELAY_SAMPLES: usize = 1_000;
 pub const MAX_IDENTIFICATION_WORK: f64 = 2e10;
 /// Steiglitz–McBride iterations per refined candidate, at most.
 pub const REFINEMENT_ITERATIONS: usize = 8;
+/// Candidates of each order refined by Steiglitz–McBride (the best by selection error).
+pub const REFINED_PER_ORDER: usize = 3;
 /// Relative slack of the held-out error within which a lower order is preferred.
 pub const PARSIMONY: f64 = 0.01;
 /// Held-out errors below this count as an exact fit (rounding only) in the choice of order.
@@ -576,15 +579,20 @@ fn solve_columns(factor: &DMatrix<f64>, columns: &[usize]) -> Option<Vec<f64>> {
     theta.iter().all(|t| t.is_finite()).then_some(theta)
 }
 
-/// For each order, the candidate with the smallest selection error.
+/// For each order, the [`REFINED_PER_ORDER`] candidates with the smallest selection errors.
 fn best_per_order(scored: &[Scored]) -> Vec<Scored> {
-    let mut best: Vec<Scored> = Vec::new();
-    for candidate in scored {
+    let mut sorted: Vec<&Scored> = scored.iter().collect();
+    sorted.sort_by(|x, y| x.selection_error().total_cmp(&y.selection_error()));
+    let mut taken: Vec<usize> = Vec::new();
+    let mut best = Vec::new();
+    for candidate in sorted {
         let order = candidate.model.a.len();
-        match best.iter_mut().find(|b| b.model.a.len() == order) {
-            Some(b) if candidate.selection_error() < b.selection_error() => *b = candidate.clone(),
-            Some(_) => {}
-            None => best.push(candidate.clone()),
+        if order >= taken.len() {
+            taken.resize(order + 1, 0);
+        }
+        if taken[order] < REFINED_PER_ORDER {
+            taken[order] += 1;
+            best.push(candidate.clone());
         }
     }
     best

@@ -39,7 +39,10 @@ fn multisine(rng: &mut ChaCha8Rng, n: usize, terms: usize) -> Vec<f64> {
             let t = k as f64 * DT;
             let edge = (k.min(n - 1 - k) as f64 * DT / 2.0).min(1.0);
             let ramp = 0.5 - 0.5 * (std::f64::consts::PI * edge).cos();
-            ramp * sines.iter().map(|(a, w, p)| a * (w * t + p).sin()).sum::<f64>()
+            ramp * sines
+                .iter()
+                .map(|(a, w, p)| a * (w * t + p).sin())
+                .sum::<f64>()
         })
         .collect()
 }

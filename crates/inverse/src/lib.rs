@@ -9,6 +9,7 @@
 pub mod dataset;
 pub mod mlp;
 pub mod module_file;
+pub mod prediction;
 pub mod training;
 pub mod transfer;
 

@@ -8,6 +8,7 @@ pub mod controllers;
 pub mod delay;
 pub mod dynamics;
 pub mod fleet;
+pub mod hold;
 pub mod identification;
 pub mod motors;
 pub mod robot;

@@ -229,6 +229,50 @@ fn held_out_error_predicts_the_error_on_a_new_input() {
     summary("‖y_clean − ŷ‖/‖u‖ / ε", clean_ratios);
 }
 
+/// Sharpness: with white measurement noise e on a system inside the model class, ε is the noise
+/// floor ‖e‖₂/‖u‖₂ over the held-out tails, neither inflated nor below it.
+#[test]
+fn held_out_error_is_the_noise_floor_for_a_system_in_the_class() {
+    let mut rng = ChaCha8Rng::seed_from_u64(4104);
+    let options = IdentificationOptions::default();
+    let mut ratios = Vec::new();
+    for case in 0..20 {
+        let truth = random_discrete(&mut rng);
+        let inputs: Vec<Vec<f64>> = (0..3).map(|_| white(&mut rng, 2000)).collect();
+        let clean: Vec<Vec<f64>> = inputs.iter().map(|u| truth.simulate(u)).collect();
+        let noisy: Vec<Vec<f64>> = clean
+            .iter()
+            .map(|y| with_noise(&mut rng, y, 0.05))
+            .collect();
+        let segments: Vec<Segment> = inputs
+            .iter()
+            .zip(&noisy)
+            .map(|(input, output)| Segment { input, output })
+            .collect();
+        let found = identify(&segments, DT, &options).unwrap();
+        let (mut noise, mut input) = (0.0, 0.0);
+        for ((u, y), c) in inputs.iter().zip(&noisy).zip(&clean) {
+            let start = u.len() - (u.len() as f64 * options.validation_fraction).ceil() as usize;
+            noise += y[start..]
+                .iter()
+                .zip(&c[start..])
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f64>();
+            input += u[start..].iter().map(|v| v * v).sum::<f64>();
+        }
+        let ratio = found.validation_error / (noise / input).sqrt();
+        assert!(
+            (0.97..=1.05).contains(&ratio),
+            "case {case}: ε / floor = {ratio}, {truth:?}"
+        );
+        ratios.push(ratio);
+    }
+    let (low, high) = ratios
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(l, h), r| (l.min(*r), h.max(*r)));
+    println!("ε / noise floor over 20 systems: {low:.4} … {high:.4}");
+}
+
 #[test]
 fn identification_is_deterministic() {
     let mut rng = ChaCha8Rng::seed_from_u64(4103);

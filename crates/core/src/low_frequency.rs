@@ -51,8 +51,14 @@
 //!
 //! The check sees a transient only if it changes across the window: a tail much slower than the
 //! window passes it and biases ȳ. Measured on a Crazyflie-like pair (second order, 1.2 and
-//! 2 rad/s) with σ = 1 mm on A = 0.25 m: holds of 1–3 s after the ramp pass but keep a bias of one
-//! to two σ_E; from 5 s the bias is at the level of the noise's average (tests/low_frequency.rs).
+//! 2 rad/s) with σ = 1 mm on A = 0.25 m, before the two remedies below: with the window the last
+//! quarter, holds of 1–3 s after a 10 s ramp passed the check, yet |Ê − E| exceeded 3σ_E in
+//! 25–100 % of flights. The window is now the last half (those flights are then mostly refused:
+//! 88–90 % at 3–5 s), and the offset the window cannot exclude, a =
+//! [`SettleCheck::offset_allowance`], enters each fit as a systematic bias bound a/|U̇(jω)|
+//! ([`LowFrequencyResponse::settle_bias`]), added to the bound; no accepted flight then had
+//! |Ê − E| > 3σ_E + b_E (tests/low_frequency.rs). It is valid for tails no slower than the
+//! window; a slower tail is the plan's responsibility: hold longer.
 
 use shareguard_lti::Complex64;
 
@@ -63,7 +69,7 @@ use crate::limits::{
 /// |U̇(jω)|/|U̇(0)| at the edge of the usable range.
 pub const USABLE_FRACTION: f64 = 0.5;
 /// The settled window is this fraction of the time after the ramp, at the end of the flight.
-pub const SETTLED_FRACTION: f64 = 0.25;
+pub const SETTLED_FRACTION: f64 = 0.5;
 /// Samples the settled window needs at least (for a line fit and a noise estimate).
 pub const MIN_WINDOW_SAMPLES: usize = 20;
 /// Drift and bend across the settled window allowed, in standard errors.
@@ -148,6 +154,10 @@ pub struct SettleCheck {
     pub bend: f64,
     /// The bend allowed, as for the drift.
     pub bend_limit: f64,
+    /// a, the largest offset |y(∞) − ȳ| the window cannot exclude for a tail no slower than the
+    /// window: |drift| + BOUND_SIGMAS·σ_drift (for a tail c·e^{−t/τ} with τ ≤ L, the window's
+    /// length, |ȳ − y(∞)| = (τ/L)·|change across the window| ≤ that change).
+    pub offset_allowance: f64,
 }
 
 /// Ĝ(jω) on a uniform grid of [0, ω_max], with its standard errors (rms of |Ĝ − G| from noise).
@@ -157,6 +167,9 @@ pub struct LowFrequencyResponse {
     pub omegas: Vec<f64>,
     pub response: Vec<Complex64>,
     pub standard_error: Vec<f64>,
+    /// a/|U̇(jω)|: the most the unsettled remainder can bias Ĝ (for ωτ ≪ 1), see
+    /// [`SettleCheck::offset_allowance`].
+    pub settle_bias: Vec<f64>,
     pub settled: SettleCheck,
 }
 
@@ -202,7 +215,10 @@ impl HoldPlan {
     /// The default plan: [`DEFAULT_HOLD_S`] at rest, the longest ramp whose usable range still
     /// reaches `omega_max` (T_r = ν½/ω_max), then `settle_s` at A. The trade-off: a shorter ramp
     /// widens the usable range but asks more of the robot (peak rate 1.875 A/T_r, peak
-    /// acceleration 5.77 A/T_r²).
+    /// acceleration 5.77 A/T_r²). At the edge ω_max itself |U̇| is half its DC value, so the
+    /// noise there is doubled: a plan for 2ω_max and a fit up to ω_max halve it (measured on a
+    /// Crazyflie-like pair, σ = 1 mm, A = 0.25 m: 3σ_E at 0.3 rad/s 6.2e-3 with a 20 s ramp,
+    /// 3.2e-3 with a 10 s one, whose tail then needs a hold of 8 s instead of 5 s).
     pub fn new(
         amplitude: f64,
         settle_s: f64,
@@ -265,7 +281,7 @@ impl HoldPlan {
                 field: "duration_s",
                 value: self.duration_s,
                 reason:
-                    "the settled window (the last quarter after the ramp) needs at least 20 samples",
+                    "the settled window (the last half after the ramp) needs at least 20 samples",
             });
         }
         Ok(intervals + 1)
@@ -361,6 +377,7 @@ pub fn fit_hold(
     let mut omegas = Vec::with_capacity(points);
     let mut response = Vec::with_capacity(points);
     let mut standard_error = Vec::with_capacity(points);
+    let mut settle_bias = Vec::with_capacity(points);
     for i in 0..points {
         let omega = omega_max * i as f64 / (points - 1) as f64;
         let input = held_input_transform(&reference, plan.sample_period_s, omega);
@@ -368,11 +385,13 @@ pub fn fit_hold(
         omegas.push(omega);
         response.push(estimate.value / input);
         standard_error.push(settled.noise_std * estimate.noise_gain / input.norm());
+        settle_bias.push(settled.offset_allowance / input.norm());
     }
     Ok(LowFrequencyResponse {
         omegas,
         response,
         standard_error,
+        settle_bias,
         settled,
     })
 }
@@ -435,6 +454,7 @@ fn settle_check(
         drift_limit,
         bend: fit.bend,
         bend_limit,
+        offset_allowance: fit.drift.abs() + BOUND_SIGMAS * fit.drift_error,
     })
 }
 
@@ -554,8 +574,9 @@ fn output_transform(
 }
 
 /// U_low, an upper value of |E(jω)| = |G_t/G_s − 1| on [0, ω_max] from two hold fits on one grid:
-/// at grid point i, uᵢ = |Ĝ_t/Ĝ_s − 1| + BOUND_SIGMAS·σ_E with the first-order propagation
-/// σ_E² = σ_t²/|Ĝ_s|² + |Ĝ_t|²σ_s²/|Ĝ_s|⁴ of the two (independent) standard errors.
+/// at grid point i, uᵢ = |Ĝ_t/Ĝ_s − 1| + BOUND_SIGMAS·σ_E + b_E with the first-order propagation
+/// σ_E² = σ_t²/|Ĝ_s|² + |Ĝ_t|²σ_s²/|Ĝ_s|⁴ of the two (independent) standard errors and, likewise,
+/// b_E = b_t/|Ĝ_s| + |Ĝ_t| b_s/|Ĝ_s|² of the two settle biases.
 /// Between ωᵢ and ωᵢ₊₁ the envelope is max(uᵢ, uᵢ₊₁) + allowanceᵢ, the slope allowance
 /// allowanceᵢ = ¼ max(|Δ²uᵢ|, |Δ²uᵢ₊₁|) (Δ²uᵢ = uᵢ₊₁ − 2uᵢ + uᵢ₋₁, taken at the nearest interior
 /// point at the ends): twice h²/8 |u''|, the most a C² function rises above its larger endpoint,
@@ -584,13 +605,15 @@ impl LowFrequencyBound {
             let (gt, gs) = (target.response[i], source.response[i]);
             let (st, ss) = (target.standard_error[i], source.standard_error[i]);
             let source_gain = gs.norm();
-            if source_gain <= BOUND_SIGMAS * ss || source_gain.is_nan() {
+            let (bt, bs) = (target.settle_bias[i], source.settle_bias[i]);
+            if source_gain <= BOUND_SIGMAS * ss + bs || source_gain.is_nan() {
                 return Err(HoldError::SourceIndistinct { omega });
             }
             let sigma = (st.powi(2) / source_gain.powi(2)
                 + gt.norm_sqr() * ss.powi(2) / source_gain.powi(4))
             .sqrt();
-            upper.push((gt / gs - 1.0).norm() + BOUND_SIGMAS * sigma);
+            let bias = bt / source_gain + gt.norm() * bs / source_gain.powi(2);
+            upper.push((gt / gs - 1.0).norm() + BOUND_SIGMAS * sigma + bias);
         }
         let allowance = slope_allowances(&upper);
         Ok(Self {

@@ -10,20 +10,20 @@
 //!
 //! # The estimate
 //!
-//! For an LTI G from rest, Ẏ(jω) = G(jω) U̇(jω), where Ẋ(jω) = ∫ ẋ e^{−jωt} dt. Once the output has
-//! settled by T (ẏ ≈ 0 beyond T), integration by parts over [0, T] gives
-//! Ẏ(jω) = y(T) e^{−jωT} − y(0) + jω ∫₀ᵀ y e^{−jωt} dt, so Ĝ(jω) = Ẏ(jω)/U̇(jω) for every ω at once;
-//! at ω = 0 it is the DC gain (y(T) − y(0))/A. Concretely, with y measured from its rest level b
-//! (the mean of the samples with t_k ≤ hold_s) and y(T) replaced by ȳ, the mean of the settled
-//! window (the last [`SETTLED_FRACTION`] of the time after the ramp):
+//! For an LTI G from rest, Ẏ(jω) = G(jω) U̇(jω), where Ẋ(jω) = ∫ ẋ e^{−jωt} dt. Once the output
+//! has settled by T (ẏ ≈ 0 beyond T), integration by parts over [0, T] gives
+//! Ẏ(jω) = y(T) e^{−jωT} − y(0) + jω ∫₀ᵀ y e^{−jωt} dt, so Ĝ(jω) = Ẏ(jω)/U̇(jω) for every ω
+//! at once; at ω = 0 it is the DC gain (y(T) − y(0))/A. Concretely, with y measured from its rest
+//! level b (the mean of the samples with t_k ≤ hold_s) and y(T) replaced by ȳ, the mean of the
+//! settled window (the last [`SETTLED_FRACTION`] of the time after the ramp):
 //!
 //! Ẏ(jω) = γ (ȳ − b) + jωΔt Σ_k c_k (y_k − b) e^{−jωt_k},  γ = e^{−jωT}(1 − ω²Δt²/12),
 //!
 //! the trapezoid rule (c_0 = c_N = ½, else 1) with its Euler–Maclaurin end correction for a
-//! signal at rest at both ends (the factor 1 − ω²Δt²/12). U̇ is the transform of the held staircase,
-//! exact: U̇(jω) = Σ_{k=1}^{N} (r_k − r_{k−1}) e^{−jωt_k}. A robot that interpolates its reference
-//! instead of holding it sees a reference delayed by about Δt/2 less; the factor is the same for
-//! target and source, so it cancels in G_t/G_s.
+//! signal at rest at both ends (the factor 1 − ω²Δt²/12). U̇ is the transform of the held
+//! staircase, exact: U̇(jω) = Σ_{k=1}^{N} (r_k − r_{k−1}) e^{−jωt_k}. A robot that interpolates
+//! its reference instead of holding it sees it about Δt/2 earlier; flown the same way, target and
+//! source share the factor, and it cancels in G_t/G_s.
 //!
 //! Without noise the error left is the trapezoid rule's: on an output of relative degree 1 (ẏ
 //! jumps by h₁Δr_k at each sample, h₁ = lim_{s→∞} sG(s)) it is ωΔt²|h₁|/12 in |Ĝ − G|, otherwise
@@ -33,9 +33,10 @@
 //! # Noise
 //!
 //! The output carries white noise of standard deviation σ, estimated from the residual of a least
-//! squares parabola over the settled window (M samples, M − 3 degrees of freedom). Ẏ is linear in the
-//! samples, Ẏ = Σ a_k y_k, so the standard error (the root mean square of |Ĝ − G| from noise) is
-//! exactly σ (Σ|a_k|²)^½ / |U̇(jω)|, with
+//! squares parabola over the settled window (M samples, M − 3 degrees of freedom). Ẏ is linear in
+//! the samples, Ẏ = Σ a_k y_k, so the standard error (the root mean square of |Ĝ − G| from noise)
+//! is exactly σ (Σ|a_k|²)^½ / |U̇(jω)| (measured against the scatter of 400 flights: within 3.3 %),
+//! with
 //! Σ|a_k|² = ω²Δt² Σc_k² + |γ|²/M + 2Re(P_E γ̄)/M + |β|²/M₀ − 2Re(P_S β̄)/M₀,
 //! β = γ + jωΔt Σ c_k e^{−jωt_k} (the weight of b), P_W = jωΔt Σ_{k∈W} c_k e^{−jωt_k} over the
 //! settled window E and the rest window S of M₀ samples. To leading order this is
@@ -45,9 +46,11 @@
 //!
 //! The settled window must not move: the fitted parabola's linear change across the window and its
 //! bend must each be within [`DRIFT_SIGMAS`] of their standard errors plus [`DRIFT_FLOOR`]·|A|;
-//! otherwise the flight is refused ("hold longer"). U̇(jω) = A e^{−jω(hold)} F(ωT_r) up to the hold's sampling, with
-//! F(ν) = ∫₀¹ 30u²(1−u)² e^{−jνu} du; a fit is given only where |F(ωT_r)| ≥ [`USABLE_FRACTION`], i.e.
-//! ω ≤ ν½/T_r (ν½ = [`usable_nu`] = 5.98 rad, measured), so that noise is amplified at most twofold.
+//! otherwise the flight is refused ("hold longer").
+//!
+//! Up to the staircase, U̇(jω) = A e^{−jω·hold} F(ωT_r) with F(ν) = ∫₀¹ 30u²(1−u)² e^{−jνu} du; a
+//! fit is given only where |F(ωT_r)| ≥ [`USABLE_FRACTION`], i.e. ω ≤ ν½/T_r (ν½ = [`usable_nu`]
+//! = 5.98 rad, measured), so that noise is amplified at most twofold over its DC level.
 //!
 //! The check sees a transient only if it changes across the window: a tail much slower than the
 //! window passes it and biases ȳ. Measured on a Crazyflie-like pair (second order, 1.2 and

@@ -160,6 +160,7 @@ fn the_bound_covers_the_true_error_under_noise() {
     let mut rng = ChaCha8Rng::seed_from_u64(1303);
     let (omega_max, noise, amplitude) = (0.3, 1e-3, 0.25);
     let (mut covered, mut total) = (0usize, 0usize);
+    let (mut complex_misses, mut noise_misses, mut grid_points) = (0usize, 0usize, 0usize);
     let mut widest: f64 = 0.0;
     for _ in 0..150 {
         let (target, target_rate) = random_system(&mut rng);
@@ -169,6 +170,9 @@ fn the_bound_covers_the_true_error_under_noise() {
         let [fit_t, fit_s] = fit_pair([&target, &source], &plan, noise, omega_max, &mut rng)
             .expect("a flight of 15 time constants settles");
         let bound = LowFrequencyBound::new(&fit_t, &fit_s).unwrap();
+        complex_misses += beyond_three_sigma(&fit_t, &fit_s, &target, &source, true).len();
+        noise_misses += beyond_three_sigma(&fit_t, &fit_s, &target, &source, false).len();
+        grid_points += fit_t.omegas.len();
         for i in 0..=1000 {
             let omega = omega_max * i as f64 / 1000.0;
             let truth = true_error(&target, &source, omega);
@@ -179,12 +183,43 @@ fn the_bound_covers_the_true_error_under_noise() {
         }
     }
     let share = covered as f64 / total as f64;
+    let complex_share = 1.0 - complex_misses as f64 / grid_points as f64;
+    // These flights last 15 time constants: settled, so the noise alone must explain the error.
+    let noise_share = 1.0 - noise_misses as f64 / grid_points as f64;
     println!(
-        "noisy: U_low ≥ |E| on {:.4} of {total} points; widest gap {widest:.2e}",
-        share
+        "noisy: U_low ≥ |E| on {share:.4} of {total} points; widest gap {widest:.2e}; \
+         |Ê − E| ≤ 3σ_E + b_E on {complex_share:.4}, ≤ 3σ_E on {noise_share:.4} of {grid_points} \
+         grid points"
     );
+    assert!(noise_share >= 0.99, "{noise_share}");
     assert!(share >= 0.99, "{share}");
+    assert!(complex_share >= 0.99, "{complex_share}");
     assert!(widest < 0.05, "{widest}");
+}
+
+/// The grid points where the complex error |Ĝ_t/Ĝ_s − G_t/G_s| exceeds 3σ_E + b_E, the part of
+/// U_low that is not |Ê|: the claim the bound rests on (without b_E: the noise's part alone).
+fn beyond_three_sigma(
+    fit_t: &LowFrequencyResponse,
+    fit_s: &LowFrequencyResponse,
+    target: &TransferFunction,
+    source: &TransferFunction,
+    with_bias: bool,
+) -> Vec<usize> {
+    (0..fit_t.omegas.len())
+        .filter(|&i| {
+            let omega = fit_t.omegas[i];
+            let (gt, gs) = (fit_t.response[i], fit_s.response[i]);
+            let error = gt / gs - exact(target, omega) / exact(source, omega);
+            let source_gain = gs.norm();
+            let sigma = ((fit_t.standard_error[i] / source_gain).powi(2)
+                + (gt.norm() * fit_s.standard_error[i] / source_gain.powi(2)).powi(2))
+            .sqrt();
+            let bias = fit_t.settle_bias[i] / source_gain
+                + gt.norm() * fit_s.settle_bias[i] / source_gain.powi(2);
+            error.norm() > 3.0 * sigma + if with_bias { bias } else { 0.0 }
+        })
+        .collect()
 }
 
 #[test]
@@ -500,18 +535,11 @@ fn width_statistics(
         };
         for (i, sum) in error_sums.iter_mut().enumerate() {
             let omega = fit_t.omegas[i];
-            let error =
+            *sum +=
                 fit_t.response[i] / fit_s.response[i] - exact(target, omega) / exact(source, omega);
-            *sum += error;
-            let gs = fit_s.response[i].norm();
-            let sigma = ((fit_t.standard_error[i] / gs).powi(2)
-                + (fit_t.response[i].norm() * fit_s.standard_error[i] / gs.powi(2)).powi(2))
-            .sqrt();
-            let bias = fit_t.settle_bias[i] / gs
-                + fit_t.response[i].norm() * fit_s.settle_bias[i] / gs.powi(2);
-            complex_misses += usize::from(error.norm() > 3.0 * sigma + bias);
-            complex_total += 1;
         }
+        complex_misses += beyond_three_sigma(&fit_t, &fit_s, target, source, true).len();
+        complex_total += fit_t.omegas.len();
         let bound = LowFrequencyBound::new(&fit_t, &fit_s).unwrap();
         let last = fit_t.omegas.len() - 1;
         let ratio = (fit_t.response[last] / fit_s.response[last]).norm();

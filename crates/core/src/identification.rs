@@ -19,7 +19,9 @@
 //!    triangular R with the same Gram matrix; each candidate's problem is then a QR of the few
 //!    columns of R it uses, so the ill-conditioning of finely sampled slow dynamics costs the digits
 //!    of a QR, not of the normal equations. A regressor column (nearly) in the span of the previous
-//!    ones gets the coefficient zero.
+//!    ones gets the coefficient zero. The same is done a second time on u and y both low-passed
+//!    by one filter L(q) (y = G u holds for Lu, Ly too), which damps the weight |A|² the ARX
+//!    criterion puts on the noise above the excitation band; both sets of candidates go on.
 //! 2. A candidate is kept only if every root of A(z) = z^na + a₁z^{na−1} + … lies strictly inside
 //!    the unit circle and its simulated output is finite.
 //! 3. The selection error is max(training, held-out) simulation error: the held-out tails alone
@@ -57,6 +59,10 @@ pub const MAX_IDENTIFICATION_WORK: f64 = 2e10;
 pub const REFINEMENT_ITERATIONS: usize = 8;
 /// Candidates of each order refined by Steiglitz–McBride (the best by selection error).
 pub const REFINED_PER_ORDER: usize = 3;
+/// The ARX prefilter's cutoff over the training inputs' rms frequency (see step 1 of the method).
+pub const PREFILTER_BANDWIDTH_FACTOR: f64 = 3.0;
+/// Largest prefilter cutoff ω_cΔt, rad/sample: beyond it the data are not prefiltered.
+pub const PREFILTER_MAX_CUTOFF: f64 = 1.0;
 /// Relative slack of the held-out error within which a lower order is preferred.
 pub const PARSIMONY: f64 = 0.01;
 /// Held-out errors below this count as an exact fit (rounding only) in the choice of order.
@@ -211,18 +217,14 @@ pub fn identify(
         sample_period_s,
         first_row: options.max_delay + options.max_order,
     };
-    let factor = full_regressor_factor(&data, options.max_order, options.max_delay);
-    let candidates: Vec<(usize, usize)> = (1..=options.max_order)
-        .flat_map(|order| (0..=options.max_delay).map(move |delay| (order, delay)))
-        .collect();
-    let fitted: Vec<Scored> = candidates
-        .par_iter()
-        .filter_map(|&(order, delay)| {
-            let columns = candidate_columns(options.max_order, order, delay, factor.ncols());
-            let theta = solve_columns(&factor, &columns)?;
-            data.score(data.model(order, delay, &theta))
-        })
-        .collect();
+    let mut fitted = data.arx_candidates(segments, options);
+    if let Some(filtered) = data.low_passed() {
+        let filtered: Vec<Segment> = filtered
+            .iter()
+            .map(|(input, output)| Segment { input, output })
+            .collect();
+        fitted.extend(data.arx_candidates(&filtered, options));
+    }
     let refined: Vec<Scored> = best_per_order(&fitted)
         .into_par_iter()
         .filter_map(|start| data.refine(start))
@@ -388,6 +390,49 @@ impl Data<'_> {
         }
     }
 
+    /// Every stable ARX candidate fitted on `signals` (the data or a filtered copy), scored on
+    /// the data.
+    fn arx_candidates(&self, signals: &[Segment], options: &IdentificationOptions) -> Vec<Scored> {
+        let factor = full_regressor_factor(self, signals, options.max_order, options.max_delay);
+        let candidates: Vec<(usize, usize)> = (1..=options.max_order)
+            .flat_map(|order| (0..=options.max_delay).map(move |delay| (order, delay)))
+            .collect();
+        candidates
+            .par_iter()
+            .filter_map(|&(order, delay)| {
+                let columns = candidate_columns(options.max_order, order, delay, factor.ncols());
+                let theta = solve_columns(&factor, &columns)?;
+                self.score(self.model(order, delay, &theta))
+            })
+            .collect()
+    }
+
+    /// u and y through the same low-pass L(q) (two first-order stages of unit gain, pole
+    /// e^{−ω_c Δt}, ω_c = [`PREFILTER_BANDWIDTH_FACTOR`] × the training inputs' rms frequency
+    /// ‖Δu‖/(‖u‖Δt)), from rest: y = G u still holds for Lu, Ly, while the ARX criterion's
+    /// weight |A|² on the noise above the band is damped. `None` when ω_c Δt is beyond
+    /// [`PREFILTER_MAX_CUTOFF`] (nothing to damp).
+    fn low_passed(&self) -> Option<Vec<(Vec<f64>, Vec<f64>)>> {
+        let (mut differences, mut energy) = (0.0, 0.0);
+        for (segment, &n) in self.segments.iter().zip(self.split) {
+            let u = &segment.input[..n];
+            differences += u.windows(2).map(|w| (w[1] - w[0]).powi(2)).sum::<f64>();
+            energy += u.iter().map(|v| v * v).sum::<f64>();
+        }
+        let cutoff = PREFILTER_BANDWIDTH_FACTOR * (differences / energy).sqrt();
+        if !(cutoff.is_finite() && cutoff <= PREFILTER_MAX_CUTOFF) {
+            return None;
+        }
+        let pole = (-cutoff).exp();
+        let low_pass = |x: &[f64]| low_pass_twice(x, pole);
+        Some(
+            self.segments
+                .iter()
+                .map(|s| (low_pass(s.input), low_pass(s.output)))
+                .collect(),
+        )
+    }
+
     /// The model with its simulation errors, or `None` if unstable or not finite.
     fn score(&self, model: DiscreteModel) -> Option<Scored> {
         if !model.is_stable() {
@@ -457,6 +502,19 @@ impl Data<'_> {
     }
 }
 
+/// x through (1 − p)/(1 − p q⁻¹) twice, from rest.
+fn low_pass_twice(x: &[f64], pole: f64) -> Vec<f64> {
+    let mut out = x.to_vec();
+    for _ in 0..2 {
+        let mut state = 0.0;
+        for value in out.iter_mut() {
+            state = pole * state + (1.0 - pole) * *value;
+            *value = state;
+        }
+    }
+    out
+}
+
 /// x/A from rest: x_f,k = x_k − Σ a_i x_f,k−i.
 fn inverse_filter(a: &[f64], x: &[f64]) -> Vec<f64> {
     let mut out: Vec<f64> = Vec::with_capacity(x.len());
@@ -473,11 +531,16 @@ fn inverse_filter(a: &[f64], x: &[f64]) -> Vec<f64> {
 }
 
 /// R of the full regressor [y_{k−1} … y_{k−N}, u_k … u_{k−D−N}, y_k] over the training rows.
-fn full_regressor_factor(data: &Data, max_order: usize, max_delay: usize) -> DMatrix<f64> {
+fn full_regressor_factor(
+    data: &Data,
+    signals: &[Segment],
+    max_order: usize,
+    max_delay: usize,
+) -> DMatrix<f64> {
     let input_lags = max_delay + max_order + 1;
     let columns = max_order + input_lags + 1;
     stacked_factor(&data.row_ranges(), columns, |segment, k, row| {
-        let s = &data.segments[segment];
+        let s = &signals[segment];
         let (output_lags, rest) = row.split_at_mut(max_order);
         for (i, slot) in output_lags.iter_mut().enumerate() {
             *slot = s.output[k - 1 - i];

@@ -49,7 +49,8 @@
 //! systems inside the model class ε was 0.999–1.011 times the held-out noise floor. On the fleet's
 //! training data (400 s per robot, 40 000 samples per axis, default options) one identification
 //! took 0.19–0.33 s in release on a shared 2-core machine; on a 30 s sinusoid (1.5 rad/s, 0.3 m)
-//! the error over ε was 0.39–0.81 for t, s1, s2, s4 and 1.27–1.88 on x and y of s3 and s5.
+//! the error over ε was 0.39–0.81 on every axis but x and y of s3 and s5 (1.27–1.88; 1.22–1.81
+//! against the noise-free flight).
 
 use nalgebra::DMatrix;
 use rayon::prelude::*;
@@ -63,7 +64,7 @@ pub const MAX_ORDER: usize = 12;
 pub const MAX_DELAY_SAMPLES: usize = 1_000;
 /// Cap on 2 × samples × (regressor columns² + candidates × (2·max_order + 1)), about the
 /// floating-point operations of one identification (the fleet's 40 000 samples per axis with the
-/// default options are 4.4·10⁸ of it, identified in 0.19–0.33 s).
+/// default options are 4.9·10⁸ of it, identified in 0.19–0.33 s).
 pub const MAX_IDENTIFICATION_WORK: f64 = 5e10;
 /// Steiglitz–McBride iterations per refined candidate, at most.
 pub const REFINEMENT_ITERATIONS: usize = 8;

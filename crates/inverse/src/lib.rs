@@ -6,6 +6,7 @@
 //!
 //! Pure computation: no IO, randomness only from explicit seeds.
 
+pub mod certificate;
 pub mod dataset;
 pub mod mlp;
 pub mod module_file;

@@ -2,8 +2,8 @@
 //! flight: the module's reference y_r = M y_d is computed offline, and the source's output under it,
 //! z = G_s y_r, is predicted by a model Ĝ_s identified on the baseline data the module was trained
 //! on (`shareguard::identification`). This is the evidence of `shareguard::bound::module_bound`:
-//! ẑ, the predicted residual ‖ẑ − y_d‖₂ and δ = ε‖y_r‖₂, ε the model's held-out relative error
-//! (the model is assumed to err on y_r no more, relative to ‖y_r‖₂, than on its held-out data).
+//! ẑ, the predicted residual ‖ẑ − y_d‖₂ and δ = [`MODEL_ERROR_FACTOR`]·ε‖y_r‖₂, ε the model's
+//! held-out relative error (the assumption: the model errs on y_r by no more than that).
 
 use serde::Serialize;
 use shareguard::identification::{identify, IdentificationOptions, Identified, Segment};
@@ -11,6 +11,11 @@ use shareguard_lti::signal::two_norm;
 use shareguard_quadrotor::{Axis, Reference3};
 
 use crate::{Dataset, InverseError, InverseModule};
+
+/// δ = `MODEL_ERROR_FACTOR`·ε‖y_r‖₂: ε is an average over the training data's spectrum, and on
+/// one new sinusoid the error of the fleet's models reached 1.9 ε (s3/s5 x and y; 0.4–0.8 ε on
+/// the others), on random LTI loops at most 1.29 ε (`crates/core/tests/identification.rs`).
+pub const MODEL_ERROR_FACTOR: f64 = 2.0;
 
 /// Ĝ_s per axis, identified from a robot's baseline dataset.
 #[derive(Clone, Debug, PartialEq)]
@@ -26,7 +31,7 @@ pub struct AxisPrediction {
     pub output: Vec<f64>,
     /// ‖ẑ − y_d‖₂, the predicted residual of the module on its own robot.
     pub residual: f64,
-    /// δ = ε‖y_r‖₂, the model's error allowance on this y_r.
+    /// δ = [`MODEL_ERROR_FACTOR`]·ε‖y_r‖₂, the model's error allowance on this y_r.
     pub model_error: f64,
 }
 
@@ -90,7 +95,9 @@ impl BaselineModel {
                 .collect();
             Ok(AxisPrediction {
                 residual: two_norm(&residual, dt),
-                model_error: identified.validation_error * two_norm(&reference.axes[i], dt),
+                model_error: MODEL_ERROR_FACTOR
+                    * identified.validation_error
+                    * two_norm(&reference.axes[i], dt),
                 output,
             })
         };

@@ -15,14 +15,21 @@ use shareguard::certify::run_algorithm1;
 use shareguard::estimator::{ConvergenceOptions, Estimator, EstimatorConfig, SourceEstimate};
 use shareguard::example1::example1;
 use shareguard::experiment::DurationPolicy;
+use shareguard::identification::IdentificationOptions;
+use shareguard::low_frequency::{HoldPlan, LowFrequencyBound};
 use shareguard::robot::Robot;
+use shareguard::soundness::{self, CertifiedVerdict, Refusal};
 use shareguard::trajectory::Onset;
 use shareguard::{Certificate, Verdict};
+use shareguard_inverse::certificate::{pair_evidence, AxisUpper, DesiredSpectra};
+use shareguard_inverse::dataset::{self, Segment};
+use shareguard_inverse::prediction::{identify_baseline, BaselineModel};
 use shareguard_inverse::transfer::{
     paper_trajectory, relative_change, track, Tracking, PAPER_TRAJECTORIES,
 };
-use shareguard_inverse::{train_robot, InverseError, InverseModule, TrainingPlan};
+use shareguard_inverse::{train_module, InverseError, InverseModule, TrainingPlan};
 use shareguard_lti::signal::two_norm;
+use shareguard_quadrotor::hold::{fly_hold, HoldFlight};
 use shareguard_quadrotor::{fleet, Axis, AxisRobot, FlightError, Quadrotor, Reference3, RobotSpec};
 
 use crate::commands::train::inverse_error;
@@ -154,6 +161,7 @@ fn bar(len: u64, label: &str) -> indicatif::ProgressBar {
 
 /// Algorithm 1 on one axis.
 struct AxisEstimate {
+    estimator: Estimator,
     iterations: usize,
     converged: bool,
     target_seconds: f64,
@@ -167,7 +175,74 @@ type Flown = Result<Tracking, String>;
 /// One flight of Table II.
 struct Pair {
     flown: Flown,
+    /// The paper's bound Ê*‖y_d‖₂ and Remark 1.
     certificate: Certificate,
+    /// The certified bound for the learned module shared, from the source's side only.
+    certified: CertifiedVerdict,
+}
+
+/// What each robot's own baseline flights give: its module, its hold experiment (when the flight
+/// passed the settle check) and the model of its loop identified on all of it.
+struct RobotData {
+    module: InverseModule,
+    hold: Option<HoldFlight>,
+    model: BaselineModel,
+}
+
+/// Seconds the hold experiment holds A after its ramp.
+const HOLD_SETTLE_S: f64 = 10.0;
+
+/// Flies `spec`'s training data and its hold experiment, trains its module and identifies its loop.
+fn robot_data(
+    spec: &RobotSpec,
+    plan: &TrainingPlan,
+    seed: u64,
+    on_axis: &(dyn Fn(Axis) + Sync),
+) -> CliResult<RobotData> {
+    let runtime = |e: String| CliError::Runtime(format!("{}: {e}", spec.name));
+    let mut data = dataset::collect(spec, &plan.excitation, seed).map_err(inverse_error)?;
+    let module = train_module(spec, &data, plan, seed, on_axis).map_err(inverse_error)?;
+    let hold_plan = HoldPlan::new(AMPLITUDE_M, HOLD_SETTLE_S, BAND.0, SAMPLE_PERIOD_S)
+        .map_err(|e| runtime(e.to_string()))?;
+    // A flight that does not settle leaves the low end unmeasured (its certificates say so).
+    let hold = fly_hold(spec, &hold_plan, BAND.0, HOLD_POINTS, mix(seed, 77)).ok();
+    if let Some(h) = &hold {
+        data.segments.push(Segment {
+            reference: h.flight.reference.clone(),
+            output: h.flight.output.clone(),
+        });
+    }
+    let model =
+        identify_baseline(&data, &IdentificationOptions::default()).map_err(inverse_error)?;
+    Ok(RobotData {
+        module,
+        hold,
+        model,
+    })
+}
+
+/// Frequencies of each hold fit on [0, ω_min].
+const HOLD_POINTS: usize = 32;
+
+/// The certified bound of `source`'s module on the target for `desired`, its residual predicted.
+fn certify_pair(
+    spectra: &DesiredSpectra,
+    uppers: &[AxisUpper; 3],
+    source: &RobotData,
+    desired: &Reference3,
+    baseline: f64,
+) -> CliResult<CertifiedVerdict> {
+    let predicted = source
+        .model
+        .predict(&source.module, desired)
+        .map_err(inverse_error)?;
+    let evidence = pair_evidence(spectra, uppers, Some(&predicted), Some(baseline))
+        .map_err(soundness_error)?;
+    soundness::certify(&evidence).map_err(soundness_error)
+}
+
+fn soundness_error(refusal: Refusal) -> CliError {
+    CliError::Runtime(format!("certificate: {refusal}"))
 }
 
 struct TrajectoryRow {
@@ -233,6 +308,7 @@ fn algorithm1(
         converged: estimator.converged(),
         target_seconds: target.seconds_flown(),
         estimates,
+        estimator,
     })
 }
 
@@ -367,18 +443,17 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
         TrainingPlan::default()
     };
 
-    // 1. Six modules.
+    // 1. Six modules, each robot's hold experiment (the low end of W) and its baseline model
+    // (for the module's predicted residual), all from the robot's own baseline flights.
     let t0 = Instant::now();
     let pb = bar(3 * specs.len() as u64, "train 6 modules");
-    let modules: Vec<InverseModule> = specs
+    let robots: Vec<RobotData> = specs
         .par_iter()
         .enumerate()
-        .map(|(i, spec)| {
-            train_robot(spec, &plan, mix(args.seed, i as u64), &|_| pb.inc(1))
-                .map_err(inverse_error)
-        })
+        .map(|(i, spec)| robot_data(spec, &plan, mix(args.seed, i as u64), &|_| pb.inc(1)))
         .collect::<CliResult<_>>()?;
     pb.finish_and_clear();
+    let modules: Vec<&InverseModule> = robots.iter().map(|r| &r.module).collect();
     for m in &modules {
         outputs.add(
             Path::new("modules").join(format!("{}.safetensors", m.header.robot)),
@@ -396,8 +471,20 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
         .map(|&axis| algorithm1(&specs, axis, args.quick, args.seed, &pb))
         .collect::<CliResult<_>>()?;
     pb.finish_and_clear();
-    let target_seconds: f64 = axes.iter().map(|a| a.target_seconds).sum();
+    let hold_seconds = robots[0].hold.as_ref().map_or(0.0, |h| h.seconds);
+    let target_seconds: f64 = axes.iter().map(|a| a.target_seconds).sum::<f64>() + hold_seconds;
     stages.push(("Algorithm 1", t0.elapsed().as_secs_f64()));
+    // U_low per axis and source from the hold experiments of the target and the source.
+    let low: Vec<Vec<Option<LowFrequencyBound>>> = (0..3)
+        .map(|i| {
+            (1..specs.len())
+                .map(|s| {
+                    let (target, source) = (robots[0].hold.as_ref()?, robots[s].hold.as_ref()?);
+                    LowFrequencyBound::new(&target.responses[i], &source.responses[i]).ok()
+                })
+                .collect()
+        })
+        .collect();
 
     // 3. Table II: the five test trajectories with every source's module on the target, started
     // from hover (the theorem's setting) and, for comparison, as written from t = 0.
@@ -411,18 +498,34 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
                 let desired_norms = [0, 1, 2].map(|i| two_norm(&desired.axes[i], SAMPLE_PERIOD_S));
                 let tag = |j: u64| mix(args.seed, 1000 + 10 * k as u64 + j);
                 let baseline = fly(&specs[0], &desired, tag(0))?;
+                let bands: Vec<(f64, f64)> = (0..3)
+                    .flat_map(|i| {
+                        low[i]
+                            .iter()
+                            .map(|l| if l.is_some() { (0.0, BAND.1) } else { BAND })
+                    })
+                    .collect();
+                let spectra = DesiredSpectra::new(&desired, &bands).map_err(soundness_error)?;
                 let sources = (1..specs.len())
                     .map(|s| -> CliResult<Pair> {
-                        let flown = fly_module(&specs[0], &modules[s], &desired, tag(s as u64))?;
+                        let flown = fly_module(&specs[0], modules[s], &desired, tag(s as u64))?;
                         let per_axis: Vec<(f64, f64)> = (0..3)
                             .map(|i| (axes[i].estimates[s - 1].e_hat, desired_norms[i]))
                             .collect();
+                        let uppers = [0, 1, 2].map(|i| AxisUpper {
+                            estimator: &axes[i].estimator,
+                            source: s - 1,
+                            low: low[i][s - 1].as_ref(),
+                        });
+                        let certified =
+                            certify_pair(&spectra, &uppers, &robots[s], &desired, baseline.error)?;
                         Ok(Pair {
                             flown,
                             certificate: Certificate::new(
                                 combined_bound(&per_axis),
                                 baseline.error,
                             ),
+                            certified,
                         })
                     })
                     .collect::<CliResult<Vec<_>>>()?;
@@ -451,7 +554,7 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
                     let desired = paper_trajectory(k, TRAJECTORY_S, SAMPLE_PERIOD_S, ONSET);
                     let tag = |j: u64| mix(args.seed, 5000 + 100 * r as u64 + 10 * k as u64 + j);
                     let base = fly(&specs[r], &desired, tag(0))?;
-                    let with = fly_module(&specs[r], &modules[r], &desired, tag(1))?;
+                    let with = fly_module(&specs[r], modules[r], &desired, tag(1))?;
                     pb.inc(1);
                     Ok((base, with))
                 })
@@ -465,7 +568,7 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
             let tag = |j: u64| mix(args.seed, 9000 + 10 * k as u64 + j);
             Ok((
                 fly(&specs[5], &desired, tag(0))?,
-                fly_module(&specs[5], &modules[0], &desired, tag(1))?,
+                fly_module(&specs[5], modules[0], &desired, tag(1))?,
             ))
         })
         .collect::<CliResult<_>>()?;
@@ -543,7 +646,10 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
                 let cr = residual[k][j];
                 let actual = p.flown.as_ref().ok().map(|f| f.error);
                 let mut entry = flown_json(&p.flown, &c, row.baseline.error);
+                let mut certified = json!(p.certified);
+                certified["holds"] = json!(actual.map(|a| a <= p.certified.bound));
                 let extra = json!({
+                    "certified": certified,
                     "source_residual": own[j + 1][k].1.as_ref().ok().map(|f| f.error),
                     "bound_with_residual": cr.map(|c| c.bound),
                     "bound_with_residual_holds": actual.zip(cr).map(|(a, c)| a <= c.bound),
@@ -632,6 +738,10 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
         asym_ts,
         target_seconds,
     );
+    let mut checks = checks;
+    checks
+        .items
+        .extend(markdown::certified_checks(&Value::Array(table2.clone())));
     let module_seconds = modules[0].header.training_seconds;
     let result = json!({
         "seed": args.seed,
@@ -645,7 +755,7 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
         "target_seconds_per_axis": {"x": axes[0].target_seconds, "y": axes[1].target_seconds, "z": axes[2].target_seconds},
         "iterations": iterations,
         "converged": {"x": axes[0].converged, "y": axes[1].converged, "z": axes[2].converged},
-        "modules": modules.iter().map(crate::commands::train::module_json).collect::<Vec<_>>(),
+        "modules": modules.iter().map(|m| crate::commands::train::module_json(m)).collect::<Vec<_>>(),
         "table1": table1,
         "table2": table2,
         "table2_as_written": table2_as_written,

@@ -301,19 +301,28 @@ pub fn own_csv(r: &Value) -> String {
     out
 }
 
-/// `actual / bound` per source, bold where guaranteed, ⚠ where the bound does not hold.
+/// `actual / bound` per source, bold where guaranteed, ⚠ where the bound does not hold; `bound`,
+/// `guaranteed` and `holds` are keys of each source's entry, or JSON pointers into it (`/a/b`).
 fn certificate_cells(sources: &Value, bound: &str, guaranteed: &str, holds: &str) -> Vec<String> {
+    let at = |c: &Value, key: &str| -> Value {
+        if key.starts_with('/') {
+            c.pointer(key).cloned().unwrap_or(Value::Null)
+        } else {
+            c[key].clone()
+        }
+    };
     SOURCES
         .iter()
         .map(|s| {
             let c = &sources[s];
-            let cell = format!("{} / {}", s3(&c["actual"]), s3(&c[bound]));
-            let cell = if c[guaranteed].as_bool() == Some(true) {
+            let cell = format!("{} / {}", s3(&c["actual"]), s3(&at(c, bound)));
+            let marked = at(c, guaranteed);
+            let cell = if marked.as_bool() == Some(true) || marked == "guaranteed_positive" {
                 format!("**{cell}**")
             } else {
                 cell
             };
-            let warn = if c[holds].as_bool() == Some(false) {
+            let warn = if at(c, holds).as_bool() == Some(false) {
                 " ⚠"
             } else {
                 ""
@@ -321,6 +330,90 @@ fn certificate_cells(sources: &Value, bound: &str, guaranteed: &str, holds: &str
             format!("{cell}{warn}")
         })
         .collect()
+}
+
+/// The claims of the certified bound (`table2[].sources.<s>.certified`) beside the same figures
+/// for the paper's bound: it holds on every pair, never guarantees a negative transfer,
+/// guarantees R_s1 and R_s2 on every trajectory, and its median tightness actual/bound is ≥ 0.6.
+pub fn certified_checks(table2: &Value) -> Vec<Check> {
+    let pairs: Vec<(&Value, &Value)> = table2
+        .as_array()
+        .into_iter()
+        .flatten()
+        .flat_map(|row| SOURCES.iter().map(move |s| (row, &row["sources"][s])))
+        .collect();
+    let count = pairs.len();
+    let actual = |c: &Value| c["actual"].as_f64();
+    let certified = |c: &Value| c["certified"]["bound"].as_f64();
+    let guaranteed = |c: &Value| c["certified"]["verdict"] == "guaranteed_positive";
+    let holds = pairs
+        .iter()
+        .filter(|(_, c)| c["certified"]["holds"] == true)
+        .count();
+    let wrong = pairs
+        .iter()
+        .filter(|(row, c)| {
+            guaranteed(c) && actual(c).is_none_or(|a| a >= row["baseline"].as_f64().unwrap_or(0.0))
+        })
+        .count();
+    let similar = |s: &str| {
+        table2
+            .as_array()
+            .into_iter()
+            .flatten()
+            .filter(|row| guaranteed(&row["sources"][s]))
+            .count()
+    };
+    let rows = count / SOURCES.len();
+    let median = |bound: &dyn Fn(&Value) -> Option<f64>| {
+        let mut ratios: Vec<f64> = pairs
+            .iter()
+            .filter_map(|(_, c)| Some(actual(c)? / bound(c)?))
+            .collect();
+        ratios.sort_by(f64::total_cmp);
+        match ratios.len() {
+            0 => f64::NAN,
+            n if n % 2 == 1 => ratios[n / 2],
+            n => 0.5 * (ratios[n / 2 - 1] + ratios[n / 2]),
+        }
+    };
+    let paper_median = median(&|c: &Value| c["bound"].as_f64());
+    let certified_median = median(&certified);
+    let paper_holds = pairs
+        .iter()
+        .filter(|(_, c)| c["bound_holds"] == true)
+        .count();
+    vec![
+        Check {
+            key: "certified_bound_holds",
+            pass: holds == count,
+            text: format!(
+                "the certified bound (the learned module's, predicted from the source's side) holds on {holds} of {count} pairs (the paper's bound on {paper_holds})"
+            ),
+        },
+        Check {
+            key: "certified_never_guarantees_negative",
+            pass: wrong == 0,
+            text: format!("the certified bound guarantees a transfer that is not positive on {wrong} of {count} pairs"),
+        },
+        Check {
+            key: "certified_guarantees_similar",
+            pass: similar("s1") == rows && similar("s2") == rows,
+            text: format!(
+                "the certified bound guarantees R_s1 on {} and R_s2 on {} of {rows} trajectories",
+                similar("s1"),
+                similar("s2")
+            ),
+        },
+        Check {
+            key: "certified_tightness",
+            pass: certified_median >= 0.6,
+            text: format!(
+                "median actual / certified bound over the pairs {:.3} (≥ 0.6; the paper's bound {:.3}, its Table II 0.3–0.7)",
+                certified_median, paper_median
+            ),
+        },
+    ]
 }
 
 /// The whole report.
@@ -443,6 +536,40 @@ pub fn report(
         );
     }
     let _ = writeln!(m, "\n⚠ = the actual error exceeds the bound.\n");
+    let _ = writeln!(
+        m,
+        "The certified bound, the default verdict (`certified` in reproduce.json): the tightest bound valid for the learned module shared, from the source's side only (nothing flown on the target but Algorithm 1 and the hold experiment). Per axis ‖E ẑ‖₂ + ‖ẑ − y_d‖₂ + (1 + S)δ, with ẑ the source's output under its module predicted by its loop identified on its own baseline data, δ that model's error allowance, and ‖E ẑ‖₂ from ẑ's spectrum against U = μ + 3σ (kind `module`, `shareguard::bound::module_bound`), or Ê*‖y_d‖₂ + (1 + Ê*)(‖ẑ − y_d‖₂ + δ) when smaller (kind `residual`). Actual / certified; **bold** = guaranteed; n/c = not certified (its reasons in reproduce.json).\n"
+    );
+    let _ = writeln!(
+        m,
+        "| traj. | {} | e_t,b |\n|---|---|---|---|---|---|---|",
+        SOURCES.map(|s| format!("R_{s}")).join(" | ")
+    );
+    for row in r["table2"].as_array().into_iter().flatten() {
+        let cells: Vec<String> = certificate_cells(
+            &row["sources"],
+            "/certified/bound",
+            "/certified/verdict",
+            "/certified/holds",
+        )
+        .into_iter()
+        .zip(SOURCES)
+        .map(
+            |(cell, s)| match row["sources"][s]["certified"]["verdict"].as_str() {
+                Some("not_certified") => format!("{cell} n/c"),
+                _ => cell,
+            },
+        )
+        .collect();
+        let _ = writeln!(
+            m,
+            "| {} | {} | {} |",
+            row["trajectory"].as_str().unwrap_or(""),
+            cells.join(" | "),
+            s3(&row["baseline"])
+        );
+    }
+    let _ = writeln!(m);
     let _ = writeln!(
         m,
         "Flights start in hover: {} s at rest, then a {} s smooth ramp onto the paper's sinusoids (\"How the test flights start\" below). As written from t = 0, the same flights give (actual / bound; **bold** = guaranteed):\n",

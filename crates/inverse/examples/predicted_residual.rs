@@ -40,7 +40,11 @@ fn main() {
                 )
             })
             .collect();
-        println!("{}: identified in {identified:.2} s: {}", spec.name, orders.join("; "));
+        println!(
+            "{}: identified in {identified:.2} s: {}",
+            spec.name,
+            orders.join("; ")
+        );
         for k in 0..5 {
             let desired = paper_trajectory(k, 30.0, 0.01, Onset::FROM_HOVER);
             let predicted = model.predict(&module, &desired).unwrap();

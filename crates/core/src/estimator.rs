@@ -558,12 +558,42 @@ impl Estimator {
         Some((m, v.sqrt()))
     }
 
-    /// U(ω) = max(μ(ω) + 3σ(ω), 0), source n's upper band for |E(jω)| at ω (rad/s): the curve
-    /// whose value at ω* is Ê*, and which the spectral bound integrates
-    /// ([`crate::soundness::signal_spectrum`]).
+    /// U(ω), source n's upper value of |E(jω)| at ω (rad/s), the curve the spectral bound
+    /// integrates ([`crate::soundness::signal_spectrum`]): the larger of the GP's μ(ω) + 3σ(ω)
+    /// (whose value at ω* is Ê*) and the sample envelope, max(f_i + 3s_i, f_{i+1} + 3s_{i+1}) of
+    /// the two measured frequencies bracketing ω (the nearest one beyond the outermost). Algorithm 1
+    /// samples where |E| is largest, so between distant samples the GP's band is an interpolation
+    /// that is often too confident (measured: μ + 3σ 9 % below |E| between samples at 0.71 and
+    /// 5.0 rad/s, `tests/certified_bound_lti.rs`); the envelope assumes only that |E| does not peak
+    /// between two measured frequencies above the larger of them, and the GP's band covers a peak it
+    /// predicts there.
     pub fn upper_band(&self, n: usize, omega: f64) -> Option<f64> {
-        self.posterior(n, omega)
-            .map(|(m, s)| (m + 3.0 * s).max(0.0))
+        let (m, s) = self.posterior(n, omega)?;
+        let u = self.config.transform.forward(omega);
+        let samples = &self.samples[n];
+        let upper = |&(_, f, s): &(f64, f64, f64)| f + 3.0 * s;
+        let below = samples
+            .iter()
+            .filter(|p| p.0 <= u)
+            .max_by(|a, b| a.0.total_cmp(&b.0));
+        let above = samples
+            .iter()
+            .filter(|p| p.0 >= u)
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        // Of several samples at the bracketing frequency, the largest value counts.
+        let at = |frequency: f64| {
+            samples
+                .iter()
+                .filter(|p| p.0 == frequency)
+                .map(upper)
+                .fold(f64::NEG_INFINITY, f64::max)
+        };
+        let envelope = match (below, above) {
+            (Some(b), Some(a)) => at(b.0).max(at(a.0)),
+            (Some(p), None) | (None, Some(p)) => at(p.0),
+            (None, None) => f64::NEG_INFINITY,
+        };
+        Some((m + 3.0 * s).max(envelope).max(0.0))
     }
 
     /// The fitted hyperparameters of source n.

@@ -32,7 +32,7 @@ const NOISE_STD: f64 = 0.01;
 const PAIRS: usize = 200;
 const TRAJECTORIES_PER_PAIR: usize = 5;
 /// No simulated error may exceed its certified bound by more than this factor.
-const LARGEST_EXCESS: f64 = 1.25;
+const LARGEST_EXCESS: f64 = 1.1;
 
 fn first_order(rng: &mut ChaCha8Rng) -> TransferFunction {
     let tau: f64 = rng.random_range(0.05..0.8);
@@ -108,13 +108,20 @@ fn random_trajectory(rng: &mut ChaCha8Rng, band: (f64, f64)) -> SumOfSinusoids {
         .with_onset(Onset::FROM_HOVER)
 }
 
-/// (‖e_[0,T]‖₂ continuous, √(Σ e_k² Δt) sampled) of e = E y_h: the continuous one with y_h held
-/// exactly (each sample repeated 16 times) and simulated at Δt/16.
-fn error_norms(e: &ErrorSystem, y: &[f64]) -> (f64, f64) {
+/// The exact-inverse error e = E y three ways: (‖E y_d‖₂ of the smooth trajectory, simulated at
+/// Δt/16 from its own samples; ‖E y_h‖₂ of the reference as the robots fly it, held every Δt
+/// (each sample repeated 16 times, simulated at Δt/16); √(Σ e_k² Δt) sampled at Δt).
+fn error_norms(e: &ErrorSystem, trajectory: &SumOfSinusoids, y: &[f64]) -> (f64, f64, f64) {
+    let fine_dt = DT / 16.0;
+    let smooth_samples = trajectory.sample(fine_dt).unwrap();
+    let smooth = two_norm(
+        &e.simulate_error(&smooth_samples, fine_dt).unwrap(),
+        fine_dt,
+    );
     let fine: Vec<f64> = y.iter().flat_map(|&v| [v; 16]).collect();
-    let continuous = two_norm(&e.simulate_error(&fine, DT / 16.0).unwrap(), DT / 16.0);
+    let held = two_norm(&e.simulate_error(&fine, fine_dt).unwrap(), fine_dt);
     let sampled = two_norm(&e.simulate_error(y, DT).unwrap(), DT);
-    (continuous, sampled)
+    (smooth, held, sampled)
 }
 
 /// ‖e_t,b‖₂ = ‖G_t y_d − y_d‖₂ (sampled), the target's error without a module.
@@ -156,8 +163,12 @@ impl std::fmt::Display for Count {
 /// What the cases gave.
 #[derive(Default)]
 struct Tally {
-    /// Every certified case (converged, y_d inside W), continuous norm.
+    /// Every certified case (converged, y_d inside W): ‖E y_d‖₂ of the smooth trajectory.
     all: Count,
+    /// The same for the reference held every Δt as the LTI robots fly it (its staircase meets
+    /// |E| far beyond W).
+    held: Count,
+    worst_held_excess: f64,
     /// The same, sampled norm √(Σ e_k² Δt) at Δt.
     sampled: Count,
     /// Cases whose in-band premise holds: U ≥ |E| on W (on a grid).
@@ -268,8 +279,10 @@ fn one_case(
     }
     assert_ne!(certificate.verdict, Verdict::NotCertified, "{label}");
     tally.spectral_kind += usize::from(kind == BoundKind::Spectral);
-    let (actual, sampled) = error_norms(e, &y);
+    let (actual, held, sampled) = error_norms(e, trajectory, &y);
     let bound = certificate.bound;
+    tally.held.add(held <= bound);
+    tally.worst_held_excess = tally.worst_held_excess.max(held / bound);
     let gain = estimate.e_hat.max(spectrum.upper_supremum);
     tally.all.add(actual <= bound);
     tally.sampled.add(sampled <= bound);
@@ -298,11 +311,13 @@ fn one_case(
     tally.paper_tightness.push(actual / paper);
 }
 
-/// The certified bound held on 961 of 977 certified cases (98.4 %, seed 1301; the target was
-/// 99 %), never exceeded by more than 19 %. Its two premises, taken on trust by `certify`, are
-/// checked with the true E: where U ≥ |E| on W, the bound with the true out-of-band gain holds on
-/// every case (the theorem); the misses are a U below |E| inside W (the GP's μ + 3σ away from ω*)
-/// or a |E| beyond W far above S = max(Ê*, max U) meeting the ≤ 5 % of ‖y_d‖₂² there.
+/// The acceptance test of the certified bound for the exact inverse (seed 1301): it is above
+/// ‖E y_d‖₂ on 977 of 977 certified cases, and above the error of the reference held every Δt as
+/// the LTI robots fly it on 975 of 977 (the staircase meets |E| up to 38 far beyond W). Its two
+/// premises, taken on trust by `certify`, are checked with the true E: where U ≥ |E| on W, the
+/// bound with the true out-of-band gain holds on every case (the theorem). Before U took the
+/// sample envelope (`Estimator::upper_band`), μ + 3σ alone fell below |E| between distant samples
+/// and the bound held on 965 of 977.
 #[test]
 fn the_certified_bound_covers_the_exact_inverse_error_on_lti_robots() {
     let start = Instant::now();
@@ -342,7 +357,12 @@ fn the_certified_bound_covers_the_exact_inverse_error_on_lti_robots() {
         tally.true_gain.held, tally.true_gain.cases,
         "U ≥ |E| on W, yet the bound with the true out-of-band gain failed"
     );
-    assert!(tally.all.at_least(97), "held on {} only", tally.all);
+    assert!(tally.all.at_least(99), "held on {} only", tally.all);
+    assert!(
+        tally.held.at_least(99),
+        "held every Δt: {} only",
+        tally.held
+    );
     let worst = tally.worst_excess;
     assert!(worst <= LARGEST_EXCESS, "‖e‖₂/bound up to {worst}");
 }
@@ -363,12 +383,14 @@ fn report(tally: &mut Tally, unconverged_pairs: usize, start: Instant) {
         100.0 * MAX_ENERGY_OUTSIDE_BAND,
     );
     println!(
-        "continuous ‖e‖₂ ≤ bound on {} (where U ≥ |E| on W: {}, and with S' = max(S, sup_(ω∉W)|E|) \
-         there: {}; S < sup_(ω∉W)|E| on {}); sampled √(Σe_k²Δt) at Δt = {DT} s ≤ bound on {}; kind spectral on {}/{}",
+        "‖E y_d‖₂ ≤ bound on {} (where U ≥ |E| on W: {}, and with S' = max(S, sup_(ω∉W)|E|) \
+         there: {}; S < sup_(ω∉W)|E| on {}); held every Δt: {} (largest ‖e‖₂/bound {:.4}); sampled √(Σe_k²Δt) at Δt = {DT} s ≤ bound on {}; kind spectral on {}/{}",
         tally.all,
         tally.envelope_covered,
         tally.true_gain,
         tally.gain_outside_exceeded,
+        tally.held,
+        tally.worst_held_excess,
         tally.sampled,
         tally.spectral_kind,
         tally.all.cases

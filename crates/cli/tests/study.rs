@@ -214,8 +214,13 @@ fn a_study_of_fly_logs_reaches_algorithm_1_on_the_same_flights() {
     );
     let c = &certified["certificates"][0];
     let bound = expected.e_hat * norm(&desired);
-    assert!((c["bound"].as_f64().unwrap() - bound).abs() < 1e-4 * bound);
-    let verdict = if bound < baseline {
+    let paper = c["certified"]["paper_bound"].as_f64().unwrap();
+    assert!((paper - bound).abs() < 1e-4 * bound);
+    // The certified bound is the tighter of the paper's and the spectral one.
+    let spectral = c["certified"]["bounds"]["spectral"].as_f64().unwrap();
+    let certified_bound = c["bound"].as_f64().unwrap();
+    assert_eq!(certified_bound, paper.min(spectral));
+    let verdict = if certified_bound < baseline {
         "guaranteed_positive"
     } else {
         "not_guaranteed"

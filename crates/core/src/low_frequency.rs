@@ -46,7 +46,8 @@
 //!
 //! The settled window must not move: the fitted parabola's linear change across the window and its
 //! bend must each be within [`DRIFT_SIGMAS`] of their standard errors plus [`DRIFT_FLOOR`]·|A|;
-//! otherwise the flight is refused ("hold longer").
+//! otherwise the flight is refused ("hold longer"), unless the drift is read as a decaying tail
+//! (below, "Slow tails"; the tail's evidence then replaces the bend check).
 //!
 //! Up to the staircase, U̇(jω) = A e^{−jω·hold} F(ωT_r) with F(ν) = ∫₀¹ 30u²(1−u)² e^{−jνu} du; a
 //! fit is given only where |F(ωT_r)| ≥ [`USABLE_FRACTION`], i.e. ω ≤ ν½/T_r (ν½ = [`usable_nu`]
@@ -62,6 +63,39 @@
 //! ([`LowFrequencyResponse::settle_bias`]), added to the bound; no accepted flight then had
 //! |Ê − E| > 3σ_E + b_E (tests/low_frequency.rs). It is valid for tails no slower than the
 //! window; a slower tail is the plan's responsibility: hold longer.
+//!
+//! # Slow tails
+//!
+//! Assumption: after the ramp the output is y(∞) + c e^{−t/τ} + noise, one real decaying mode.
+//! Faster modes left at the ramp's end inflate the earliest drifts and so lower the measured
+//! ratio, the unsafe direction; the largest ratio over the pairs and the rule for unmeasured
+//! pairs below are what guards against it, measured, not proven. When the
+//! settled window drifts beyond what the noise explains, the whole time after the ramp (the last
+//! [`TAIL_WINDOW_FRACTION`] of it) is cut into K = [`TAIL_SEGMENTS`] segments of n samples; each
+//! has its least squares change dᵢ (standard error σ_d from σ̂) and mean mᵢ. Shifting an
+//! exponential by a segment multiplies it by ρ = e^{−L_seg/τ}, so dᵢ₊₁/dᵢ = ρ and the means'
+//! changes form the geometric series m_{i+1} − mᵢ = ρ(mᵢ − m_{i−1}): the part still to come after
+//! the last segment is y(∞) − m_K = (m_K − m_{K−1}) ρ/(1 − ρ). The ratio is measured on the first
+//! pair and on each later pair whose first drift is beyond DRIFT_SIGMAS·σ_d (first-order error
+//! σ_ρ = σ_d(1 + ρ̂²)^½/|dᵢ|); the flight is refused (typed, "hold longer") unless |d₁| >
+//! DRIFT_SIGMAS·σ_d and every measured ρ̂ + BOUND_SIGMAS·σ_ρ lies in [0, [`TAIL_RATIO_LIMIT`]) —
+//! a drift that does not slow down (a ramp that continues) or turns back (an oscillation) is
+//! refused. The remainder is extrapolated with ρ⁺, the largest measured upper value, or
+//! TAIL_RATIO_LIMIT itself when the last pair's drifts are lost in the noise:
+//! r = (|m_K − m_{K−1}| + BOUND_SIGMAS·σ(2/n)^½) ρ⁺/(1 − ρ⁺) + |ȳ − m_K| + BOUND_SIGMAS·σ|1/n − 1/M|^½
+//! ([`TailEstimate::remainder`]). ȳ is not corrected: the whole remainder enters
+//! [`SettleCheck::offset_allowance`] (the larger of r and the window's allowance), hence
+//! `settle_bias`; a flight whose r exceeds [`TAIL_FRACTION`]·|A| is refused. A window whose drift
+//! the noise explains is accepted as before, with the limitation above.
+//!
+//! Measured (tests/low_frequency.rs, fast part second order ω_n 1–3 rad/s, slow pole 1–3 % of the
+//! gain, A = 0.25 m, σ = 0.5 mm, ω_max = 0.3 rad/s): with a 10 s hold, τ 5–7 s, 21 of 60 pairs
+//! accepted, U_low ≥ |E| on 1.0000 of the dense-grid points of the accepted pairs; r ≥ |y(∞) − ȳ|
+//! on 11 of 11 tail flights (τ 5–10 s), at least 5.7 times it. With the measured pairs' ratio
+//! alone, r < |y(∞) − ȳ| on 3 of 11 (the ramp's end leaves a fast transient, about
+//! A·60/(T_r³ω_n³) for the ramp's final jerk), hence ρ⁺ = TAIL_RATIO_LIMIT where the later
+//! drifts are unmeasured. Evidence grows with the hold: at σ = 0.5 mm, τ = 10 s was accepted for
+//! 0 of 10 pairs at 15 s, 8 of 10 at 30 s; τ = 20 s 4 of 10 at 30 s; τ = 30 s 0 of 10 at 30 s.
 
 use shareguard_lti::Complex64;
 
@@ -85,6 +119,16 @@ pub const DEFAULT_HOLD_S: f64 = 1.0;
 pub const BOUND_SIGMAS: f64 = 3.0;
 /// Grid points × samples of one fit (each point is one pass over the samples).
 pub const MAX_HOLD_EVALUATIONS: usize = 200_000_000;
+/// A drifting window is accepted as a decaying tail only if the half-to-half ratio ρ of its
+/// drift is below this value at BOUND_SIGMAS standard errors (ρ = e^{−L/(2τ)}: 0.9 is τ ≈ 4.7 L).
+pub const TAIL_RATIO_LIMIT: f64 = 0.9;
+/// The tail's evidence is read from this last fraction of the time after the ramp, at least the
+/// settled window (module doc, "Slow tails").
+pub const TAIL_WINDOW_FRACTION: f64 = 1.0;
+/// K, the segments of the tail window whose drifts are compared.
+pub const TAIL_SEGMENTS: usize = 3;
+/// The largest extrapolated remainder |y(∞) − ȳ| accepted, as a fraction of |A|.
+pub const TAIL_FRACTION: f64 = 0.02;
 
 /// One hold experiment. Units: metres (or the axis' unit), seconds.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -129,10 +173,60 @@ pub enum HoldError {
         limit: f64,
         window_s: f64,
     },
+    #[error("the output still drifts by {drift} over the last {window_s} s and its decay is not evident (drift ratio of consecutive segments after the ramp {ratio}, upper value {ratio_upper} must be in [0, {TAIL_RATIO_LIMIT})): hold longer")]
+    TailNotDecaying {
+        drift: f64,
+        ratio: f64,
+        ratio_upper: f64,
+        window_s: f64,
+    },
+    #[error("the output's tail still to come, up to {remainder}, exceeds {TAIL_FRACTION}·|A| = {limit}: hold longer")]
+    TailTooLarge { remainder: f64, limit: f64 },
     #[error("target and source responses are on different frequency grids")]
     GridMismatch,
     #[error("|Ĝ_s| at ω = {omega} rad/s is within {BOUND_SIGMAS} standard errors of zero: the ratio is not determined")]
     SourceIndistinct { omega: f64 },
+}
+
+impl HoldError {
+    /// True for the refusals that a longer hold can cure: [`HoldError::NotSettled`],
+    /// [`HoldError::TailNotDecaying`] and [`HoldError::TailTooLarge`].
+    pub fn asks_to_hold_longer(&self) -> bool {
+        matches!(
+            self,
+            Self::NotSettled { .. } | Self::TailNotDecaying { .. } | Self::TailTooLarge { .. }
+        )
+    }
+}
+
+/// The decaying tail read from the time after the ramp when the settled window drifts (module
+/// doc, "Slow tails"): the segments' drifts, their ratio, and the remainder extrapolated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TailEstimate {
+    /// d₁ … d_K: each segment's least squares linear change across it.
+    pub drifts: [f64; TAIL_SEGMENTS],
+    /// σ_d, the standard error of each dᵢ (σ̂ over the segment's line fit).
+    pub drift_error: f64,
+    /// m_K − m_{K−1}, the change between the last two segments' means.
+    pub last_mean_change: f64,
+    /// σ̂ (2/n)^½, its standard error (n samples per segment).
+    pub mean_change_error: f64,
+    /// ρ̂ = dᵢ₊₁/dᵢ of the pair with the largest upper value (pairs after the first only where
+    /// |dᵢ| > DRIFT_SIGMAS·σ_d).
+    pub ratio: f64,
+    /// σ_ρ = σ_d (1 + ρ̂²)^½ / |dᵢ|, first-order.
+    pub ratio_error: f64,
+    /// ρ̂ + BOUND_SIGMAS·σ_ρ.
+    pub ratio_upper: f64,
+    /// ρ⁺, the ratio the remainder is extrapolated with: max(ρ_upper, 0) when every pair was
+    /// measured, else TAIL_RATIO_LIMIT.
+    pub extrapolation_ratio: f64,
+    /// Some measured pair's ratio is below 0 at BOUND_SIGMAS standard errors: the drift turned
+    /// back (an oscillation), refused whatever the other pairs show.
+    pub reverses: bool,
+    /// (|m_K − m_{K−1}| + BOUND_SIGMAS·σ_Δm) ρ⁺/(1 − ρ⁺) + |ȳ − m_K| + BOUND_SIGMAS·σ̂|1/n − 1/M|^½,
+    /// the most |y(∞) − ȳ| can be for a single decaying exponential tail.
+    pub remainder: f64,
 }
 
 /// The evidence that the flight settled, and the noise it shows.
@@ -157,10 +251,13 @@ pub struct SettleCheck {
     pub bend: f64,
     /// The bend allowed, as for the drift.
     pub bend_limit: f64,
-    /// a, the largest offset |y(∞) − ȳ| the window cannot exclude for a tail no slower than the
-    /// window: |drift| + BOUND_SIGMAS·σ_drift (for a tail c·e^{−t/τ} with τ ≤ L, the window's
-    /// length, |ȳ − y(∞)| = (τ/L)·|change across the window| ≤ that change).
+    /// a, the largest offset |y(∞) − ȳ| the window cannot exclude: |drift| + BOUND_SIGMAS·σ_drift
+    /// for a tail no slower than the window (for a tail c·e^{−t/τ} with τ ≤ L, the window's
+    /// length, |ȳ − y(∞)| = (τ/L)·|change across the window| ≤ that change); for a drifting
+    /// window, the larger of that and the tail's extrapolated remainder.
     pub offset_allowance: f64,
+    /// The decaying tail, when the drift was beyond what the noise explains (else `None`).
+    pub tail: Option<TailEstimate>,
 }
 
 /// Ĝ(jω) on a uniform grid of [0, ω_max], with its standard errors (rms of |Ĝ − G| from noise).
@@ -321,8 +418,13 @@ impl HoldPlan {
 
     /// First index of the settled window.
     fn window_start(&self, intervals: usize) -> usize {
+        self.last_fraction_start(intervals, SETTLED_FRACTION)
+    }
+
+    /// First index of the last `fraction` of the time after the ramp.
+    fn last_fraction_start(&self, intervals: usize, fraction: f64) -> usize {
         let end = self.end_s(intervals);
-        let start = end - SETTLED_FRACTION * (end - self.hold_s - self.ramp_s);
+        let start = end - fraction * (end - self.hold_s - self.ramp_s);
         (start / self.sample_period_s).ceil() as usize
     }
 }
@@ -430,15 +532,16 @@ fn settle_check(
     let drift_limit = DRIFT_SIGMAS * fit.drift_error + floor;
     let bend_limit = DRIFT_SIGMAS * fit.bend_error + floor;
     let window_s = (window.len() - 1) as f64 * plan.sample_period_s;
-    if fit.drift.abs() > drift_limit {
-        return Err(HoldError::NotSettled {
-            what: "drifts",
-            change: fit.drift,
-            limit: drift_limit,
-            window_s,
-        });
-    }
-    if fit.bend.abs() > bend_limit {
+    let tail = if fit.drift.abs() > drift_limit {
+        let tail_start = plan.last_fraction_start(intervals, TAIL_WINDOW_FRACTION);
+        let tail = TailEstimate::new(&output[tail_start..], &fit);
+        check_tail(&tail, &fit, plan.amplitude, drift_limit, window_s)?;
+        Some(tail)
+    } else {
+        None
+    };
+    // A decaying tail bends by (d₂ − d₁)/2: its evidence replaces the bend check.
+    if tail.is_none() && fit.bend.abs() > bend_limit {
         return Err(HoldError::NotSettled {
             what: "bends",
             change: fit.bend,
@@ -446,6 +549,8 @@ fn settle_check(
             window_s,
         });
     }
+    let window_allowance = fit.drift.abs() + BOUND_SIGMAS * fit.drift_error;
+    let offset_allowance = tail.map_or(window_allowance, |t| t.remainder.max(window_allowance));
     let rest = rest_samples(plan, intervals);
     Ok(SettleCheck {
         window_start_s: start as f64 * plan.sample_period_s,
@@ -457,8 +562,142 @@ fn settle_check(
         drift_limit,
         bend: fit.bend,
         bend_limit,
-        offset_allowance: fit.drift.abs() + BOUND_SIGMAS * fit.drift_error,
+        offset_allowance,
+        tail,
     })
+}
+
+/// Refuses a tail whose first segment's drift is within DRIFT_SIGMAS standard errors of 0 (no
+/// evidence to extrapolate from), one of whose measured ratios has an upper value
+/// ρ̂ + BOUND_SIGMAS·σ_ρ outside [0, TAIL_RATIO_LIMIT) (a drift that does not slow down, or one
+/// that turns back: an oscillation past a turning point), or whose remainder exceeds
+/// TAIL_FRACTION·|A|.
+fn check_tail(
+    tail: &TailEstimate,
+    fit: &WindowFit,
+    amplitude: f64,
+    drift_limit: f64,
+    window_s: f64,
+) -> Result<(), HoldError> {
+    let evident = tail.drifts[0].abs() > DRIFT_SIGMAS * tail.drift_error
+        && !tail.reverses
+        && (0.0..TAIL_RATIO_LIMIT).contains(&tail.ratio_upper);
+    if !evident {
+        if tail.drifts[0].abs() <= DRIFT_SIGMAS * tail.drift_error {
+            return Err(HoldError::NotSettled {
+                what: "drifts",
+                change: fit.drift,
+                limit: drift_limit,
+                window_s,
+            });
+        }
+        return Err(HoldError::TailNotDecaying {
+            drift: fit.drift,
+            ratio: tail.ratio,
+            ratio_upper: tail.ratio_upper,
+            window_s,
+        });
+    }
+    let limit = TAIL_FRACTION * amplitude.abs();
+    if tail.remainder > limit {
+        return Err(HoldError::TailTooLarge {
+            remainder: tail.remainder,
+            limit,
+        });
+    }
+    Ok(())
+}
+
+impl TailEstimate {
+    /// From the tail window's [`TAIL_SEGMENTS`] consecutive segments of n samples each (the
+    /// first samples left over in none), the noise σ̂ and the mean ȳ of the settled window, the
+    /// window's last M samples.
+    fn new(window: &[f64], fit: &WindowFit) -> Self {
+        let length = window.len() / TAIL_SEGMENTS;
+        let offset = window.len() - TAIL_SEGMENTS * length;
+        let lines: Vec<SegmentLine> = (0..TAIL_SEGMENTS)
+            .map(|i| SegmentLine::new(&window[offset + i * length..offset + (i + 1) * length]))
+            .collect();
+        let sigma = fit.noise_std;
+        let drift_error = sigma * lines[0].error_per_sigma;
+        let significant = |line: &SegmentLine| line.change.abs() > DRIFT_SIGMAS * drift_error;
+        let (mut ratio, mut ratio_error, mut ratio_upper) = (f64::NAN, f64::NAN, f64::NEG_INFINITY);
+        let (mut pairs, mut reverses) = (0, false);
+        for (i, pair) in lines.windows(2).enumerate() {
+            if i > 0 && !significant(&pair[0]) {
+                break;
+            }
+            pairs += 1;
+            let pair_ratio = pair[1].change / pair[0].change;
+            let pair_error =
+                drift_error * (1.0 + pair_ratio * pair_ratio).sqrt() / pair[0].change.abs();
+            let upper = pair_ratio + BOUND_SIGMAS * pair_error;
+            reverses |= upper < 0.0;
+            if upper.is_nan() || upper > ratio_upper {
+                (ratio, ratio_error, ratio_upper) = (pair_ratio, pair_error, upper);
+            }
+        }
+        let (last, before) = (&lines[TAIL_SEGMENTS - 1], &lines[TAIL_SEGMENTS - 2]);
+        let last_mean_change = last.mean - before.mean;
+        let mean_change_error = sigma * (2.0 / length as f64).sqrt();
+        // Where the later drifts are lost in the noise, the ratio is not measured there: the
+        // largest one accepted stands in for it.
+        let extrapolation = if pairs == TAIL_SEGMENTS - 1 {
+            ratio_upper.clamp(0.0, TAIL_RATIO_LIMIT)
+        } else {
+            TAIL_RATIO_LIMIT
+        };
+        // ȳ and m_K are means over nested sets of the last M and n samples.
+        let settled_offset_error = sigma * (1.0 / length as f64 - 1.0 / fit.count).abs().sqrt();
+        let remainder = (last_mean_change.abs() + BOUND_SIGMAS * mean_change_error) * extrapolation
+            / (1.0 - extrapolation)
+            + (fit.mean - last.mean).abs()
+            + BOUND_SIGMAS * settled_offset_error;
+        let mut drifts = [0.0; TAIL_SEGMENTS];
+        for (drift, line) in drifts.iter_mut().zip(&lines) {
+            *drift = line.change;
+        }
+        Self {
+            drifts,
+            drift_error,
+            last_mean_change,
+            mean_change_error,
+            ratio,
+            ratio_error,
+            ratio_upper,
+            extrapolation_ratio: extrapolation,
+            reverses,
+            remainder,
+        }
+    }
+}
+
+/// A least squares line over one segment of the tail window, x from −1 to 1.
+struct SegmentLine {
+    mean: f64,
+    /// 2c₁, the change across the segment.
+    change: f64,
+    /// The change's standard error over σ: 2/(Σx²)^½.
+    error_per_sigma: f64,
+}
+
+impl SegmentLine {
+    fn new(samples: &[f64]) -> Self {
+        let count = samples.len() as f64;
+        let centre = 0.5 * (count - 1.0);
+        let mean = samples.iter().sum::<f64>() / count;
+        let (mut xy, mut xx) = (0.0, 0.0);
+        for (k, y) in samples.iter().enumerate() {
+            let x = (k as f64 - centre) / centre;
+            xy += x * (y - mean);
+            xx += x * x;
+        }
+        Self {
+            mean,
+            change: 2.0 * xy / xx,
+            error_per_sigma: 2.0 / xx.sqrt(),
+        }
+    }
 }
 
 /// y ≈ ȳ + c₁x + c₂(x² − ⟨x²⟩) on the window, x from −1 to 1: three orthogonal terms on the
@@ -472,6 +711,8 @@ struct WindowFit {
     bend: f64,
     bend_error: f64,
     noise_std: f64,
+    /// M, the window's samples.
+    count: f64,
 }
 
 impl WindowFit {
@@ -503,6 +744,7 @@ impl WindowFit {
             bend: c2,
             bend_error: noise_std / qq.sqrt(),
             noise_std,
+            count,
         }
     }
 }

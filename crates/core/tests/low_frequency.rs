@@ -1,7 +1,9 @@
 //! The hold experiment of `shareguard::low_frequency`, checked by simulation: on random stable
 //! systems of order 2–4 with DC gain 1, bandwidths 1–10 rad/s and delays of whole samples,
 //! noiseless fits match the exact G(jω); with white output noise the bound U_low lies above the
-//! true |E| on a dense grid; unsettled flights and bad inputs are refused.
+//! true |E| on a dense grid; slow tails (a slow pole of 1–3 % of the gain) are accepted with
+//! an extrapolated remainder that covers y(∞) − ȳ; unsettled flights, drifts that do not decay
+//! and bad inputs are refused.
 //!
 //! Figures: `cargo test -p shareguard --test low_frequency -- --nocapture`.
 
@@ -286,7 +288,8 @@ fn an_unsettled_flight_is_refused() {
             };
             let output = fly(&system, &plan, noise, &mut rng);
             let error = fit_hold(&plan, &output, 0.3, 31).unwrap_err();
-            assert!(matches!(error, HoldError::NotSettled { .. }), "{error}");
+            // NotSettled, or (a drift read as a tail) TailNotDecaying or TailTooLarge.
+            assert!(error.asks_to_hold_longer(), "{error}");
             assert!(error.to_string().contains("hold longer"));
         }
     }
@@ -573,5 +576,206 @@ fn width_statistics(
         gap: gap / accepted,
         three_sigma: three_sigma / accepted,
         allowance: allowance / accepted,
+    }
+}
+
+/// G·((1 − c) + c/(τ s + 1)): the fast system with a slow pole of share c and time constant τ, s.
+fn with_slow_tail(fast: &TransferFunction, tau: f64, share: f64) -> TransferFunction {
+    let slow_num = Polynomial::new(&[(1.0 - share) * tau, 1.0]);
+    let slow_den = Polynomial::new(&[tau, 1.0]);
+    TransferFunction::new(
+        fast.num().multiply(&slow_num).coefficients(),
+        fast.den().multiply(&slow_den).coefficients(),
+        fast.delay(),
+    )
+    .unwrap()
+}
+
+/// A Crazyflie-like closed-loop axis: second order, ω_n in [1, 3] rad/s, damping 0.5–0.9 (its
+/// decay rate ζω_n ≥ 0.5/s), a delay of 0–5 whole samples.
+fn random_fast_part(rng: &mut ChaCha8Rng) -> TransferFunction {
+    let natural: f64 = rng.random_range(1.0..3.0);
+    let damping: f64 = rng.random_range(0.5..0.9);
+    let delay = rng.random_range(0..=5) as f64 * SAMPLE_PERIOD_S;
+    TransferFunction::new(
+        &[natural * natural],
+        &[1.0, 2.0 * damping * natural, natural * natural],
+        delay,
+    )
+    .unwrap()
+}
+
+/// Acceptance and coverage of slow-tail pairs per (τ, hold): one table row.
+struct TailRow {
+    flights: usize,
+    accepted: usize,
+    covered: usize,
+    points: usize,
+    complex_misses: usize,
+    grid_points: usize,
+    /// Refusals: not settled (drift or bend), decay not evident, remainder too large.
+    refusals: [usize; 3],
+}
+
+fn slow_tail_row(
+    tau_range: (f64, f64),
+    settle: f64,
+    noise: f64,
+    pairs: usize,
+    rng: &mut ChaCha8Rng,
+) -> TailRow {
+    let omega_max = 0.3;
+    let plan = HoldPlan::new(0.25, settle, omega_max, SAMPLE_PERIOD_S).unwrap();
+    let mut row = TailRow {
+        flights: 0,
+        accepted: 0,
+        covered: 0,
+        points: 0,
+        complex_misses: 0,
+        grid_points: 0,
+        refusals: [0; 3],
+    };
+    for _ in 0..pairs {
+        let draw = |rng: &mut ChaCha8Rng| {
+            let fast = random_fast_part(rng);
+            let tau = rng.random_range(tau_range.0..=tau_range.1);
+            let share = rng.random_range(0.01..=0.03);
+            with_slow_tail(&fast, tau, share)
+        };
+        let target = draw(rng);
+        let source = draw(rng);
+        row.flights += 1;
+        let fits = fit_pair([&target, &source], &plan, noise, omega_max, rng);
+        let [fit_t, fit_s] = match fits {
+            Ok(fits) => fits,
+            Err(error) => {
+                let kind = match error {
+                    HoldError::NotSettled { .. } => 0,
+                    HoldError::TailNotDecaying { .. } => 1,
+                    HoldError::TailTooLarge { .. } => 2,
+                    other => panic!("{other}"),
+                };
+                row.refusals[kind] += 1;
+                continue;
+            }
+        };
+        row.accepted += 1;
+        row.complex_misses += beyond_three_sigma(&fit_t, &fit_s, &target, &source, true).len();
+        row.grid_points += fit_t.omegas.len();
+        let bound = LowFrequencyBound::new(&fit_t, &fit_s).unwrap();
+        for i in 0..=1000 {
+            let omega = omega_max * i as f64 / 1000.0;
+            row.covered +=
+                usize::from(true_error(&target, &source, omega) <= bound.upper_at(omega));
+            row.points += 1;
+        }
+    }
+    row
+}
+
+/// The share of accepted flights, of dense-grid points with U_low ≥ |E|, of grid points with
+/// |Ê − E| ≤ 3σ_E + b_E, and the refusals by kind.
+fn print_tail_row(label: &str, row: &TailRow) {
+    println!(
+        "{label}  {:3}/{:3}  {:.4}  {:.4}  {:?}",
+        row.accepted,
+        row.flights,
+        row.covered as f64 / row.points.max(1) as f64,
+        1.0 - row.complex_misses as f64 / row.grid_points.max(1) as f64,
+        row.refusals
+    );
+}
+
+/// Slow poles (τ 5–10 s, 1–3 % of the gain) under Crazyflie-like noise (σ = 0.5 mm on
+/// A = 0.25 m): a 10 s hold is mostly accepted, U_low covers the true |E|, and the complex claim
+/// holds on the accepted flights; the table shows where acceptance ends (τ up to 30 s).
+#[test]
+fn slow_tails_are_accepted_and_covered() {
+    let mut rng = ChaCha8Rng::seed_from_u64(1309);
+    let main = slow_tail_row((5.0, 7.0), 10.0, 5e-4, 60, &mut rng);
+    println!(
+        "tau_s      settle_s  noise   accepted  covered  complex  refused [settle, decay, size]"
+    );
+    print_tail_row("5–7       10  0.0005", &main);
+    let (mut covered, mut points) = (0, 0);
+    for tau in [5.0, 10.0, 20.0, 30.0] {
+        for settle in [5.0, 10.0, 15.0, 20.0, 30.0] {
+            for noise in [1e-4, 5e-4] {
+                let row = slow_tail_row((tau, tau), settle, noise, 10, &mut rng);
+                print_tail_row(&format!("{tau:4}  {settle:12}  {noise:6}"), &row);
+                covered += row.covered;
+                points += row.points;
+            }
+        }
+    }
+    assert!(
+        covered as f64 >= 0.99 * points as f64,
+        "{covered} of {points}"
+    );
+    assert!(
+        main.accepted * 3 >= main.flights,
+        "{} of {}",
+        main.accepted,
+        main.flights
+    );
+    assert!(main.covered as f64 >= 0.99 * main.points as f64);
+    assert!(main.complex_misses as f64 <= 0.01 * main.grid_points as f64);
+}
+
+/// The remainder bounds the true |y(∞) − ȳ| = |G(0)A − ȳ| (the rest level is 0) on every
+/// accepted flight that was read as a tail.
+#[test]
+fn the_tail_remainder_covers_the_final_value() {
+    let mut rng = ChaCha8Rng::seed_from_u64(1310);
+    let plan = HoldPlan::new(0.25, 10.0, 0.3, SAMPLE_PERIOD_S).unwrap();
+    let (mut tails, mut covered, mut tightest) = (0, 0, f64::INFINITY);
+    for _ in 0..100 {
+        let tau = rng.random_range(5.0..=10.0);
+        let share = rng.random_range(0.01..=0.03);
+        let system = with_slow_tail(&random_fast_part(&mut rng), tau, share);
+        let Ok(fit) = fit_hold(&plan, &fly(&system, &plan, 5e-4, &mut rng), 0.3, 11) else {
+            continue;
+        };
+        let Some(tail) = fit.settled.tail else {
+            continue;
+        };
+        let truth = (exact(&system, 0.0).re * plan.amplitude - fit.settled.final_value).abs();
+        tails += 1;
+        covered += usize::from(truth <= tail.remainder);
+        tightest = tightest.min(tail.remainder / truth);
+        assert!(fit.settled.offset_allowance >= tail.remainder);
+    }
+    println!("tail remainder ≥ |y(∞) − ȳ| on {covered} of {tails} tail flights; least ratio {tightest:.2}");
+    assert!(tails >= 5, "{tails}");
+    assert!(
+        covered as f64 >= 0.99 * tails as f64,
+        "{covered} of {tails}"
+    );
+}
+
+/// A drift that does not decay (the output keeps ramping after the reference stopped) is refused,
+/// whatever its speed.
+#[test]
+fn a_drift_that_does_not_decay_is_refused() {
+    let mut rng = ChaCha8Rng::seed_from_u64(1311);
+    let plan = HoldPlan::new(0.25, 10.0, 0.3, SAMPLE_PERIOD_S).unwrap();
+    let ramp_end = plan.hold_s + plan.ramp_s;
+    for _ in 0..40 {
+        let system = random_fast_part(&mut rng);
+        let rate = rng.random_range(1e-4..1e-3) * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+        let output: Vec<f64> = fly(&system, &plan, 5e-4, &mut rng)
+            .iter()
+            .enumerate()
+            .map(|(k, y)| y + rate * (k as f64 * SAMPLE_PERIOD_S - ramp_end).max(0.0))
+            .collect();
+        let error = fit_hold(&plan, &output, 0.3, 11).unwrap_err();
+        assert!(
+            matches!(
+                error,
+                HoldError::TailNotDecaying { .. } | HoldError::NotSettled { .. }
+            ),
+            "{error}"
+        );
+        assert!(error.asks_to_hold_longer());
     }
 }

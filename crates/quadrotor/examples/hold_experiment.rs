@@ -1,6 +1,7 @@
 //! The hold experiment on the fleet: for a few settle times, whether each robot's flight passes
-//! the settle check and, per axis, the supremum of U_low (the upper value of |E_t,s| on [0, ω_max])
-//! against the exact |E| of the fitted models' … here simply against each other:
+//! the settle check (with, per axis, the offset allowance a — the tail's extrapolated remainder
+//! where the drift was read as a decaying tail) and the supremum of U_low (the upper value of
+//! |E_t,s| on [0, ω_max]) of the target against each source:
 //! `cargo run --release -p shareguard-quadrotor --example hold_experiment [-- OMEGA_MAX]`.
 
 use shareguard::low_frequency::{HoldPlan, LowFrequencyBound};
@@ -13,7 +14,7 @@ fn main() {
         .and_then(|a| a.parse().ok())
         .unwrap_or(0.3);
     let specs = fleet::fleet();
-    for settle in [3.0, 5.0, 8.0, 12.0] {
+    for settle in [3.0, 5.0, 8.0, 12.0, 20.0, 30.0] {
         let plan = HoldPlan::new(0.25, settle, omega_max, 0.01).unwrap();
         println!(
             "settle {settle} s: ramp {:.2} s, flight {:.2} s",
@@ -25,8 +26,27 @@ fn main() {
             .map(|(i, s)| fly_hold(s, &plan, omega_max, 32, 77 + i as u64))
             .collect();
         for (spec, f) in specs.iter().zip(&flights) {
-            if let Err(e) = f {
-                println!("  {}: {e}", spec.name);
+            match f {
+                Err(e) => println!("  {}: {e}", spec.name),
+                Ok(flight) => {
+                    let allowances: Vec<String> = flight
+                        .responses
+                        .iter()
+                        .map(|r| {
+                            let kind = if r.settled.tail.is_some() {
+                                "tail"
+                            } else {
+                                "flat"
+                            };
+                            format!("{:.2e} m ({kind})", r.settled.offset_allowance)
+                        })
+                        .collect();
+                    println!(
+                        "  {}: passes; a x/y/z {}",
+                        spec.name,
+                        allowances.join(" / ")
+                    );
+                }
             }
         }
         let Ok(target) = &flights[0] else { continue };

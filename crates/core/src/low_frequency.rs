@@ -92,9 +92,9 @@
 //! gain, A = 0.25 m, σ = 0.5 mm, ω_max = 0.3 rad/s): with a 10 s hold, τ 5–7 s, 21 of 60 pairs
 //! accepted, U_low ≥ |E| on 1.0000 of the dense-grid points of the accepted pairs; r ≥ |y(∞) − ȳ|
 //! on 11 of 11 tail flights (τ 5–10 s), at least 5.7 times it. With the measured pairs' ratio
-//! alone, r < |y(∞) − ȳ| on 3 of 11 (the ramp's end leaves a fast transient, about
-//! A·60/(T_r³ω_n³) for the ramp's final jerk), hence ρ⁺ = TAIL_RATIO_LIMIT where the later
-//! drifts are unmeasured. Evidence grows with the hold: at σ = 0.5 mm, τ = 10 s was accepted for
+//! alone, r < |y(∞) − ȳ| on 3 of 11 (the fast part has not followed the ramp's final jerk
+//! 60A/T_r³ exactly, and that transient decays in the first segment), hence ρ⁺ =
+//! TAIL_RATIO_LIMIT where the later drifts are unmeasured. Evidence grows with the hold: at σ = 0.5 mm, τ = 10 s was accepted for
 //! 0 of 10 pairs at 15 s, 8 of 10 at 30 s; τ = 20 s 4 of 10 at 30 s; τ = 30 s 0 of 10 at 30 s.
 
 use shareguard_lti::Complex64;

@@ -452,6 +452,39 @@ pub fn fit_hold(
     omega_max: f64,
     points: usize,
 ) -> Result<LowFrequencyResponse, HoldError> {
+    fit(plan, output, omega_max, points, None)
+}
+
+/// [`fit_hold`] for a flight that may not have settled, under a stated assumption instead of the
+/// settle check's evidence: the output is within `remainder_fraction`·|A| of its final value at the
+/// end of the flight. Its `settle_bias` is then that remainder (or the window's own allowance, if
+/// larger) over |U̇|. Meant for the denominator of [`LowFrequencyBound::from_difference`], where
+/// a relative error of |Ĝ_s| moves |E| by the same relative amount only; every other check of
+/// [`fit_hold`] applies.
+pub fn fit_hold_assuming(
+    plan: &HoldPlan,
+    output: &[f64],
+    omega_max: f64,
+    points: usize,
+    remainder_fraction: f64,
+) -> Result<LowFrequencyResponse, HoldError> {
+    if !(remainder_fraction.is_finite() && (0.0..1.0).contains(&remainder_fraction)) {
+        return Err(HoldError::Plan {
+            field: "remainder_fraction",
+            value: remainder_fraction,
+            reason: "give a fraction in [0, 1)",
+        });
+    }
+    fit(plan, output, omega_max, points, Some(remainder_fraction))
+}
+
+fn fit(
+    plan: &HoldPlan,
+    output: &[f64],
+    omega_max: f64,
+    points: usize,
+    assumed_remainder: Option<f64>,
+) -> Result<LowFrequencyResponse, HoldError> {
     let samples = plan.sample_count()?;
     if output.len() != samples {
         return Err(HoldError::OutputLength {
@@ -473,7 +506,12 @@ pub fn fit_hold(
         return Err(HoldError::BeyondUsableRange { omega_max, usable });
     }
     let intervals = samples - 1;
-    let settled = settle_check(plan, output, intervals)?;
+    let settled = match (settle_check(plan, output, intervals), assumed_remainder) {
+        (Err(e), Some(fraction)) if e.asks_to_hold_longer() => {
+            assumed_settle(plan, output, intervals, fraction)
+        }
+        (checked, _) => checked?,
+    };
     let reference = plan.reference()?;
     let windows = Windows {
         rest: 0..rest_samples(plan, intervals),
@@ -565,6 +603,29 @@ fn settle_check(
         offset_allowance,
         tail,
     })
+}
+
+/// The settled window's figures when the settle check is replaced by the assumption that the
+/// output is within `fraction`·|A| of its final value at the end.
+fn assumed_settle(plan: &HoldPlan, output: &[f64], intervals: usize, fraction: f64) -> SettleCheck {
+    let start = plan.window_start(intervals);
+    let fit = WindowFit::new(&output[start..]);
+    let floor = DRIFT_FLOOR * plan.amplitude.abs();
+    let window_allowance = fit.drift.abs() + BOUND_SIGMAS * fit.drift_error;
+    let rest = rest_samples(plan, intervals);
+    SettleCheck {
+        window_start_s: start as f64 * plan.sample_period_s,
+        window_samples: output.len() - start,
+        initial_value: output[..rest].iter().sum::<f64>() / rest as f64,
+        final_value: fit.mean,
+        noise_std: fit.noise_std,
+        drift: fit.drift,
+        drift_limit: DRIFT_SIGMAS * fit.drift_error + floor,
+        bend: fit.bend,
+        bend_limit: DRIFT_SIGMAS * fit.bend_error + floor,
+        offset_allowance: window_allowance.max(fraction * plan.amplitude.abs()),
+        tail: None,
+    }
 }
 
 /// Refuses a tail whose first segment's drift is within DRIFT_SIGMAS standard errors of 0 (no
@@ -863,6 +924,40 @@ impl LowFrequencyBound {
         let allowance = slope_allowances(&upper);
         Ok(Self {
             omegas: target.omegas.clone(),
+            upper,
+            allowance,
+        })
+    }
+
+    /// The bound from the fit of the difference of two flights of the same plan, Δ̂ ≈ G_t − G_s
+    /// (the target's output minus the source's), and the source's own fit:
+    /// |E| = |Δ|/|G_s| ≤ (|Δ̂| + 3σ_Δ + b_Δ)/(|Ĝ_s| − 3σ_s − b_s) per grid point. Robots of one
+    /// family share their slow modes, which cancel in Δ: its fit can settle where neither
+    /// robot's does, and the source's fit may then come from [`fit_hold_assuming`]. Refused when
+    /// the grids differ or the denominator is not positive.
+    pub fn from_difference(
+        difference: &LowFrequencyResponse,
+        source: &LowFrequencyResponse,
+    ) -> Result<Self, HoldError> {
+        if difference.omegas != source.omegas || source.omegas.len() < 2 {
+            return Err(HoldError::GridMismatch);
+        }
+        let mut upper = Vec::with_capacity(source.omegas.len());
+        for (i, &omega) in source.omegas.iter().enumerate() {
+            let numerator = difference.response[i].norm()
+                + BOUND_SIGMAS * difference.standard_error[i]
+                + difference.settle_bias[i];
+            let denominator = source.response[i].norm()
+                - BOUND_SIGMAS * source.standard_error[i]
+                - source.settle_bias[i];
+            if denominator.is_nan() || denominator <= 0.0 {
+                return Err(HoldError::SourceIndistinct { omega });
+            }
+            upper.push(numerator / denominator);
+        }
+        let allowance = slope_allowances(&upper);
+        Ok(Self {
+            omegas: source.omegas.clone(),
             upper,
             allowance,
         })

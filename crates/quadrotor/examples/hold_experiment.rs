@@ -1,12 +1,10 @@
-//! The hold experiment on the fleet: for a few settle times, whether each robot's flight passes
-//! the settle check (with, per axis, the offset allowance a — the tail's extrapolated remainder
-//! where the drift was read as a decaying tail) and the supremum of U_low (the upper value of
-//! |E_t,s| on [0, ω_max]) of the target against each source:
+//! The hold experiment on the fleet: for a few settle times, sup U_low (the upper value of |E_t,s|
+//! on [0, ω_max]) per pair and axis, or why there is none:
 //! `cargo run --release -p shareguard-quadrotor --example hold_experiment [-- OMEGA_MAX]`.
 
-use shareguard::low_frequency::{HoldPlan, LowFrequencyBound};
-use shareguard_quadrotor::fleet;
-use shareguard_quadrotor::hold::fly_hold;
+use shareguard::low_frequency::HoldPlan;
+use shareguard_quadrotor::hold::{fly_hold, low_frequency_bound};
+use shareguard_quadrotor::{fleet, Axis};
 
 fn main() {
     let omega_max: f64 = std::env::args()
@@ -14,7 +12,7 @@ fn main() {
         .and_then(|a| a.parse().ok())
         .unwrap_or(0.3);
     let specs = fleet::fleet();
-    for settle in [3.0, 5.0, 8.0, 12.0, 20.0, 30.0] {
+    for settle in [3.0, 5.0, 8.0, 12.0, 20.0] {
         let plan = HoldPlan::new(0.25, settle, omega_max, 0.01).unwrap();
         println!(
             "settle {settle} s: ramp {:.2} s, flight {:.2} s",
@@ -23,38 +21,13 @@ fn main() {
         let flights: Vec<_> = specs
             .iter()
             .enumerate()
-            .map(|(i, s)| fly_hold(s, &plan, omega_max, 32, 77 + i as u64))
+            .map(|(i, s)| fly_hold(s, &plan, 77 + i as u64).unwrap())
             .collect();
-        for (spec, f) in specs.iter().zip(&flights) {
-            match f {
-                Err(e) => println!("  {}: {e}", spec.name),
-                Ok(flight) => {
-                    let allowances: Vec<String> = flight
-                        .responses
-                        .iter()
-                        .map(|r| {
-                            let kind = if r.settled.tail.is_some() {
-                                "tail"
-                            } else {
-                                "flat"
-                            };
-                            format!("{:.2e} m ({kind})", r.settled.offset_allowance)
-                        })
-                        .collect();
-                    println!(
-                        "  {}: passes; a x/y/z {}",
-                        spec.name,
-                        allowances.join(" / ")
-                    );
-                }
-            }
-        }
-        let Ok(target) = &flights[0] else { continue };
-        for (spec, f) in specs.iter().zip(&flights).skip(1) {
-            let Ok(source) = f else { continue };
-            let sups: Vec<String> = (0..3)
-                .map(|a| {
-                    LowFrequencyBound::new(&target.responses[a], &source.responses[a])
+        for (spec, source) in specs.iter().zip(&flights).skip(1) {
+            let sups: Vec<String> = Axis::ALL
+                .iter()
+                .map(|&axis| {
+                    low_frequency_bound(&flights[0], source, axis, omega_max, 32)
                         .map(|b| format!("{:.4}", b.supremum()))
                         .unwrap_or_else(|e| e.to_string())
                 })

@@ -29,7 +29,7 @@ use shareguard_inverse::transfer::{
 };
 use shareguard_inverse::{train_module, InverseError, InverseModule, TrainingPlan};
 use shareguard_lti::signal::two_norm;
-use shareguard_quadrotor::hold::{fly_hold, HoldFlight};
+use shareguard_quadrotor::hold::{fly_hold, low_frequency_bound, HoldFlight};
 use shareguard_quadrotor::{fleet, Axis, AxisRobot, FlightError, Quadrotor, Reference3, RobotSpec};
 
 use crate::commands::train::inverse_error;
@@ -41,7 +41,7 @@ use crate::report::plots::{render_svg, Chart, Scale, Series};
 /// Algorithm 1's band W, rad/s: the test trajectories' frequencies reach 2 rad/s, "the maximal range
 /// for the target quadrotor to track" (paper, Sec. V-B). Below 0.3 rad/s every pair's |E| is
 /// within a few per cent of 0 (unit DC gains), and a sinusoid experiment there costs over 30 s.
-pub const BAND: (f64, f64) = (0.3, 2.0);
+pub const BAND: (f64, f64) = (0.3, 2.5);
 /// Amplitude of the sinusoid experiments, m (the test trajectories' amplitude).
 pub const AMPLITUDE_M: f64 = 0.25;
 /// Test-trajectory length and sample period, s.
@@ -181,16 +181,19 @@ struct Pair {
     certified: CertifiedVerdict,
 }
 
-/// What each robot's own baseline flights give: its module, its hold experiment (when the flight
-/// passed the settle check) and the model of its loop identified on all of it.
+/// What each robot's own baseline flights give: its module, its hold experiment and the model of
+/// its loop identified on all of it.
 struct RobotData {
     module: InverseModule,
-    hold: Option<HoldFlight>,
+    hold: HoldFlight,
     model: BaselineModel,
 }
 
-/// Seconds the hold experiment holds A after its ramp.
-const HOLD_SETTLE_S: f64 = 10.0;
+/// Seconds the hold experiment holds A after its ramp: 5 s, from which the Crazyflies' differences
+/// settle (`cargo run --release -p shareguard-quadrotor --example hold_experiment`: sup U_low of
+/// t vs s1 0.0081–0.0090, t vs s2 0.0115–0.0168 per axis at 5 s; the Parrots' pairs need the
+/// target's own slow tail settled, which 20 s does not do on z).
+const HOLD_SETTLE_S: f64 = 5.0;
 
 /// Flies `spec`'s training data and its hold experiment, trains its module and identifies its loop.
 fn robot_data(
@@ -204,14 +207,12 @@ fn robot_data(
     let module = train_module(spec, &data, plan, seed, on_axis).map_err(inverse_error)?;
     let hold_plan = HoldPlan::new(AMPLITUDE_M, HOLD_SETTLE_S, BAND.0, SAMPLE_PERIOD_S)
         .map_err(|e| runtime(e.to_string()))?;
-    // A flight that does not settle leaves the low end unmeasured (its certificates say so).
-    let hold = fly_hold(spec, &hold_plan, BAND.0, HOLD_POINTS, mix(seed, 77)).ok();
-    if let Some(h) = &hold {
-        data.segments.push(Segment {
-            reference: h.flight.reference.clone(),
-            output: h.flight.output.clone(),
-        });
-    }
+    let hold = fly_hold(spec, &hold_plan, mix(seed, 77))
+        .map_err(|e| runtime(format!("hold experiment: {e}")))?;
+    data.segments.push(Segment {
+        reference: hold.flight.reference.clone(),
+        output: hold.flight.output.clone(),
+    });
     let model =
         identify_baseline(&data, &IdentificationOptions::default()).map_err(inverse_error)?;
     Ok(RobotData {
@@ -471,7 +472,7 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
         .map(|&axis| algorithm1(&specs, axis, args.quick, args.seed, &pb))
         .collect::<CliResult<_>>()?;
     pb.finish_and_clear();
-    let hold_seconds = robots[0].hold.as_ref().map_or(0.0, |h| h.seconds);
+    let hold_seconds = robots[0].hold.seconds;
     let target_seconds: f64 = axes.iter().map(|a| a.target_seconds).sum::<f64>() + hold_seconds;
     stages.push(("Algorithm 1", t0.elapsed().as_secs_f64()));
     // U_low per axis and source from the hold experiments of the target and the source.
@@ -479,8 +480,14 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
         .map(|i| {
             (1..specs.len())
                 .map(|s| {
-                    let (target, source) = (robots[0].hold.as_ref()?, robots[s].hold.as_ref()?);
-                    LowFrequencyBound::new(&target.responses[i], &source.responses[i]).ok()
+                    low_frequency_bound(
+                        &robots[0].hold,
+                        &robots[s].hold,
+                        Axis::ALL[i],
+                        BAND.0,
+                        HOLD_POINTS,
+                    )
+                    .ok()
                 })
                 .collect()
         })
@@ -498,6 +505,13 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
                 let desired_norms = [0, 1, 2].map(|i| two_norm(&desired.axes[i], SAMPLE_PERIOD_S));
                 let tag = |j: u64| mix(args.seed, 1000 + 10 * k as u64 + j);
                 let baseline = fly(&specs[0], &desired, tag(0))?;
+                // Remark 1 of the certified verdict with noise on neither side: Ê* and U
+                // estimate |E| of the robots, not of their noisy measurements.
+                let noiseless = RobotSpec {
+                    position_noise_std_m: 0.0,
+                    ..specs[0].clone()
+                };
+                let remark_baseline = fly(&noiseless, &desired, tag(0))?.error;
                 let bands: Vec<(f64, f64)> = (0..3)
                     .flat_map(|i| {
                         low[i]
@@ -518,7 +532,7 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
                             low: low[i][s - 1].as_ref(),
                         });
                         let certified =
-                            certify_pair(&spectra, &uppers, &robots[s], &desired, baseline.error)?;
+                            certify_pair(&spectra, &uppers, &robots[s], &desired, remark_baseline)?;
                         Ok(Pair {
                             flown,
                             certificate: Certificate::new(
@@ -927,24 +941,37 @@ fn summary(
         text,
         "Table II, actual e_t,s / bound e*_t,s per source, baseline e_t,b (m·s^½; * = positive transfer guaranteed):"
     );
-    for row in result["table2"].as_array().into_iter().flatten() {
-        let mut line = format!("  {}:", row["trajectory"].as_str().unwrap_or(""));
-        for s in ["s1", "s2", "s3", "s4", "s5"] {
-            let c = &row["sources"][s];
-            let _ = write!(
-                line,
-                " {}/{}{}",
-                f(&c["actual"]),
-                f(&c["bound"]),
-                if c["guaranteed"].as_bool() == Some(true) {
-                    "*"
-                } else {
-                    ""
-                }
-            );
+    let table = |text: &mut String, bound: &str, mark: &dyn Fn(&Value) -> &'static str| {
+        for row in result["table2"].as_array().into_iter().flatten() {
+            let mut line = format!("  {}:", row["trajectory"].as_str().unwrap_or(""));
+            for s in ["s1", "s2", "s3", "s4", "s5"] {
+                let c = &row["sources"][s];
+                let bound = c.pointer(bound).unwrap_or(&Value::Null);
+                let _ = write!(line, " {}/{}{}", f(&c["actual"]), f(bound), mark(c));
+            }
+            let _ = writeln!(text, "{line}  | {}", f(&row["baseline"]));
         }
-        let _ = writeln!(text, "{line}  | {}", f(&row["baseline"]));
-    }
+    };
+    table(&mut text, "/bound", &|c| {
+        if c["guaranteed"].as_bool() == Some(true) {
+            "*"
+        } else {
+            ""
+        }
+    });
+    let _ = writeln!(
+        text,
+        "certified bound of the learned module, from the source's side (* = guaranteed, ? = not certified):"
+    );
+    table(
+        &mut text,
+        "/certified/bound",
+        &|c| match c["certified"]["verdict"].as_str() {
+            Some("guaranteed_positive") => "*",
+            Some("not_certified") => "?",
+            _ => "",
+        },
+    );
     let _ = writeln!(
         text,
         "asymmetry (y, {}): R_s5's module on R_t {}, R_t's module on R_s5 {}",

@@ -135,9 +135,9 @@ fn reproduce_out_on_a_full_disk_changes_nothing_in_the_folder() {
         std::fs::write(out.join(name), text).unwrap();
     }
     let args = ["reproduce", "--quick", "--out", "run"];
-    // 8 KiB: the first module does not fit. 64 KiB: the modules and tables do, Fig. 3 (about
-    // 110 kB) does not; written file by file, the modules and tables would have replaced the
-    // earlier ones.
+    // 8 KiB: the first module does not fit. 96 KiB: the modules and tables do (reproduce.json
+    // is about 76 kB), Fig. 3 (about 113 kB) does not; written file by file, the modules and
+    // tables would have replaced the earlier ones.
     fails_leaving_everything_intact(&dir, 8, &args, "run/modules/t.safetensors");
-    fails_leaving_everything_intact(&dir, 64, &args, "run/fig3_asymmetry.svg");
+    fails_leaving_everything_intact(&dir, 96, &args, "run/fig3_asymmetry.svg");
 }

@@ -207,11 +207,21 @@ fn a_study_of_fly_logs_reaches_algorithm_1_on_the_same_flights() {
         .zip(&desired)
         .map(|(a, d)| a - d)
         .collect();
-    let baseline = certified["baseline_error"].as_f64().unwrap();
+    let measured = certified["baseline_error_measured"].as_f64().unwrap();
     assert!(
-        (baseline - norm(&error)).abs() < 1e-4 * norm(&error),
-        "{baseline}"
+        (measured - norm(&error)).abs() < 1e-4 * norm(&error),
+        "{measured}"
     );
+    // Remark 1 with noise on neither side: the log's noise energy σ̂²T comes off.
+    let sigma = certified["baseline_noise_std"][0].as_f64().unwrap();
+    assert!(sigma > 0.0 && sigma < 0.01, "{sigma}");
+    let baseline = certified["baseline_error"].as_f64().unwrap();
+    let noiseless = (measured * measured - sigma * sigma * 20.0).max(0.0).sqrt();
+    assert!(
+        (baseline - noiseless).abs() < 1e-9 * noiseless,
+        "{baseline} vs {noiseless}"
+    );
+    assert!(baseline < measured);
     let c = &certified["certificates"][0];
     let bound = expected.e_hat * norm(&desired);
     let paper = c["certified"]["paper_bound"].as_f64().unwrap();

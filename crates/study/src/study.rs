@@ -381,6 +381,23 @@ impl DesiredAxis {
     }
 }
 
+/// Remark 1 with noise on neither side: Ê* estimates |E| of the robots, so the baseline error a
+/// log measures in noise of standard deviation σ per sample must lose that noise's energy:
+/// ‖e_t,b‖₂ ≈ (Σ_axes max(0, ‖e_meas,axis‖₂² − σ̂_axis² T))^½ over a log of T seconds (noise
+/// independent of the error). σ̂ is an upper value of the noise ([`Study::target_noise_std`]), so
+/// the correction can only make a guarantee harder; an axis without σ̂ keeps its measured error.
+pub fn baseline_without_noise(measured: &[f64], noise_std: &[Option<f64>], seconds: f64) -> f64 {
+    measured
+        .iter()
+        .zip(noise_std)
+        .map(|(e, sigma)| {
+            let noise = sigma.map_or(0.0, |s| s * s * seconds.max(0.0));
+            (e * e - noise).max(0.0)
+        })
+        .sum::<f64>()
+        .sqrt()
+}
+
 /// One axis' state.
 #[derive(Clone, Debug, Serialize)]
 pub struct AxisStatus {
@@ -753,6 +770,33 @@ impl Study {
         })
     }
 
+    /// σ̂ of the target's measurement noise per axis of the study (in its order): the largest
+    /// residual standard deviation of the target's stored fits on that axis, σ̂ = se·|A|·√N/2
+    /// (a fit's standard error over N samples of whole periods, inverted: it also counts any
+    /// unmodelled part of the response, so it is an upper value of the noise); `None` for an axis
+    /// without a sample. [`baseline_without_noise`] uses it.
+    pub fn target_noise_std(&self) -> Result<Vec<Option<f64>>, StudyError> {
+        let samples = self.store.samples()?;
+        Ok(self
+            .config
+            .axes
+            .iter()
+            .map(|axis| {
+                samples
+                    .iter()
+                    .filter(|(plan, _)| &plan.axis == axis && plan.robot == self.config.target)
+                    .map(|(plan, sample)| {
+                        sample.standard_error
+                            * plan.plan.amplitude.abs()
+                            * (sample.fitted_samples as f64).sqrt()
+                            / 2.0
+                    })
+                    .filter(|v| v.is_finite())
+                    .reduce(f64::max)
+            })
+            .collect())
+    }
+
     /// [`Study::certify_trajectory`] for a trajectory on the study's axes only: `desired` holds
     /// y_d,axis as flown, sampled every `sample_period_s` from t = 0, one per axis of the study in
     /// its order (an axis of zeros does not move).
@@ -938,5 +982,20 @@ impl Study {
             });
         }
         Ok(certificates)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_baseline_loses_its_noise_energy_only() {
+        // 1² − 0.1²·50 = 0.5 on x; y has no σ̂ and keeps its error; a σ̂ larger than the error
+        // leaves 0, never a negative energy.
+        let b = baseline_without_noise(&[1.0, 0.3], &[Some(0.1), None], 50.0);
+        assert!((b - (0.5f64 + 0.09).sqrt()).abs() < 1e-15);
+        assert_eq!(baseline_without_noise(&[0.1], &[Some(1.0)], 10.0), 0.0);
+        assert_eq!(baseline_without_noise(&[2.0], &[Some(0.0)], 10.0), 2.0);
     }
 }

@@ -11,7 +11,7 @@ use shareguard::limits::{checked_sample_count, MAX_SIGNAL_SAMPLES, MIN_SAMPLE_PE
 use shareguard::settings::MIN_SAMPLES_PER_PERIOD;
 use shareguard::soundness::{check_logged_trajectory, BoundKind, Verdict};
 use shareguard_study::flight_log::tracking_log;
-use shareguard_study::study::DesiredAxis;
+use shareguard_study::study::{baseline_without_noise, DesiredAxis};
 use shareguard_study::text::quote;
 use shareguard_study::{Columns, Ingested, NextExperiment, Study, StudyError};
 
@@ -462,8 +462,9 @@ fn certify(
             .certify_trajectory(&trajectory_axes, None, &no_residuals)
             .map_err(study_error)?;
     }
-    // Per-axis ‖y_a − y_d‖₂ of a log that must have flown this trajectory, sample by sample.
-    let log_errors = |path: &Path, flag: &str| -> CliResult<Vec<f64>> {
+    // Per-axis ‖y_a − y_d‖₂ of a log that must have flown this trajectory, sample by sample,
+    // and the seconds it covers.
+    let log_errors = |path: &Path, flag: &str| -> CliResult<(Vec<f64>, f64)> {
         let log = tracking_log(&read(path)?, axes)
             .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?;
         for ((axis, &i), logged) in axes.iter().zip(&indices).zip(&log.desired) {
@@ -475,15 +476,20 @@ fn certify(
                 ))
             })?;
         }
-        Ok(log.errors)
+        let seconds = log.time.len() as f64 * dt;
+        Ok((log.errors, seconds))
     };
-    let baseline = match baseline_log {
-        Some(path) => Some(
-            log_errors(path, "--baseline-log")?
-                .iter()
-                .fold(0.0, |sum: f64, e| sum.hypot(*e)),
-        ),
-        None => None,
+    // Remark 1 with noise on neither side: the baseline log's noise energy comes off.
+    let noise_std = opened.target_noise_std().map_err(study_error)?;
+    let (measured_baseline, baseline) = match baseline_log {
+        Some(path) => {
+            let (errors, seconds) = log_errors(path, "--baseline-log")?;
+            (
+                Some(errors.iter().fold(0.0, |sum: f64, e| sum.hypot(*e))),
+                Some(baseline_without_noise(&errors, &noise_std, seconds)),
+            )
+        }
+        None => (None, None),
     };
     let mut residuals = std::collections::BTreeMap::new();
     for spec in source_residuals {
@@ -493,7 +499,7 @@ fn certify(
                 quote(spec)
             ))
         })?;
-        let errors = log_errors(Path::new(path), "--source-residual")?;
+        let (errors, _) = log_errors(Path::new(path), "--source-residual")?;
         if residuals.insert(source.to_string(), errors).is_some() {
             return Err(CliError::Input(format!(
                 "--source-residual: source `{}` given twice",
@@ -507,6 +513,8 @@ fn certify(
     if json {
         let mut out = json!({
             "baseline_error": baseline,
+            "baseline_error_measured": measured_baseline,
+            "baseline_noise_std": noise_std,
             "certificates": certificates,
         });
         trajectory.add_to(&mut out);
@@ -523,9 +531,13 @@ fn certify(
             .map(|(d, a)| format!("{a} {}", significant(*d, 5)))
             .collect::<Vec<_>>()
             .join(", "),
-        match baseline {
-            Some(e) => format!(", baseline ‖e_t,b‖₂ = {}", significant(e, 5)),
-            None => ", no baseline log (bounds only)".into(),
+        match (baseline, measured_baseline) {
+            (Some(e), Some(m)) => format!(
+                ", baseline ‖e_t,b‖₂ = {} ({} as logged, less its noise)",
+                significant(e, 5),
+                significant(m, 5)
+            ),
+            _ => ", no baseline log (bounds only)".into(),
         }
     );
     for c in &certificates {

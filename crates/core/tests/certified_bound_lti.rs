@@ -25,6 +25,10 @@ use shareguard::soundness::{
 use shareguard::trajectory::{Onset, SumOfSinusoids};
 use shareguard_lti::{simulate, two_norm, ErrorSystem, FrequencyResponse, TransferFunction};
 
+#[path = "common/systems.rs"]
+mod systems;
+use systems::{first_order, second_order};
+
 /// Sample period of the trajectories and of Algorithm 1's experiments, s.
 const DT: f64 = 0.01;
 /// Standard deviation of every robot's measurement noise (`examples/certify.toml`'s), m.
@@ -33,24 +37,6 @@ const PAIRS: usize = 200;
 const TRAJECTORIES_PER_PAIR: usize = 5;
 /// No simulated error may exceed its certified bound by more than this factor.
 const LARGEST_EXCESS: f64 = 1.1;
-
-fn first_order(rng: &mut ChaCha8Rng) -> TransferFunction {
-    let tau: f64 = rng.random_range(0.05..0.8);
-    TransferFunction::new(&[1.0], &[tau, 1.0], 0.0).unwrap()
-}
-
-/// ω_n²(z s + 1)/(s² + 2ζω_n s + ω_n²), z ≥ 0: stable, minimum phase.
-fn second_order(rng: &mut ChaCha8Rng) -> TransferFunction {
-    let wn: f64 = rng.random_range(1.5..15.0);
-    let zeta: f64 = rng.random_range(0.3..1.0);
-    let zero: f64 = rng.random_range(0.0..0.3);
-    TransferFunction::new(
-        &[zero * wn * wn, wn * wn],
-        &[1.0, 2.0 * zeta * wn, wn * wn],
-        0.0,
-    )
-    .unwrap()
-}
 
 /// A random pair with r_t ≥ r_s (a first-order target gets a first-order source).
 fn random_pair(rng: &mut ChaCha8Rng) -> (TransferFunction, TransferFunction) {

@@ -20,6 +20,10 @@ use shareguard::soundness::{
 use shareguard::trajectory::{Onset, SumOfSinusoids};
 use shareguard_lti::{simulate, two_norm, ErrorSystem, FrequencyResponse, TransferFunction};
 
+#[path = "common/systems.rs"]
+mod systems;
+use systems::first_order;
+
 const DT: f64 = 1e-3;
 /// The band U = |E| covers, rad/s (the trajectories' frequencies lie below 6 rad/s).
 const BAND: (f64, f64) = (0.0, 50.0);
@@ -27,11 +31,6 @@ const CASES: usize = 60;
 /// Relative slack for the sampled norms at Δt = 1 ms (the bound is on the continuous ones; see
 /// `shareguard::spectral`, "The sampled norm").
 const SAMPLED_SLACK: f64 = 1e-3;
-
-fn first_order(rng: &mut ChaCha8Rng) -> TransferFunction {
-    let tau: f64 = rng.random_range(0.05..0.8);
-    TransferFunction::new(&[1.0], &[tau, 1.0], 0.0).unwrap()
-}
 
 /// ω_n²(z s + 1)/(s² + 2ζω_n s + ω_n²): stable, minimum phase; z = 0 on a quarter of the draws
 /// (relative degree 2).

@@ -18,6 +18,10 @@ use shareguard_lti::{
     band_supremum, two_norm, Complex64, ErrorSystem, FrequencyResponse, NormOptions,
 };
 
+#[path = "common/systems.rs"]
+mod systems;
+use systems::{first_order, second_order};
+
 #[test]
 fn parseval_holds_to_rounding() {
     let mut rng = ChaCha8Rng::seed_from_u64(1201);
@@ -149,23 +153,6 @@ fn sinusoid_leakage_matches_its_duration() {
     let band = BandSpectrum::new(&y, dt, 0.3, 3.0, SpectralOptions::default()).unwrap();
     let out = band.energy_outside();
     assert!(out.fraction > 0.99 && out.fraction_upper >= out.fraction);
-}
-
-fn first_order(rng: &mut ChaCha8Rng) -> TransferFunction {
-    let tau: f64 = rng.random_range(0.05..0.8);
-    TransferFunction::new(&[1.0], &[tau, 1.0], 0.0).unwrap()
-}
-
-fn second_order(rng: &mut ChaCha8Rng) -> TransferFunction {
-    let wn: f64 = rng.random_range(1.5..15.0);
-    let zeta: f64 = rng.random_range(0.3..1.0);
-    let zero: f64 = rng.random_range(0.0..0.3);
-    TransferFunction::new(
-        &[zero * wn * wn, wn * wn],
-        &[1.0, 2.0 * zeta * wn, wn * wn],
-        0.0,
-    )
-    .unwrap()
 }
 
 /// S ≥ sup_{ω ≥ 0, ω ∉ [low, high]} |E(jω)| (the ‖E‖∞ search restricted to the complement, up to

@@ -38,9 +38,10 @@ use crate::format::significant;
 use crate::report::markdown;
 use crate::report::plots::{render_svg, Chart, Scale, Series};
 
-/// Algorithm 1's band W, rad/s: the test trajectories' frequencies reach 2 rad/s, "the maximal range
-/// for the target quadrotor to track" (paper, Sec. V-B). Below 0.3 rad/s every pair's |E| is
-/// within a few per cent of 0 (unit DC gains), and a sinusoid experiment there costs over 30 s.
+/// Algorithm 1's band W, rad/s. The paper's W is "0 to 2 rad/s" (Sec. V-B), but its test
+/// trajectories do not lie in it: paper-5's 1.957 rad/s sinusoid over 30 s has 33 % of its energy
+/// above 2 rad/s and 2.0 % above 2.5 (`soundness::energy_outside_band`). Below 0.3 rad/s a
+/// sinusoid experiment costs over 30 s: the hold experiment covers [0, 0.3] instead.
 pub const BAND: (f64, f64) = (0.3, 2.5);
 /// Amplitude of the sinusoid experiments, m (the test trajectories' amplitude).
 pub const AMPLITUDE_M: f64 = 0.25;

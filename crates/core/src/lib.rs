@@ -13,6 +13,7 @@ pub mod experiment;
 pub mod identification;
 pub mod limits;
 pub mod low_frequency;
+pub mod multisine;
 pub mod names;
 pub mod robot;
 pub mod settings;

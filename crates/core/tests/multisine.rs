@@ -1,0 +1,763 @@
+//! Multisine flights (`shareguard::multisine`), checked on exact LTI responses: the joint fit
+//! against G(jω) and against the single-sine `fit_response`, the standard error's coverage under
+//! white noise, harmonic, intermodulation and cross-axis content, the separability rules and the
+//! work limits, and a proptest that bad input gives a typed error.
+//!
+//! The responses are exact continuous-time responses to the sum of sinusoids (the realisation
+//! augmented with one generator per sinusoid, started at its phase), not `simulate`'s
+//! zero-order hold: the hold delays a sinusoid by Δt/2, a relative error ωΔt/2 ≫ 1e-6.
+//!
+//! Figures: `cargo test -p shareguard --test multisine -- --nocapture`.
+
+use std::f64::consts::PI;
+
+use nalgebra::{DMatrix, DVector};
+use proptest::prelude::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use shareguard::experiment::{fit_response, DurationPolicy};
+use shareguard::multisine::{
+    fit_multisine, fit_multisine_with, schroeder_phases, AxisExcitation, MultisineFitError,
+    MultisineFitOptions, MultisinePlan, PlanError, Product, MAX_FREQUENCIES_PER_AXIS,
+};
+use shareguard_lti::{sinusoid_response, FrequencyResponse, StateSpace, TransferFunction};
+
+/// The exact response of G (no delay), from rest, to the excitation switched on at t = 0,
+/// sampled at t_k = kΔt: ẋ = Ax + B u, u = Σ A_i z_i with ż_i = [[0, ω_i], [−ω_i, 0]] z_i and
+/// z_i(0) = (sin φ_i, cos φ_i), propagated by the matrix exponential of the augmented system.
+fn exact_response(
+    g: &TransferFunction,
+    excitation: &AxisExcitation,
+    dt: f64,
+    count: usize,
+) -> Vec<f64> {
+    let ss = StateSpace::from_transfer_function(g).unwrap();
+    let n = ss.order();
+    let m = excitation.frequencies_rad_s.len();
+    let size = n + 2 * m;
+    let mut a = DMatrix::<f64>::zeros(size, size);
+    a.view_mut((0, 0), (n, n)).copy_from(&ss.a);
+    let mut input = DVector::<f64>::zeros(size);
+    let mut state = DVector::<f64>::zeros(size);
+    for i in 0..m {
+        let s = n + 2 * i;
+        let (w, amplitude, phase) = (
+            excitation.frequencies_rad_s[i],
+            excitation.amplitudes[i],
+            excitation.phases_rad[i],
+        );
+        a[(s, s + 1)] = w;
+        a[(s + 1, s)] = -w;
+        for r in 0..n {
+            a[(r, s)] = ss.b[r] * amplitude;
+        }
+        input[s] = amplitude;
+        state[s] = phase.sin();
+        state[s + 1] = phase.cos();
+    }
+    let step = (a * dt).exp();
+    let mut output = Vec::with_capacity(count);
+    for _ in 0..count {
+        output.push(ss.c.dot(&state.rows(0, n).into_owned()) + ss.d * input.dot(&state));
+        state = &step * &state;
+    }
+    output
+}
+
+fn second_order() -> TransferFunction {
+    TransferFunction::new(&[16.0], &[1.0, 2.4, 16.0], 0.0).unwrap()
+}
+
+fn plan_of(axes: Vec<AxisExcitation>, settle_s: f64, window_s: f64) -> MultisinePlan {
+    MultisinePlan {
+        axes,
+        settle_s,
+        window_s,
+        sample_period_s: 0.01,
+    }
+}
+
+/// A random valid plan: `per_axis` frequencies per axis in [lowest, highest] with random
+/// amplitudes and Schroeder phases, added one at a time (round robin over the axes), each drawn
+/// again until the separability rules accept it.
+fn random_plan(
+    rng: &mut ChaCha8Rng,
+    axes: usize,
+    per_axis: usize,
+    (lowest, highest): (f64, f64),
+    (settle_s, window_s): (f64, f64),
+) -> MultisinePlan {
+    'restart: loop {
+        let mut frequencies: Vec<Vec<f64>> = vec![Vec::new(); axes];
+        for _ in 0..per_axis {
+            for axis in 0..axes {
+                let accepted = (0..500).find_map(|_| {
+                    let mut trial = frequencies.clone();
+                    trial[axis].push(rng.random_range(lowest..highest));
+                    let partial: Vec<AxisExcitation> = trial
+                        .iter()
+                        .filter(|w| !w.is_empty())
+                        .map(|w| AxisExcitation::schroeder(w.clone(), vec![0.3; w.len()]))
+                        .collect();
+                    plan_of(partial, settle_s, window_s)
+                        .validate()
+                        .is_ok()
+                        .then_some(trial)
+                });
+                match accepted {
+                    Some(trial) => frequencies = trial,
+                    None => continue 'restart,
+                }
+            }
+        }
+        let excitations = frequencies
+            .into_iter()
+            .map(|mut w| {
+                w.sort_by(f64::total_cmp);
+                let amplitudes = (0..w.len()).map(|_| rng.random_range(0.2..0.6)).collect();
+                AxisExcitation::schroeder(w, amplitudes)
+            })
+            .collect();
+        return plan_of(excitations, settle_s, window_s);
+    }
+}
+
+fn relative_error(estimate: [f64; 2], truth: shareguard_lti::Complex64) -> f64 {
+    (shareguard_lti::Complex64::new(estimate[0], estimate[1]) - truth).norm() / truth.norm()
+}
+
+#[test]
+fn noiseless_fit_matches_the_exact_response_and_the_single_sine_fit() {
+    let g = second_order();
+    let mut rng = ChaCha8Rng::seed_from_u64(2001);
+    // The transient decays as e^{−1.2 t}: 15 s of settling leaves it below 2e-8.
+    let single = DurationPolicy {
+        min_settle_s: 15.0,
+        ..DurationPolicy::default()
+    };
+    let (mut worst, mut worst_single, mut worst_agreement, mut worst_ratio) =
+        (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for _ in 0..12 {
+        let plan = random_plan(&mut rng, 2, 5, (0.3, 20.0), (15.0, 20.0));
+        let count = plan.sample_count().unwrap();
+        let outputs: Vec<Vec<f64>> = plan
+            .axes
+            .iter()
+            .map(|a| exact_response(&g, a, plan.sample_period_s, count))
+            .collect();
+        let fit = fit_multisine(&plan, &outputs).unwrap();
+        for axis in &fit.axes {
+            worst_ratio = worst_ratio
+                .max(axis.intermodulation_ratio)
+                .max(axis.cross_axis_ratio);
+            for sample in &axis.samples {
+                let truth = g.frequency_response(sample.omega_rad_s);
+                let error = relative_error(sample.response, truth);
+                worst = worst.max(error);
+                worst_ratio = worst_ratio.max(sample.harmonic_ratio);
+                let single_plan = single.plan(sample.omega_rad_s, 0.5);
+                let y = sinusoid_response(
+                    &g,
+                    0.5,
+                    sample.omega_rad_s,
+                    single_plan.sample_period_s,
+                    single_plan.sample_count(),
+                )
+                .unwrap();
+                let reference = fit_response(&single_plan, &y).unwrap();
+                worst_single = worst_single.max(relative_error(reference.response, truth));
+                worst_agreement =
+                    worst_agreement.max(relative_error(sample.response, reference.response()));
+            }
+        }
+    }
+    println!(
+        "noiseless: max |Ĝ − G|/|G| = {worst:.2e} (fit_response: {worst_single:.2e}, \
+         multisine vs fit_response {worst_agreement:.2e}); largest ratio {worst_ratio:.2e}"
+    );
+    assert!(worst < 1e-6, "{worst:e}");
+    assert!(worst_agreement < 2e-6, "{worst_agreement:e}");
+    assert!(worst_ratio < 1e-5, "{worst_ratio:e}");
+}
+
+#[test]
+fn the_phase_convention_is_fit_responses_on_a_pure_delay_of_phase() {
+    // r = A sin(ωt + φ) through G = 1/(τs + 1) in closed form: y = A|G| sin(ωt + φ + ∠G).
+    let (tau, w, amplitude, phase) = (0.2, 3.0, 0.7, 1.1);
+    let g = shareguard_lti::Complex64::new(1.0, -w * tau) / (1.0 + (w * tau).powi(2));
+    let plan = plan_of(
+        vec![AxisExcitation {
+            frequencies_rad_s: vec![w],
+            amplitudes: vec![amplitude],
+            phases_rad: vec![phase],
+        }],
+        0.0,
+        10.0,
+    );
+    let y: Vec<f64> = (0..plan.sample_count().unwrap())
+        .map(|k| {
+            let t = k as f64 * plan.sample_period_s;
+            amplitude * g.norm() * (w * t + phase + g.arg()).sin()
+        })
+        .collect();
+    let fit = fit_multisine(&plan, &[y]).unwrap();
+    let error = relative_error(fit.axes[0].samples[0].response, g);
+    assert!(error < 1e-12, "{error:e}");
+}
+
+#[test]
+fn standard_error_covers_the_truth_at_the_expected_rate() {
+    // |Ĝ − G|²/se² is (nearly) χ²₂/2: P(|Ĝ − G| ≤ k·se) = 1 − e^{−k²}, 63.2 % at 1, 98.2 % at 2;
+    // the cross-axis responses, whose truth is 0 on decoupled axes, likewise.
+    let g = TransferFunction::new(&[1.0], &[0.2, 1.0], 0.0).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(2002);
+    let noise = Normal::new(0.0, 0.05).unwrap();
+    let (mut own, mut cross) = ([0usize; 3], [0usize; 3]);
+    for _ in 0..80 {
+        let plan = random_plan(&mut rng, 2, 3, (0.5, 30.0), (5.0, 10.0));
+        let count = plan.sample_count().unwrap();
+        let outputs: Vec<Vec<f64>> = plan
+            .axes
+            .iter()
+            .map(|a| {
+                exact_response(&g, a, plan.sample_period_s, count)
+                    .into_iter()
+                    .map(|y| y + noise.sample(&mut rng))
+                    .collect()
+            })
+            .collect();
+        let fit = fit_multisine(&plan, &outputs).unwrap();
+        for axis in &fit.axes {
+            for s in &axis.samples {
+                let error = relative_error(s.response, g.frequency_response(s.omega_rad_s))
+                    * g.frequency_response(s.omega_rad_s).norm();
+                tally(&mut own, error, s.standard_error);
+            }
+            for c in &axis.cross_axis {
+                tally(
+                    &mut cross,
+                    c.response[0].hypot(c.response[1]),
+                    c.standard_error,
+                );
+            }
+        }
+    }
+    for (name, counts) in [("own", own), ("cross-axis", cross)] {
+        let (one, two) = (
+            counts[1] as f64 / counts[0] as f64,
+            counts[2] as f64 / counts[0] as f64,
+        );
+        println!(
+            "coverage ({name}, {} responses): {one:.3} within 1 se, {two:.3} within 2 se",
+            counts[0]
+        );
+        // Binomial standard deviation at n = 480: 2.2 % at p = 0.632, 0.6 % at p = 0.982.
+        assert!((0.56..=0.71).contains(&one), "{name} within 1 se: {one}");
+        assert!((0.95..=1.0).contains(&two), "{name} within 2 se: {two}");
+    }
+}
+
+fn tally(counts: &mut [usize; 3], error: f64, standard_error: f64) {
+    counts[0] += 1;
+    counts[1] += usize::from(error <= standard_error);
+    counts[2] += usize::from(error <= 2.0 * standard_error);
+}
+
+#[test]
+fn a_static_nonlinearity_raises_harmonic_and_intermodulation_ratios() {
+    let g = second_order();
+    let mut rng = ChaCha8Rng::seed_from_u64(2003);
+    let plan = random_plan(&mut rng, 1, 4, (0.5, 8.0), (15.0, 20.0));
+    let count = plan.sample_count().unwrap();
+    let linear = exact_response(&g, &plan.axes[0], plan.sample_period_s, count);
+    let peak = linear.iter().fold(0.0f64, |m, y| m.max(y.abs()));
+    let cases = [
+        ("linear", linear.clone()),
+        (
+            "y + 0.3 y²",
+            linear.iter().map(|y| y + 0.3 * y * y).collect(),
+        ),
+        (
+            "clipped at 70 % of the peak",
+            linear
+                .iter()
+                .map(|y| y.clamp(-0.7 * peak, 0.7 * peak))
+                .collect(),
+        ),
+    ];
+    let mut ratios = Vec::new();
+    for (name, y) in cases {
+        let fit = fit_multisine(&plan, &[y]).unwrap();
+        let axis = &fit.axes[0];
+        let harmonic = axis
+            .samples
+            .iter()
+            .fold(0.0f64, |m, s| m.max(s.harmonic_ratio));
+        let bias = axis.samples.iter().fold(0.0f64, |m, s| {
+            m.max(relative_error(
+                s.response,
+                g.frequency_response(s.omega_rad_s),
+            ))
+        });
+        println!(
+            "{name}: max harmonic_ratio {harmonic:.2e}, intermodulation_ratio {:.2e}, \
+             max |Ĝ − G|/|G| {bias:.2e}",
+            axis.intermodulation_ratio
+        );
+        ratios.push((harmonic, axis.intermodulation_ratio));
+    }
+    let (linear_harmonic, linear_intermodulation) = ratios[0];
+    assert!(linear_harmonic < 1e-5 && linear_intermodulation < 1e-5);
+    // Quadratic: the output's 2ω and ω_i ± ω_j amplitudes are 0.3·A_iA_j|G||G| (halved for 2ω).
+    let (harmonic, intermodulation) = ratios[1];
+    assert!(harmonic > 0.02 && intermodulation > 0.05, "{:?}", ratios[1]);
+    // Clipping is odd: 3ω and third-order products, which show as 3ω content.
+    let (harmonic, _) = ratios[2];
+    assert!(harmonic > 0.01, "{:?}", ratios[2]);
+}
+
+#[test]
+fn on_the_lines_without_drift_a_quadratic_nonlinearity_leaves_the_fit_unbiased() {
+    // Lines k·2π/T with T/Δt = 2000 samples: every product is orthogonal to every fundamental.
+    let g = second_order();
+    let window_s = 20.0;
+    let lines = [3.0, 7.0, 11.0, 19.0];
+    let line_plan = plan_of(
+        vec![AxisExcitation::schroeder(
+            lines.iter().map(|k| k * 2.0 * PI / window_s).collect(),
+            vec![0.4; 4],
+        )],
+        15.0,
+        window_s,
+    );
+    // The same frequencies 4 % higher: every distance grows, so they are still separable, but
+    // they are off the lines and no longer orthogonal.
+    let mut off_plan = line_plan.clone();
+    for w in &mut off_plan.axes[0].frequencies_rad_s {
+        *w *= 1.04;
+    }
+    let mut bias = Vec::new();
+    for plan in [&line_plan, &off_plan] {
+        let count = plan.sample_count().unwrap();
+        let y: Vec<f64> = exact_response(&g, &plan.axes[0], plan.sample_period_s, count)
+            .iter()
+            .map(|y| y + 0.3 * y * y)
+            .collect();
+        for drift in [false, true] {
+            let fit = fit_multisine_with(
+                plan,
+                std::slice::from_ref(&y),
+                MultisineFitOptions { drift },
+            )
+            .unwrap();
+            let axis = &fit.axes[0];
+            let worst = axis.samples.iter().fold(0.0f64, |m, s| {
+                m.max(relative_error(
+                    s.response,
+                    g.frequency_response(s.omega_rad_s),
+                ))
+            });
+            println!(
+                "y + 0.3 y², ω {:?}, drift {drift}: max |Ĝ − G|/|G| {worst:.2e}, \
+                 intermodulation_ratio {:.2e}",
+                plan.axes[0].frequencies_rad_s, axis.intermodulation_ratio
+            );
+            bias.push(worst);
+        }
+    }
+    // [lines, lines with drift, off the lines, off the lines with drift].
+    assert!(bias[0] < 1e-6, "{bias:?}");
+    assert!(
+        bias[1] > 100.0 * bias[0] && bias[2] > 100.0 * bias[0],
+        "{bias:?}"
+    );
+}
+
+#[test]
+fn coupled_axes_show_cross_axis_content_and_decoupled_axes_none() {
+    let g = second_order();
+    let mut rng = ChaCha8Rng::seed_from_u64(2004);
+    let plan = random_plan(&mut rng, 2, 4, (0.5, 10.0), (15.0, 20.0));
+    let count = plan.sample_count().unwrap();
+    let dt = plan.sample_period_s;
+    let (x, y) = (
+        exact_response(&g, &plan.axes[0], dt, count),
+        exact_response(&g, &plan.axes[1], dt, count),
+    );
+    let coupled: Vec<f64> = x.iter().zip(&y).map(|(a, b)| a + 0.2 * b).collect();
+    let decoupled = fit_multisine(&plan, &[x.clone(), y.clone()]).unwrap();
+    let fit = fit_multisine(&plan, &[coupled, y]).unwrap();
+    println!(
+        "cross_axis_ratio: coupled x {:.3e}, y {:.3e}; decoupled x {:.3e}, y {:.3e}",
+        fit.axes[0].cross_axis_ratio,
+        fit.axes[1].cross_axis_ratio,
+        decoupled.axes[0].cross_axis_ratio,
+        decoupled.axes[1].cross_axis_ratio
+    );
+    assert!(fit.axes[0].cross_axis_ratio > 0.1);
+    assert!(fit.axes[1].cross_axis_ratio < 1e-6);
+    assert!(decoupled.axes.iter().all(|a| a.cross_axis_ratio < 1e-6));
+    // The coupling path itself is measured: 0.2·G(jω) at y's frequencies, and x's own Ĝ is kept.
+    for c in &fit.axes[0].cross_axis {
+        assert_eq!(c.from_axis, 1);
+        let truth = g.frequency_response(c.omega_rad_s) * 0.2;
+        assert!(relative_error(c.response, truth) < 1e-6);
+    }
+    for s in &fit.axes[0].samples {
+        assert!(relative_error(s.response, g.frequency_response(s.omega_rad_s)) < 1e-6);
+    }
+}
+
+#[test]
+fn the_drift_term_absorbs_an_unsettled_slow_mode() {
+    // A slow pole-zero pair (time constant 4 s) under a short settle: its tail is a slow trend.
+    let g = TransferFunction::new(&[16.0, 4.8], &[1.0, 2.65, 16.6, 4.0], 0.0).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(2005);
+    let (mut with, mut without) = (0.0f64, 0.0f64);
+    for _ in 0..10 {
+        let plan = random_plan(&mut rng, 1, 6, (0.4, 10.0), (4.0, 20.0));
+        let count = plan.sample_count().unwrap();
+        let y = exact_response(&g, &plan.axes[0], plan.sample_period_s, count);
+        for (drift, worst) in [(true, &mut with), (false, &mut without)] {
+            let fit = fit_multisine_with(
+                &plan,
+                std::slice::from_ref(&y),
+                MultisineFitOptions { drift },
+            )
+            .unwrap();
+            for s in &fit.axes[0].samples {
+                let truth = g.frequency_response(s.omega_rad_s);
+                *worst = worst.max(relative_error(s.response, truth));
+            }
+        }
+    }
+    println!("slow mode, 4 s settle: max |Ĝ − G|/|G| {with:.2e} with drift, {without:.2e} without");
+    assert!(with < without, "{with:e} vs {without:e}");
+}
+
+#[test]
+fn schroeder_phases_lower_the_crest_factor_and_peaks_bound_the_derivatives() {
+    let frequencies: Vec<f64> = (1..=16).map(|k| 0.5 * k as f64).collect();
+    let amplitudes = vec![0.1; 16];
+    let make = |phases_rad: Vec<f64>| {
+        plan_of(
+            vec![AxisExcitation {
+                frequencies_rad_s: frequencies.clone(),
+                amplitudes: amplitudes.clone(),
+                phases_rad,
+            }],
+            0.0,
+            4.0 * PI,
+        )
+    };
+    // 16 harmonics of 0.5 rad/s collide with their own sums: the crest factor is measured on
+    // the signal only, so the plan is checked for its separability elsewhere.
+    let zero = make(vec![0.0; 16]);
+    let schroeder = make(schroeder_phases(&amplitudes));
+    let crest = |plan: &MultisinePlan| {
+        let a = &plan.axes[0];
+        let peak = (0..20_000)
+            .map(|k| a.derivative(0, k as f64 * 1e-3 * 4.0 * PI / 20.0))
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        peak / a.rms()
+    };
+    let (c_zero, c_schroeder) = (crest(&zero), crest(&schroeder));
+    println!(
+        "crest factor, 16 equal harmonics: zero phases {c_zero:.3}, Schroeder {c_schroeder:.3}"
+    );
+    assert!(c_schroeder < 0.5 * c_zero);
+
+    let mut rng = ChaCha8Rng::seed_from_u64(2006);
+    for _ in 0..10 {
+        let plan = random_plan(&mut rng, 1, 5, (0.3, 15.0), (2.0, 20.0));
+        let r = plan.reference(0).unwrap();
+        let dt = plan.sample_period_s;
+        // Mean-value theorem: a difference quotient is ṙ (or r̈) somewhere in between.
+        let first = r
+            .windows(2)
+            .fold(0.0f64, |m, w| m.max((w[1] - w[0]).abs() / dt));
+        let second = r.windows(3).fold(0.0f64, |m, w| {
+            m.max((w[2] - 2.0 * w[1] + w[0]).abs() / (dt * dt))
+        });
+        let (rate, acceleration) = (
+            plan.peak_rate(0).unwrap(),
+            plan.peak_acceleration(0).unwrap(),
+        );
+        assert!(first <= rate && rate <= 1.02 * first, "{first} {rate}");
+        assert!(second <= acceleration && acceleration <= 1.05 * second);
+        let peak = plan.peak(0).unwrap();
+        let sum: f64 = plan.axes[0].amplitudes.iter().map(|a| a.abs()).sum();
+        assert!(peak <= sum);
+        let crest = plan.crest_factor(0).unwrap();
+        assert!((crest - peak / plan.axes[0].rms()).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn separability_rules_refuse_close_and_colliding_frequencies() {
+    let one_axis = |w: Vec<f64>| {
+        let n = w.len();
+        plan_of(vec![AxisExcitation::schroeder(w, vec![0.3; n])], 5.0, 20.0)
+    };
+    let resolution = 2.0 * PI / 20.0;
+    // Sharp at the resolution.
+    assert!(one_axis(vec![2.0, 2.0 + resolution * 1.0001])
+        .validate()
+        .is_ok());
+    let error = one_axis(vec![2.0, 2.0 + resolution * 0.9999])
+        .validate()
+        .unwrap_err();
+    assert!(matches!(error, PlanError::TooClose { .. }), "{error}");
+    assert!(
+        error.to_string().contains("2 rad/s (axis 0, frequency 0)"),
+        "{error}"
+    );
+    // Across axes.
+    let two_axes = plan_of(
+        vec![
+            AxisExcitation::schroeder(vec![1.0, 4.0], vec![0.3, 0.3]),
+            AxisExcitation::schroeder(vec![4.1], vec![0.3]),
+        ],
+        5.0,
+        20.0,
+    );
+    let error = two_axes.validate().unwrap_err();
+    let message = error.to_string();
+    assert!(matches!(error, PlanError::TooClose { .. }), "{message}");
+    assert!(
+        message.contains("axis 1") && message.contains("4.1 rad/s"),
+        "{message}"
+    );
+    // Harmonics, sums and differences, on any axis.
+    for (w, product) in [
+        (vec![1.0, 2.05], "2×"),
+        (vec![1.0, 3.1], "3×"),
+        (vec![1.0, 1.5, 2.55], "+"),
+    ] {
+        let error = one_axis(w.clone()).validate().unwrap_err();
+        let message = error.to_string();
+        assert!(
+            matches!(error, PlanError::Collision { .. }),
+            "{w:?}: {message}"
+        );
+        assert!(message.contains(product), "{message}");
+    }
+    let cross = plan_of(
+        vec![
+            AxisExcitation::schroeder(vec![1.3], vec![0.3]),
+            AxisExcitation::schroeder(vec![2.6], vec![0.3]),
+        ],
+        5.0,
+        20.0,
+    );
+    assert!(matches!(
+        cross.validate(),
+        Err(PlanError::Collision {
+            product: Product::Harmonic { order: 2, .. },
+            ..
+        })
+    ));
+    // Aliased: at Δt = 0.01 s sampling is at 628.3 rad/s, so 3 × 150 = 450 folds onto 178.3 rad/s.
+    let aliased = one_axis(vec![150.0, 2.0 * PI / 0.01 - 450.0]);
+    assert!(
+        matches!(aliased.validate(), Err(PlanError::Collision { .. })),
+        "{:?}",
+        aliased.validate()
+    );
+    // Band: at least one period in the window, and clear of the Nyquist frequency.
+    for w in [0.9 * resolution, PI / 0.01 - 0.4 * resolution] {
+        assert!(matches!(
+            one_axis(vec![w]).validate(),
+            Err(PlanError::OutOfBand { .. })
+        ));
+    }
+}
+
+#[test]
+fn bad_inputs_give_typed_errors() {
+    let good = || {
+        plan_of(
+            vec![AxisExcitation::schroeder(vec![1.0], vec![0.5])],
+            5.0,
+            10.0,
+        )
+    };
+    let mut plan = good();
+    plan.axes.clear();
+    assert_eq!(plan.validate(), Err(PlanError::AxisCount(0)));
+    let mut plan = good();
+    plan.axes[0].amplitudes[0] = 0.0;
+    assert!(matches!(plan.validate(), Err(PlanError::Amplitude { .. })));
+    let mut plan = good();
+    plan.axes[0].phases_rad.push(0.0);
+    assert!(matches!(
+        plan.validate(),
+        Err(PlanError::LengthMismatch { .. })
+    ));
+    let mut plan = good();
+    plan.axes[0].frequencies_rad_s[0] = f64::NAN;
+    assert!(matches!(plan.validate(), Err(PlanError::Frequency { .. })));
+    let w: Vec<f64> = (0..=MAX_FREQUENCIES_PER_AXIS).map(|k| k as f64).collect();
+    let plan = plan_of(
+        vec![AxisExcitation::schroeder(w.clone(), vec![1.0; w.len()])],
+        5.0,
+        10.0,
+    );
+    assert!(matches!(
+        plan.validate(),
+        Err(PlanError::FrequencyCount { .. })
+    ));
+    let mut plan = good();
+    plan.window_s = 3000.0;
+    plan.sample_period_s = 1e-3;
+    assert!(matches!(plan.validate(), Err(PlanError::Limit(_))));
+    assert!(matches!(plan.reference(0), Err(PlanError::Limit(_))));
+    let mut plan = good();
+    plan.settle_s = -1.0;
+    assert!(matches!(plan.sample_count(), Err(PlanError::Settle(_))));
+    assert!(matches!(
+        good().reference(3),
+        Err(PlanError::NoSuchAxis { .. })
+    ));
+    // Many frequencies over a long window: refused before anything is computed.
+    let w: Vec<f64> = (0..MAX_FREQUENCIES_PER_AXIS)
+        .map(|k| 1.0 + 1.7f64.powf(k as f64 / 3.0))
+        .collect();
+    let heavy = MultisinePlan {
+        axes: (0..3)
+            .map(|a| {
+                AxisExcitation::schroeder(
+                    w.iter().map(|x| x * (1.0 + 0.01 * a as f64)).collect(),
+                    vec![0.1; w.len()],
+                )
+            })
+            .collect(),
+        settle_s: 0.0,
+        window_s: 3000.0,
+        sample_period_s: 0.002,
+    };
+    assert!(
+        matches!(heavy.validate(), Err(PlanError::FitTooLarge { .. })),
+        "{:?}",
+        heavy.validate()
+    );
+
+    let plan = good();
+    let n = plan.sample_count().unwrap();
+    assert!(matches!(
+        fit_multisine(&plan, &[]),
+        Err(MultisineFitError::AxisCount { .. })
+    ));
+    assert!(matches!(
+        fit_multisine(&plan, &[vec![0.0; n - 1]]),
+        Err(MultisineFitError::TooShort { .. })
+    ));
+    let mut y = plan.reference(0).unwrap();
+    y[7] = f64::INFINITY;
+    assert_eq!(
+        fit_multisine(&plan, &[y]),
+        Err(MultisineFitError::NonFinite { axis: 0, index: 7 })
+    );
+    // Ten samples in the window for three regressors.
+    let short = plan_of(
+        vec![AxisExcitation::schroeder(vec![100.0], vec![0.5])],
+        1.0,
+        0.1,
+    );
+    assert!(short.validate().is_ok());
+    let y = short.reference(0).unwrap();
+    assert_eq!(
+        fit_multisine(&short, &[y]),
+        Err(MultisineFitError::WindowTooShort {
+            got: 10,
+            regressors: 3
+        })
+    );
+    // A longer log is cut at the plan's end.
+    let mut y = plan.reference(0).unwrap();
+    y.extend([1e6; 50]);
+    let fit = fit_multisine(&plan, &[y]).unwrap();
+    assert!((fit.axes[0].samples[0].response[0] - 1.0).abs() < 1e-12);
+}
+
+fn any_f64() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        4 => -1.0..40.0f64,
+        1 => Just(0.0),
+        1 => Just(f64::NAN),
+        1 => Just(f64::INFINITY),
+        1 => Just(-1e300),
+        1 => Just(1e300),
+    ]
+}
+
+fn any_axis() -> impl Strategy<Value = AxisExcitation> {
+    (
+        prop::collection::vec(any_f64(), 0..5),
+        prop::collection::vec(any_f64(), 0..5),
+        prop::collection::vec(any_f64(), 0..5),
+    )
+        .prop_map(
+            |(frequencies_rad_s, amplitudes, phases_rad)| AxisExcitation {
+                frequencies_rad_s,
+                amplitudes,
+                phases_rad,
+            },
+        )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+
+    #[test]
+    fn arbitrary_plans_and_logs_never_panic(
+        axes in prop::collection::vec(any_axis(), 0..4),
+        settle_s in any_f64(),
+        window_s in any_f64(),
+        sample_period_s in prop_oneof![Just(0.01), Just(0.05), Just(1e-9), Just(0.0), Just(-0.1), Just(f64::NAN)],
+        log_length in 0usize..5000,
+        log_value in any_f64(),
+    ) {
+        let plan = MultisinePlan { axes, settle_s, window_s, sample_period_s };
+        let valid = plan.validate().is_ok();
+        for axis in 0..plan.axes.len() + 1 {
+            prop_assert_eq!(plan.reference(axis).is_ok(), valid && axis < plan.axes.len());
+            let _ = plan.peak_rate(axis);
+            let _ = plan.crest_factor(axis);
+        }
+        let outputs = vec![vec![log_value; log_length]; plan.axes.len()];
+        let fit = fit_multisine(&plan, &outputs);
+        prop_assert!(valid || fit.is_err());
+        if let Ok(fit) = fit {
+            for axis in &fit.axes {
+                prop_assert!(axis.samples.iter().all(|s| s.response.iter().all(|v| v.is_finite())));
+            }
+        }
+    }
+}
+
+/// The time of a fit near [`shareguard::multisine::MAX_FIT_WORK`]: run with
+/// `cargo test -p shareguard --test multisine -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn a_fit_near_the_work_limit_takes_seconds() {
+    let mut rng = ChaCha8Rng::seed_from_u64(2007);
+    let mut plan = random_plan(&mut rng, 3, 8, (0.5, 60.0), (5.0, 20.0));
+    plan.window_s = 2800.0;
+    plan.sample_period_s = 0.005;
+    let work_ok = plan.validate();
+    let count = plan.sample_count().unwrap();
+    let outputs: Vec<Vec<f64>> = (0..3)
+        .map(|axis| plan.reference(axis).unwrap_or_else(|_| vec![0.0; count]))
+        .collect();
+    let start = std::time::Instant::now();
+    let fit = fit_multisine(&plan, &outputs);
+    println!(
+        "{} samples, {:?}: fit {:?} in {:.2} s",
+        count,
+        work_ok,
+        fit.as_ref().map(|f| f.regressors),
+        start.elapsed().as_secs_f64()
+    );
+}

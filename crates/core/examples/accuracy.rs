@@ -1,10 +1,11 @@
 //! Accuracy of Algorithm 1 on three synthetic fleets (N = 5 sources each): the ratio Ê*/(true band
 //! supremum of |E|, exact delays) over 20 seeds, W = [0.1, 20] rad/s, noise std 0.01 at amplitude 1.
 //!
-//! cargo run --release -p shareguard --example accuracy [-- SEEDS [log|linear]]
+//! cargo run --release -p shareguard --example accuracy [-- SEEDS [log|linear] [multisine]]
+//! (`multisine`: the multi-frequency design instead of the paper's).
 
-use shareguard::certify::run_algorithm1;
-use shareguard::estimator::{Estimator, EstimatorConfig, InputTransform};
+use shareguard::certify::run_design;
+use shareguard::estimator::{Design, Estimator, EstimatorConfig, InputTransform};
 use shareguard::experiment::DurationPolicy;
 use shareguard::robot::{LtiRobot, Robot};
 use shareguard_lti::ErrorSystem;
@@ -22,6 +23,11 @@ fn main() {
         InputTransform::Linear
     } else {
         EstimatorConfig::default().transform
+    };
+    let design = if args.iter().any(|a| a == "multisine") {
+        Design::Multisine
+    } else {
+        Design::Paper
     };
     let band = (0.1, 20.0);
     let mut all = Vec::new();
@@ -67,6 +73,7 @@ fn main() {
                                         ..DurationPolicy::default()
                                     },
                                     seed,
+                                    design,
                                     ..EstimatorConfig::default()
                                 };
                                 let mut t =
@@ -89,9 +96,8 @@ fn main() {
                                 let mut estimator = Estimator::new(config, sources.len()).unwrap();
                                 let trace = std::env::var("TRACE").is_ok();
                                 let clock = std::time::Instant::now();
-                                run_algorithm1(&mut estimator, &mut t, &mut refs, &mut |e| {
-                                    if trace {
-                                        let o = e.observations().last().unwrap();
+                                run_design(&mut estimator, &mut t, &mut refs, &mut |e| {
+                                    if let (true, Some(o)) = (trace, e.observations().last()) {
                                         eprintln!(
                                             "seed {seed} it {} ω {:.4} t {:.2}s",
                                             e.iterations(),

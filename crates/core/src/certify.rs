@@ -3,8 +3,11 @@
 use serde::Serialize;
 use shareguard_lti::two_norm;
 
-use crate::estimator::{Estimator, EstimatorError, SourceEstimate};
+use crate::estimator::{
+    Design, Estimator, EstimatorError, FlightObservation, FlightPlan, SourceEstimate,
+};
 use crate::experiment::{fit_response, ExperimentPlan, FitError};
+use crate::multisine::fit_multisine;
 use crate::robot::{Robot, RobotError};
 use crate::{Certificate, SumOfSinusoids};
 
@@ -19,6 +22,8 @@ pub enum DriverError {
         omega: f64,
         error: FitError,
     },
+    #[error("robot `{robot}`, multi-frequency flight: {error}")]
+    Flight { robot: String, error: String },
     #[error(transparent)]
     Estimator(#[from] EstimatorError),
     #[error("trajectory: {0}")]
@@ -60,6 +65,68 @@ pub fn run_algorithm1(
         progress(estimator);
     }
     Ok(())
+}
+
+/// Flies one flight's plan on `robot` and fits every frequency of it.
+fn measure_flight(
+    robot: &mut dyn Robot,
+    plan: &FlightPlan,
+) -> Result<Vec<crate::experiment::FrequencyResponseSample>, DriverError> {
+    let multisine = plan.multisine();
+    let name = robot.name().to_string();
+    let flight_error = |error: String| DriverError::Flight {
+        robot: name.clone(),
+        error,
+    };
+    let reference = multisine
+        .faded_reference(0, plan.settle_s)
+        .map_err(|e| flight_error(e.to_string()))?;
+    let output = robot.run(&reference, plan.sample_period_s)?;
+    let fit = fit_multisine(&multisine, &[output]).map_err(|e| flight_error(e.to_string()))?;
+    Ok(fit
+        .axes
+        .into_iter()
+        .next()
+        .map(|a| a.samples)
+        .unwrap_or_default())
+}
+
+/// Runs the multi-frequency design to the end: while the estimator suggests a flight, fly it on
+/// the target and every source, fit every frequency and tell the estimator.
+pub fn run_flights(
+    estimator: &mut Estimator,
+    target: &mut dyn Robot,
+    sources: &mut [&mut dyn Robot],
+    progress: &mut dyn FnMut(&Estimator),
+) -> Result<(), DriverError> {
+    while let Some(plan) = estimator.suggest_flight() {
+        let target_samples = measure_flight(target, &plan)?;
+        let mut source_samples = Vec::with_capacity(sources.len());
+        for source in sources.iter_mut() {
+            source_samples.push(measure_flight(&mut **source, &plan)?);
+        }
+        estimator.observe_flight(FlightObservation {
+            plan,
+            target: target_samples,
+            sources: source_samples,
+        })?;
+        progress(estimator);
+    }
+    Ok(())
+}
+
+/// The estimate by the estimator's own design: [`run_algorithm1`] for the paper's, [`run_flights`]
+/// for the multi-frequency one.
+pub fn run_design(
+    estimator: &mut Estimator,
+    target: &mut dyn Robot,
+    sources: &mut [&mut dyn Robot],
+    progress: &mut dyn FnMut(&Estimator),
+) -> Result<(), DriverError> {
+    match estimator.config().design {
+        Design::Paper => run_algorithm1(estimator, target, sources, progress),
+        Design::Multisine => run_flights(estimator, target, sources, progress),
+    }
 }
 
 /// The certificate of one source's module on one desired trajectory.

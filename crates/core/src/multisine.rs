@@ -14,8 +14,12 @@
 //!   the constant) and its mirror image about the Nyquist frequency at least Δω away;
 //! - every two frequencies of the flight, on the same or different axes, are at least Δω apart;
 //! - no frequency is within Δω of 2ω_j, 3ω_j, ω_j + ω_l or |ω_j − ω_l| for two others j ≠ l of
-//!   the flight, each folded into [0, π/Δt] as sampling aliases it: there the harmonics and
-//!   second-order intermodulation products of a mild nonlinearity land and would bias the fit.
+//!   **its own axis**, each folded into [0, π/Δt] as sampling aliases it: there the harmonics and
+//!   second-order intermodulation products of a mild nonlinearity of that axis land and would
+//!   bias the fit. Products of other axes' frequencies reach an axis only through a nonlinear
+//!   coupling between axes (second order again, in the linear regime near hover); they are not
+//!   excluded, so three axes fit in one flight (measured: with the products of every axis
+//!   excluded, at most 4 frequencies in all fit W = [0.3, 2.5] rad/s with a 20 s window).
 //!   Third-order products such as 2ω_j ± ω_l are not checked. "Apart" allows 1e-9 of Δω for
 //!   rounding, so that the lines ω = 2πk/T, k = 1, 2, …, are separable.
 //!
@@ -358,6 +362,24 @@ impl MultisinePlan {
             .collect())
     }
 
+    /// [`Self::reference`] faded in over the first `fade_s` seconds by the C² smoothstep
+    /// 10u³ − 15u⁴ + 6u⁵ (u = t/fade_s), so that a robot at rest is not asked to jump to
+    /// Σ A_i sin φ_i at t = 0; `fade_s` must lie in [0, settle_s], so the fit window sees the
+    /// multisine itself.
+    pub fn faded_reference(&self, axis: usize, fade_s: f64) -> Result<Vec<f64>, PlanError> {
+        if !(fade_s.is_finite() && (0.0..=self.settle_s).contains(&fade_s)) {
+            return Err(PlanError::Settle(fade_s));
+        }
+        let mut reference = self.reference(axis)?;
+        if fade_s > 0.0 {
+            for (k, r) in reference.iter_mut().enumerate() {
+                let u = (k as f64 * self.sample_period_s / fade_s).min(1.0);
+                *r *= u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
+            }
+        }
+        Ok(reference)
+    }
+
     /// max_k |r(t_k)|: the peak of the reference as flown (held between samples).
     pub fn peak(&self, axis: usize) -> Result<f64, PlanError> {
         Ok(max_abs(&self.reference(axis)?))
@@ -475,10 +497,20 @@ fn check_collisions(
         }
     }
     for (j, l, product) in products {
+        // The products of one axis' own frequencies land in that axis' output; across axes they
+        // need a nonlinear coupling between the axes, second order in the linear regime, and the
+        // linear coupling is fitted and reported per frequency (`cross_axis`).
+        if frequencies[j].axis != frequencies[l].axis {
+            continue;
+        }
         let folded = fold(product.omega_rad_s(), sample_period_s);
         for (k, frequency) in frequencies.iter().enumerate() {
             let distance = (frequency.omega_rad_s - folded).abs();
-            if k != j && k != l && distance < resolution * RESOLUTION_TOLERANCE {
+            if k != j
+                && k != l
+                && frequency.axis == frequencies[j].axis
+                && distance < resolution * RESOLUTION_TOLERANCE
+            {
                 return Err(PlanError::Collision {
                     frequency: *frequency,
                     product,

@@ -551,8 +551,16 @@ fn separability_rules_refuse_close_and_colliding_frequencies() {
         5.0,
         20.0,
     );
+    // Another axis' harmonic reaches this one only through a nonlinear coupling between the
+    // axes: not excluded (the linear coupling is fitted and reported as cross-axis content).
+    assert!(cross.validate().is_ok());
+    let same_axis = plan_of(
+        vec![AxisExcitation::schroeder(vec![1.3, 2.6], vec![0.3, 0.3])],
+        5.0,
+        20.0,
+    );
     assert!(matches!(
-        cross.validate(),
+        same_axis.validate(),
         Err(PlanError::Collision {
             product: Product::Harmonic { order: 2, .. },
             ..

@@ -1,6 +1,6 @@
-//! |E_t,s(jω)| = |Ĝ_t/Ĝ_s − 1| on x and y from long sinusoid experiments (40 s settle, 40 s fitted)
+//! |E_t,s(jω)| = |Ĝ_t/Ĝ_s − 1| on x, y and z from long sinusoid experiments (40 s settle, 40 s fitted)
 //! and from Algorithm 1's short ones (as `reproduce` runs them), at the test trajectories' and the
-//! band edge's frequencies:
+//! band edges' frequencies (2 rad/s, the paper's; 2.5 rad/s, `reproduce`'s W):
 //! `cargo run --release -p shareguard-quadrotor --example error_gain [-- s1 s2]`.
 
 use shareguard::experiment::DurationPolicy;
@@ -34,8 +34,8 @@ fn main() {
             eprintln!("unknown robot {name}");
             std::process::exit(2);
         };
-        for axis in [Axis::X, Axis::Y] {
-            for omega in [0.557, 1.087, 1.342, 1.652, 1.69, 1.783, 1.957, 2.0] {
+        for axis in Axis::ALL {
+            for omega in [0.557, 1.087, 1.342, 1.652, 1.69, 1.783, 1.957, 2.0, 2.5] {
                 let gain = |policy: &DurationPolicy| {
                     let plan = policy.plan(omega, 0.25);
                     let t = measure_point(&target, axis, &plan, 1).unwrap().response();

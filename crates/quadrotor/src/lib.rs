@@ -6,6 +6,7 @@
 
 pub mod controllers;
 pub mod delay;
+pub mod design;
 pub mod dynamics;
 pub mod fleet;
 pub mod hold;

@@ -6,10 +6,10 @@ use std::path::{Path, PathBuf};
 
 use serde_json::{json, Value};
 use shareguard::certify::{
-    baseline_error, certificates, run_algorithm1, DriverError, TrajectoryCertificate,
+    baseline_error, certificates, run_design, DriverError, TrajectoryCertificate,
 };
 use shareguard::estimator::{
-    ConvergenceOptions, Estimator, EstimatorConfig, EstimatorError, SourceEstimate,
+    ConvergenceOptions, Estimator, EstimatorConfig, EstimatorError, FlightOptions, SourceEstimate,
 };
 use shareguard::experiment::DurationPolicy;
 use shareguard::limits::MAX_SIGNAL_SECONDS;
@@ -120,6 +120,12 @@ fn estimator_config(spec: &CertifySpec, path: &str) -> CliResult<EstimatorConfig
         fit: defaults.fit,
         grid_points: spec.grid_points.unwrap_or(defaults.grid_points),
         seed: spec.seed,
+        // The multi-frequency design is not offered until it meets its accuracy (issue 13).
+        design: defaults.design,
+        flight: FlightOptions {
+            settle_s: duration.min_settle_s,
+            ..defaults.flight
+        },
     };
     config
         .validate()
@@ -321,6 +327,9 @@ fn driver_error(error: DriverError, spec: &CertifySpec, path: &str) -> CliError 
             significant(omega, 5)
         )),
         DriverError::Trajectory(e) => CliError::Input(format!("{path}: [[trajectories]]: {e}")),
+        DriverError::Flight { robot, error } => CliError::Input(format!(
+            "{path}: [systems.{robot}]: the multi-frequency flight gave no usable response ({error})"
+        )),
         DriverError::Estimator(e) => {
             let Some(name) = e.source_index().and_then(|i| spec.sources.get(i)) else {
                 return CliError::Runtime(format!("{path}: Algorithm 1: {e}"));
@@ -377,7 +386,7 @@ fn certify(spec: &CertifySpec, checked: &Checked, file: &SystemsFile) -> CliResu
     {
         let mut refs: Vec<&mut dyn Robot> =
             sources.iter_mut().map(|r| r as &mut dyn Robot).collect();
-        let result = run_algorithm1(&mut estimator, &mut target, &mut refs, &mut |e| {
+        let result = run_design(&mut estimator, &mut target, &mut refs, &mut |e| {
             progress.set_position(e.iterations() as u64);
             let last = e
                 .observations()

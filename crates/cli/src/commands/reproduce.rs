@@ -12,7 +12,9 @@ use rayon::prelude::*;
 use serde_json::{json, Map, Value};
 use shareguard::bound::{combined_bound, residual_bound};
 use shareguard::certify::run_algorithm1;
-use shareguard::estimator::{ConvergenceOptions, Estimator, EstimatorConfig, SourceEstimate};
+use shareguard::estimator::{
+    ConvergenceOptions, Design, Estimator, EstimatorConfig, FlightOptions, SourceEstimate,
+};
 use shareguard::example1::example1;
 use shareguard::experiment::DurationPolicy;
 use shareguard::identification::IdentificationOptions;
@@ -29,6 +31,7 @@ use shareguard_inverse::transfer::{
 };
 use shareguard_inverse::{train_module, InverseError, InverseModule, TrainingPlan};
 use shareguard_lti::signal::two_norm;
+use shareguard_quadrotor::design::run_joint_flights;
 use shareguard_quadrotor::hold::{fly_hold, low_frequency_bound, HoldFlight};
 use shareguard_quadrotor::{fleet, Axis, AxisRobot, FlightError, Quadrotor, Reference3, RobotSpec};
 
@@ -314,6 +317,64 @@ fn algorithm1(
     })
 }
 
+/// The multi-frequency design with the three axes in one flight on the target and every source:
+/// the three axes' estimates, the target's seconds of flight and the flights flown.
+fn algorithm1_flights(
+    specs: &[RobotSpec],
+    quick: bool,
+    seed: u64,
+) -> CliResult<(Vec<AxisEstimate>, f64, usize)> {
+    let runtime = |e: String| CliError::Runtime(e);
+    let mut estimators = [0u64, 1, 2]
+        .map(|a| {
+            Estimator::new(
+                EstimatorConfig {
+                    design: Design::Multisine,
+                    flight: FlightOptions {
+                        settle_s: FLIGHT_SETTLE_S,
+                        ..FlightOptions::default()
+                    },
+                    ..estimator_config(quick, mix(seed, 200 + a))
+                },
+                specs.len() - 1,
+            )
+        })
+        .into_iter()
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| runtime(e.to_string()))?
+        .try_into()
+        .map_err(|_| runtime("three axes".into()))?;
+    let quadrotor = |i: usize| {
+        Quadrotor::new(specs[i].clone(), mix(seed, 600 + i as u64))
+            .map_err(|e| runtime(e.to_string()))
+    };
+    let mut target = quadrotor(0)?;
+    let mut sources: Vec<Quadrotor> = (1..specs.len()).map(quadrotor).collect::<CliResult<_>>()?;
+    let flights = run_joint_flights(&mut estimators, &mut target, &mut sources, &mut |_| {})
+        .map_err(|e| runtime(format!("the multi-frequency design: {e}")))?;
+    let axes = estimators
+        .into_iter()
+        .map(|estimator| {
+            let estimates = estimator
+                .estimates()
+                .into_iter()
+                .map(|e| e.ok_or_else(|| runtime("an axis has no estimate".into())))
+                .collect::<CliResult<_>>()?;
+            Ok(AxisEstimate {
+                iterations: estimator.iterations(),
+                converged: estimator.converged(),
+                target_seconds: f64::NAN,
+                estimates,
+                estimator,
+            })
+        })
+        .collect::<CliResult<_>>()?;
+    Ok((axes, target.seconds_flown(), flights))
+}
+
+/// Seconds before each multi-frequency flight's fit window: the paper design's shortest settle.
+const FLIGHT_SETTLE_S: f64 = 2.0;
+
 fn flight_context(spec: &RobotSpec, module: Option<&InverseModule>) -> String {
     format!(
         "{} flying {}",
@@ -464,7 +525,8 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
     }
     stages.push(("train six modules", t0.elapsed().as_secs_f64()));
 
-    // 2. Algorithm 1 per axis.
+    // 2. Algorithm 1 in both designs: the paper's, per axis (Table I, the certificates), and the
+    // multi-frequency one with the three axes in one flight (beside it, `designs.multisine`).
     let t0 = Instant::now();
     let max_iter = estimator_config(args.quick, 0).convergence.max_iterations;
     let pb = bar(3 * max_iter as u64, "Algorithm 1 (x, y, z)");
@@ -473,8 +535,10 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
         .map(|&axis| algorithm1(&specs, axis, args.quick, args.seed, &pb))
         .collect::<CliResult<_>>()?;
     pb.finish_and_clear();
+    let paper_seconds: f64 = axes.iter().map(|a| a.target_seconds).sum();
+    let (flight_axes, flight_seconds, flights) = algorithm1_flights(&specs, args.quick, args.seed)?;
     let hold_seconds = robots[0].hold.seconds;
-    let target_seconds: f64 = axes.iter().map(|a| a.target_seconds).sum::<f64>() + hold_seconds;
+    let target_seconds = paper_seconds + hold_seconds;
     stages.push(("Algorithm 1", t0.elapsed().as_secs_f64()));
     // U_low per axis and source from the hold experiments of the target and the source.
     let low: Vec<Vec<Option<LowFrequencyBound>>> = (0..3)
@@ -635,6 +699,28 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
         }
         table1.insert(name.to_string(), Value::Object(per_axis));
     }
+    let table1_of = |axes: &[AxisEstimate]| -> Map<String, Value> {
+        names
+            .iter()
+            .enumerate()
+            .skip(1)
+            .map(|(s, name)| {
+                let per_axis: Map<String, Value> = axes
+                    .iter()
+                    .enumerate()
+                    .map(|(i, a)| {
+                        let e = &a.estimates[s - 1];
+                        (
+                            axis_names[i].to_string(),
+                            json!({"e_hat": e.e_hat, "omega_star_rad_s": e.omega_star_rad_s}),
+                        )
+                    })
+                    .collect();
+                (name.to_string(), Value::Object(per_axis))
+            })
+            .collect()
+    };
+    let table1_multisine = table1_of(&flight_axes);
     // The bound with the module's own residual (see `residual_bound`).
     let residual: Vec<Vec<Option<Certificate>>> = rows
         .iter()
@@ -767,9 +853,22 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
         "onset": {"hold_s": ONSET.hold_s, "ramp_s": ONSET.ramp_s},
         "training_seconds_per_module": module_seconds,
         "target_seconds": target_seconds,
-        "target_seconds_per_axis": {"x": axes[0].target_seconds, "y": axes[1].target_seconds, "z": axes[2].target_seconds},
         "iterations": iterations,
         "converged": {"x": axes[0].converged, "y": axes[1].converged, "z": axes[2].converged},
+        "target_seconds_per_axis": {"x": axes[0].target_seconds, "y": axes[1].target_seconds, "z": axes[2].target_seconds},
+        "design": "paper",
+        "designs": {
+            "paper": {"target_seconds": target_seconds, "flight_seconds": paper_seconds, "hold_seconds": hold_seconds, "iterations": iterations},
+            "multisine": {
+                "target_seconds": flight_seconds + hold_seconds,
+                "flight_seconds": flight_seconds,
+                "hold_seconds": hold_seconds,
+                "flights": flights,
+                "iterations": {"x": flight_axes[0].iterations, "y": flight_axes[1].iterations, "z": flight_axes[2].iterations},
+                "converged": {"x": flight_axes[0].converged, "y": flight_axes[1].converged, "z": flight_axes[2].converged},
+            },
+        },
+        "table1_multisine": table1_multisine,
         "modules": modules.iter().map(|m| crate::commands::train::module_json(m)).collect::<Vec<_>>(),
         "table1": table1,
         "table2": table2,

@@ -509,6 +509,27 @@ pub fn report(
             .collect();
         let _ = writeln!(m, "| {a} | {} |", cells.join(" | "));
     }
+    let multisine = &r["designs"]["multisine"];
+    let _ = writeln!(
+        m,
+        "\nThe multi-frequency design (`design = \"multisine\"`, work in progress): the three axes in one flight, several frequencies each, {} flights, {} s of target flight (plus the same {} s hold experiment; the paper's design above: {} s of flight). Ê* per axis and source:\n",
+        multisine["flights"],
+        significant(num(&multisine["flight_seconds"]), 4),
+        significant(num(&multisine["hold_seconds"]), 3),
+        significant(num(&r["designs"]["paper"]["flight_seconds"]), 4),
+    );
+    let _ = writeln!(
+        m,
+        "| direction | {} |\n|---|---|---|---|---|---|",
+        SOURCES.map(|s| format!("Ê*_t,{s}")).join(" | ")
+    );
+    for a in AXES {
+        let cells: Vec<String> = SOURCES
+            .iter()
+            .map(|s| s3(&r["table1_multisine"][s][a]["e_hat"]))
+            .collect();
+        let _ = writeln!(m, "| {a} | {} |", cells.join(" | "));
+    }
     let _ = writeln!(m, "\n## Table II\n");
     let _ = writeln!(
         m,

@@ -20,6 +20,9 @@ use shareguard_lti::hinf_norm::golden_section_maximum;
 
 use crate::experiment::{DurationPolicy, ExperimentPlan, FrequencyResponseSample};
 
+mod flight;
+pub use flight::{Design, FlightObservation, FlightOptions, FlightPlan, PICK_FRACTION};
+
 /// Samples per source up to which every refit is a full hyperparameter search.
 const FULL_SEARCH_SAMPLES: usize = 6;
 /// Screened points and L-BFGS runs of the lighter, warm-started refits after that.
@@ -98,6 +101,11 @@ pub struct EstimatorConfig {
     /// Grid points over W for the acquisition and the posterior maxima (then refined).
     pub grid_points: usize,
     pub seed: u64,
+    /// One sinusoid per experiment (`paper`) or several per flight (`multisine`, [`flight`]).
+    #[serde(default)]
+    pub design: Design,
+    #[serde(default)]
+    pub flight: FlightOptions,
 }
 
 impl Default for EstimatorConfig {
@@ -112,6 +120,8 @@ impl Default for EstimatorConfig {
             fit: FitOptions::default(),
             grid_points: 128,
             seed: 0,
+            design: Design::default(),
+            flight: FlightOptions::default(),
         }
     }
 }
@@ -177,6 +187,9 @@ pub struct SourceEstimate {
     pub sigma: f64,
 }
 
+/// α = maxₙ EIₙ at every grid point, with the source attaining it.
+type Acquisition = Vec<(f64, usize)>;
+
 /// A source's refit: its GP and the runner-up optimum in another basin.
 struct SourceFit {
     gp: GaussianProcess,
@@ -210,6 +223,10 @@ pub struct Estimator {
     /// Per iteration, per source: max over W of the posterior mean.
     history: Vec<Vec<f64>>,
     next_omega: f64,
+    /// The multi-frequency design's flights, its next plan and its stopping test's verdict.
+    flights: Vec<FlightObservation>,
+    next_flight_plan: Option<FlightPlan>,
+    stopped: bool,
 }
 
 impl Estimator {
@@ -235,6 +252,9 @@ impl Estimator {
             evaluations: vec![0; source_count],
             history: Vec::new(),
             next_omega,
+            flights: Vec::new(),
+            next_flight_plan: None,
+            stopped: false,
         })
     }
 
@@ -259,8 +279,13 @@ impl Estimator {
         &self.observations
     }
 
+    /// Experiments observed: sinusoids of the paper's design and flights of the multi-frequency one.
     pub fn iterations(&self) -> usize {
-        self.observations.len()
+        self.observations.len() + self.flights.len()
+    }
+
+    pub fn flights(&self) -> &[FlightObservation] {
+        &self.flights
     }
 
     /// (ω, f, std f) of every sample of source `n`.
@@ -274,6 +299,9 @@ impl Estimator {
     /// Whether the maximum of every posterior mean has been stable for the configured number of
     /// consecutive iterations.
     pub fn converged(&self) -> bool {
+        if self.config.design == Design::Multisine {
+            return self.stopped;
+        }
         let c = &self.config.convergence;
         if self.history.len() < c.min_iterations.max(c.consecutive + 1) {
             return false;
@@ -308,7 +336,29 @@ impl Estimator {
             });
         }
         let planned = observation.plan.omega_rad_s;
-        for sample in std::iter::once(&observation.target).chain(&observation.sources) {
+        let new_samples =
+            self.checked_samples(planned, &observation.target, &observation.sources)?;
+        for (samples, sample) in self.samples.iter_mut().zip(new_samples) {
+            samples.push(sample);
+        }
+        let (grid, acquisition) = self.refit_all()?;
+        self.observations.push(observation);
+        self.next_omega = self
+            .config
+            .transform
+            .inverse(self.maximise_acquisition(&grid, &acquisition));
+        Ok(())
+    }
+
+    /// (u, f, std f) of every source at `planned` from the target's and the sources' samples there,
+    /// each checked before any is stored: a refused observation changes nothing.
+    fn checked_samples(
+        &self,
+        planned: f64,
+        target: &FrequencyResponseSample,
+        sources: &[FrequencyResponseSample],
+    ) -> Result<Vec<(f64, f64, f64)>, EstimatorError> {
+        for sample in std::iter::once(target).chain(sources) {
             if (sample.omega_rad_s - planned).abs() > 1e-9 * planned {
                 return Err(EstimatorError::Frequency {
                     planned,
@@ -317,16 +367,15 @@ impl Estimator {
             }
         }
         let u = self.config.transform.forward(planned);
-        // Every sample is checked before any is stored: a refused observation changes nothing.
         let mut new_samples = Vec::with_capacity(self.source_count);
-        for (n, source) in observation.sources.iter().enumerate() {
+        for (n, source) in sources.iter().enumerate() {
             if source.response().norm() == 0.0 {
                 return Err(EstimatorError::ZeroResponse {
                     source_index: n,
                     omega: planned,
                 });
             }
-            let (f, std) = objective(&observation.target, source);
+            let (f, std) = objective(target, source);
             if !(f.is_finite() && std.is_finite()) {
                 return Err(EstimatorError::NonFiniteObjective {
                     source_index: n,
@@ -335,10 +384,13 @@ impl Estimator {
             }
             new_samples.push((u, f, std));
         }
-        for (samples, sample) in self.samples.iter_mut().zip(new_samples) {
-            samples.push(sample);
-        }
-        let count = self.observations.len() + 1;
+        Ok(new_samples)
+    }
+
+    /// Refits every source's GP to its samples and records the posterior maxima; returns the grid
+    /// and α = maxₙ EIₙ on it (with the source attaining it).
+    fn refit_all(&mut self) -> Result<(Vec<f64>, Acquisition), EstimatorError> {
+        let count = self.iterations() + 1;
         let grid = self.grid();
         // Sources are independent: fit them, and evaluate each posterior on the grid once, in
         // parallel (the result does not depend on the threads).
@@ -369,14 +421,9 @@ impl Estimator {
             self.evaluations[n] = fit.evaluations;
             self.maxima[n] = source_grid.maximum;
         }
-        self.observations.push(observation);
         self.history
             .push(self.maxima.iter().map(|&(_, value)| value).collect());
-        self.next_omega = self
-            .config
-            .transform
-            .inverse(self.maximise_acquisition(&grid, &acquisition));
-        Ok(())
+        Ok((grid, acquisition))
     }
 
     /// Fits source n's GP to its samples: prior mean the sample mean; noise variance c·sᵢ² on

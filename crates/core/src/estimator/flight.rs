@@ -1,0 +1,531 @@
+//! The multi-frequency design: one flight carries several frequencies, chosen jointly.
+//!
+//! A flight holds `settle_s`, then a fit window of T seconds, with the sum of k sinusoids
+//! A_i sin(ω_i t + φ_i) (Schroeder phases, A_i = A/√k so the summed power is that of one sinusoid
+//! of amplitude A, scaled down where the sum's peak, rate or acceleration would exceed those of one
+//! sinusoid of amplitude A at the flight's highest frequency), faded in over the settle time. Its cost is settle + T target seconds, and T limits what it can carry: every
+//! ω_i ≥ `periods`·2π/T (whole periods of the lowest frequency in the window) and every pair at
+//! least `spacing_resolutions`·2π/T apart (separable in a joint least-squares fit).
+//!
+//! **The first flight** spreads `max_frequencies` frequencies log-uniformly over the part of W the
+//! longest window reaches. **Every later flight** is chosen after the refit: for each window
+//! T = `min_window_s`·2^j ≤ `max_window_s`, frequencies are picked greedily by α(ω) = maxₙ EIₙ(ω)
+//! with each pick's value believed (the GPs conditioned on μₙ at the picks, so EI falls around
+//! them: sequential conditioning on the posterior mean), under T's spacing and lowest frequency,
+//! while α stays above [`PICK_FRACTION`] of the first pick's; the window with the largest
+//! Σα / (settle + T), the acquired improvement per target second, is flown.
+//!
+//! **Stop:** after at least two flights, when for every source sup_W (μₙ + 3σₙ) ≤
+//! (1 + `stop_tolerance`)·Ê*ₙ: no frequency of W can then raise an Ê* by more than the tolerance.
+
+use serde::{Deserialize, Serialize};
+use shareguard_gp::{expected_improvement, GaussianProcess};
+
+use super::{Estimator, EstimatorError};
+use crate::experiment::FrequencyResponseSample;
+use crate::multisine::{AxisExcitation, MultisinePlan};
+
+/// A pick of a later flight counts while its α is at least this fraction of the first pick's.
+pub const PICK_FRACTION: f64 = 0.1;
+
+/// How Algorithm 1 experiments.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Design {
+    /// One sinusoid per experiment, EI's maximiser (the paper's Algorithm 1).
+    #[default]
+    Paper,
+    /// Several frequencies per flight, chosen jointly (this module).
+    Multisine,
+}
+
+/// The multi-frequency design's settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct FlightOptions {
+    /// The most frequencies one flight carries.
+    pub max_frequencies: usize,
+    /// Seconds flown before the fit window.
+    pub settle_s: f64,
+    /// The shortest and the longest fit window, s.
+    pub min_window_s: f64,
+    pub max_window_s: f64,
+    /// Whole periods of the lowest frequency the window holds.
+    pub periods: f64,
+    /// Frequencies of one flight are at least this many resolutions 2π/T apart.
+    pub spacing_resolutions: f64,
+    /// The stopping tolerance on sup_W (μ + 3σ) relative to Ê*.
+    pub stop_tolerance: f64,
+}
+
+impl Default for FlightOptions {
+    fn default() -> Self {
+        Self {
+            max_frequencies: 6,
+            settle_s: 5.0,
+            min_window_s: 4.0,
+            max_window_s: 32.0,
+            periods: 1.0,
+            spacing_resolutions: 1.5,
+            stop_tolerance: 0.02,
+        }
+    }
+}
+
+/// One flight of one axis: its excitation (Schroeder phases, equal amplitudes A/√k), settle and
+/// window (s), Δt (s).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FlightPlan {
+    pub excitation: AxisExcitation,
+    pub settle_s: f64,
+    pub window_s: f64,
+    pub sample_period_s: f64,
+}
+
+impl FlightPlan {
+    fn new(
+        mut frequencies: Vec<f64>,
+        amplitude: f64,
+        window_s: f64,
+        options: &FlightOptions,
+        sample_period_s: f64,
+    ) -> Self {
+        frequencies.sort_by(f64::total_cmp);
+        let k = frequencies.len().max(1) as f64;
+        let amplitudes = vec![amplitude / k.sqrt(); frequencies.len()];
+        Self {
+            excitation: AxisExcitation::schroeder(frequencies, amplitudes),
+            settle_s: options.settle_s,
+            window_s,
+            sample_period_s,
+        }
+    }
+
+    /// The plan with its amplitudes scaled down, if needed, so that the reference asks no more
+    /// of a robot than one sinusoid of amplitude `amplitude` at the plan's highest frequency ω_h:
+    /// peak ≤ A, peak rate ≤ Aω_h, peak acceleration ≤ Aω_h² (upper values from
+    /// [`MultisinePlan::peak_rate`] and [`MultisinePlan::peak_acceleration`]).
+    fn within_one_sinusoid(mut self, amplitude: f64) -> Self {
+        let plan = self.multisine();
+        let highest = self.frequencies_rad_s().iter().copied().fold(0.0, f64::max);
+        let limits = [
+            (plan.peak(0), amplitude),
+            (plan.peak_rate(0), amplitude * highest),
+            (plan.peak_acceleration(0), amplitude * highest * highest),
+        ];
+        let scale = limits
+            .iter()
+            .filter_map(|(peak, limit)| peak.as_ref().ok().map(|p| limit.abs() / p))
+            .filter(|s| s.is_finite())
+            .fold(1.0, f64::min);
+        for a in &mut self.excitation.amplitudes {
+            *a *= scale;
+        }
+        self
+    }
+
+    pub fn frequencies_rad_s(&self) -> &[f64] {
+        &self.excitation.frequencies_rad_s
+    }
+
+    /// Seconds flown: settle + window.
+    pub fn duration_s(&self) -> f64 {
+        self.settle_s + self.window_s
+    }
+
+    /// The one-axis flight as a [`MultisinePlan`] (its reference, checks and fit).
+    pub fn multisine(&self) -> MultisinePlan {
+        MultisinePlan {
+            axes: vec![self.excitation.clone()],
+            settle_s: self.settle_s,
+            window_s: self.window_s,
+            sample_period_s: self.sample_period_s,
+        }
+    }
+}
+
+/// One flight's measurements: per frequency of the plan (in its order) the target's and every
+/// source's fitted response.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FlightObservation {
+    pub plan: FlightPlan,
+    pub target: Vec<FrequencyResponseSample>,
+    pub sources: Vec<Vec<FrequencyResponseSample>>,
+}
+
+/// A window and the frequencies it would carry, with their summed acquisition.
+struct Candidate {
+    window_s: f64,
+    frequencies: Vec<f64>,
+    value: f64,
+}
+
+impl Estimator {
+    /// The first flight: `max_frequencies` log-uniform over the part of W the longest window reaches.
+    pub(super) fn first_flight(&self) -> FlightPlan {
+        let options = &self.config.flight;
+        let (low, high) = self.config.band;
+        let reach = options.periods * std::f64::consts::TAU / options.max_window_s;
+        let lowest = low.max(reach).min(high);
+        let k = options.max_frequencies.max(1);
+        let targets: Vec<f64> = (0..k)
+            .map(|i| {
+                let x = if k == 1 {
+                    1.0
+                } else {
+                    i as f64 / (k - 1) as f64
+                };
+                lowest * (high / lowest).powf(x)
+            })
+            .collect();
+        let spacing = targets
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .fold(f64::INFINITY, f64::min);
+        let needed = options.periods * std::f64::consts::TAU / lowest;
+        let separable = options.spacing_resolutions * std::f64::consts::TAU / spacing;
+        let window = needed
+            .max(separable)
+            .clamp(options.min_window_s, options.max_window_s);
+        // Each target, or the nearest point within ±10 % of it that keeps the flight separable
+        // and free of harmonic and intermodulation collisions.
+        let mut picks: Vec<f64> = Vec::with_capacity(k);
+        for target in targets {
+            let nearby = (0..=20).map(|j| {
+                let step = if j % 2 == 0 { j / 2 } else { -((j + 1) / 2) } as f64;
+                (target * (1.0 + 0.005 * step)).clamp(low, high)
+            });
+            if let Some(w) = nearby
+                .into_iter()
+                .find(|&w| self.flyable(&picks, w, window))
+            {
+                picks.push(w);
+            }
+        }
+        FlightPlan::new(
+            picks,
+            self.config.amplitude,
+            window,
+            options,
+            self.config.duration.sample_period_s,
+        )
+        .within_one_sinusoid(self.config.amplitude)
+    }
+
+    /// The next flight after a refit (see the module's doc).
+    pub(super) fn next_flight(&self, grid: &[f64]) -> FlightPlan {
+        let options = &self.config.flight;
+        let mut best: Option<(f64, Candidate)> = None;
+        let mut window = options.min_window_s;
+        loop {
+            let candidate = self.candidate(grid, window);
+            let score = candidate.value / (options.settle_s + window);
+            if !candidate.frequencies.is_empty() && best.as_ref().is_none_or(|(s, _)| score > *s) {
+                best = Some((score, candidate));
+            }
+            if window >= options.max_window_s {
+                break;
+            }
+            window = (2.0 * window).min(options.max_window_s);
+        }
+        match best {
+            Some((_, c)) => FlightPlan::new(
+                c.frequencies,
+                self.config.amplitude,
+                c.window_s,
+                options,
+                self.config.duration.sample_period_s,
+            )
+            .within_one_sinusoid(self.config.amplitude),
+            None => self.first_flight(),
+        }
+    }
+
+    /// The greedy picks of one window.
+    fn candidate(&self, grid: &[f64], window_s: f64) -> Candidate {
+        let options = &self.config.flight;
+        let t = self.config.transform;
+        let lowest = options.periods * std::f64::consts::TAU / window_s;
+        let spacing = options.spacing_resolutions * std::f64::consts::TAU / window_s;
+        let mut picks: Vec<f64> = Vec::new();
+        let mut value = 0.0;
+        let mut first = f64::NAN;
+        let mut believed: Vec<Option<GaussianProcess>> = self.gps.clone();
+        for _ in 0..options.max_frequencies.max(1) {
+            let alpha = |u: f64| {
+                (0..self.source_count)
+                    .filter_map(|n| {
+                        let gp = believed[n].as_ref()?;
+                        let (m, v) = gp.predict(u);
+                        Some(expected_improvement(
+                            m,
+                            v.max(0.0).sqrt(),
+                            self.best_sample(n),
+                        ))
+                    })
+                    .fold(0.0, f64::max)
+            };
+            let pick = grid
+                .iter()
+                .copied()
+                .filter(|&u| {
+                    let w = t.inverse(u);
+                    w >= lowest
+                        && picks.iter().all(|&p| (w - p).abs() >= spacing)
+                        && self.flyable(&picks, w, window_s)
+                })
+                .map(|u| (u, alpha(u)))
+                .max_by(|a, b| a.1.total_cmp(&b.1));
+            let Some((u, a)) = pick else { break };
+            if first.is_nan() {
+                first = a;
+            } else if a < PICK_FRACTION * first {
+                break;
+            }
+            picks.push(t.inverse(u));
+            value += a;
+            for (n, gp) in believed.iter_mut().enumerate() {
+                if let Some(g) = gp.as_ref() {
+                    *gp = believe(g, u, self.noise_floor(n)).or_else(|| gp.take());
+                }
+            }
+        }
+        Candidate {
+            window_s,
+            frequencies: picks,
+            value,
+        }
+    }
+
+    /// Whether `picks` and ω fly together in a window of `window_s`: the multisine's separation
+    /// and collision rules ([`MultisinePlan::validate`]).
+    fn flyable(&self, picks: &[f64], omega: f64, window_s: f64) -> bool {
+        let mut frequencies = picks.to_vec();
+        frequencies.push(omega);
+        FlightPlan::new(
+            frequencies,
+            self.config.amplitude,
+            window_s,
+            &self.config.flight,
+            self.config.duration.sample_period_s,
+        )
+        .multisine()
+        .validate()
+        .is_ok()
+    }
+
+    /// The largest measured f of source n (EI's incumbent).
+    fn best_sample(&self, n: usize) -> f64 {
+        self.samples[n]
+            .iter()
+            .map(|x| x.1)
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// The smallest noise weight of source n's samples: a believed point is as sure as the best
+    /// measured one.
+    fn noise_floor(&self, n: usize) -> f64 {
+        self.samples[n]
+            .iter()
+            .map(|x| x.2 * x.2)
+            .fold(f64::INFINITY, f64::min)
+            .max(1e-18)
+    }
+
+    /// The multi-frequency stopping rule (see the module's doc).
+    pub(super) fn flight_converged(&self, grid: &[f64]) -> bool {
+        if self.flights.len() < 2 {
+            return false;
+        }
+        let estimates = self.estimates();
+        (0..self.source_count).all(|n| {
+            let (Some(gp), Some(estimate)) = (self.gps[n].as_ref(), estimates[n]) else {
+                return false;
+            };
+            let highest = gp
+                .predict_many(grid)
+                .iter()
+                .map(|&(m, v)| m + 3.0 * v.max(0.0).sqrt())
+                .fold(f64::NEG_INFINITY, f64::max);
+            highest <= (1.0 + self.config.flight.stop_tolerance) * estimate.e_hat
+        })
+    }
+
+    /// The next flight, or `None` when the estimate has stopped or is out of flights.
+    pub fn suggest_flight(&self) -> Option<FlightPlan> {
+        if self.flights.len() >= self.config.convergence.max_iterations || self.stopped {
+            return None;
+        }
+        Some(
+            self.next_flight_plan
+                .clone()
+                .unwrap_or_else(|| self.first_flight()),
+        )
+    }
+
+    /// Takes one flight's fitted responses (every frequency of the plan, target and sources),
+    /// refits every GP once and plans the next flight.
+    pub fn observe_flight(&mut self, flight: FlightObservation) -> Result<(), EstimatorError> {
+        if flight.sources.len() != self.source_count {
+            return Err(EstimatorError::SourceCount {
+                expected: self.source_count,
+                got: flight.sources.len(),
+            });
+        }
+        let frequencies = flight.plan.frequencies_rad_s();
+        let mut new_samples = vec![Vec::new(); self.source_count];
+        for (i, &planned) in frequencies.iter().enumerate() {
+            let target = flight.target.get(i).ok_or(EstimatorError::Frequency {
+                planned,
+                got: f64::NAN,
+            })?;
+            let sources: Vec<FrequencyResponseSample> = flight
+                .sources
+                .iter()
+                .map(|s| {
+                    s.get(i).copied().ok_or(EstimatorError::Frequency {
+                        planned,
+                        got: f64::NAN,
+                    })
+                })
+                .collect::<Result<_, _>>()?;
+            for (n, sample) in self
+                .checked_samples(planned, target, &sources)?
+                .into_iter()
+                .enumerate()
+            {
+                new_samples[n].push(sample);
+            }
+        }
+        for (samples, new) in self.samples.iter_mut().zip(new_samples) {
+            samples.extend(new);
+        }
+        let (grid, _) = self.refit_all()?;
+        self.flights.push(flight);
+        self.stopped = self.flight_converged(&grid);
+        self.next_flight_plan = Some(self.next_flight(&grid));
+        Ok(())
+    }
+}
+
+/// `gp` conditioned on one more point at u with the posterior mean as its value (a "believed"
+/// observation with noise weight `weight`), with the same hyperparameters; `None` if that fails.
+fn believe(gp: &GaussianProcess, u: f64, weight: f64) -> Option<GaussianProcess> {
+    let (mean, _) = gp.predict(u);
+    let mut inputs = gp.inputs().to_vec();
+    let mut outputs = gp.outputs().to_vec();
+    let mut weights = gp.noise_weights().to_vec();
+    inputs.push(u);
+    outputs.push(mean);
+    weights.push(weight);
+    GaussianProcess::with_noise_weights(
+        gp.kernel(),
+        *gp.hyperparameters(),
+        gp.prior_mean(),
+        &inputs,
+        &outputs,
+        &weights,
+    )
+    .ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::estimator::EstimatorConfig;
+    use shareguard_lti::{FrequencyResponse, TransferFunction};
+
+    fn config(band: (f64, f64)) -> EstimatorConfig {
+        EstimatorConfig {
+            band,
+            design: Design::Multisine,
+            ..EstimatorConfig::default()
+        }
+    }
+
+    fn sample(omega: f64, g: shareguard_lti::Complex64) -> FrequencyResponseSample {
+        FrequencyResponseSample {
+            omega_rad_s: omega,
+            response: [g.re, g.im],
+            standard_error: 1e-3,
+            harmonic_ratio: 0.0,
+            fitted_samples: 1000,
+        }
+    }
+
+    #[test]
+    fn the_first_flight_is_flyable_and_spans_the_band() {
+        for band in [(0.1, 20.0), (0.3, 2.5), (1.0, 1.5), (0.05, 50.0)] {
+            let estimator = Estimator::new(config(band), 2).unwrap();
+            let plan = estimator.suggest_flight().unwrap();
+            plan.multisine().validate().unwrap();
+            let w = plan.frequencies_rad_s();
+            assert!(!w.is_empty(), "{band:?}");
+            assert!(
+                w.iter().all(|&x| x >= band.0 && x <= band.1),
+                "{band:?}: {w:?}"
+            );
+            assert!(plan.window_s <= FlightOptions::default().max_window_s);
+        }
+    }
+
+    /// Exact responses of a first-order pair: |E| = |τ_s − τ_t|ω/|1 + jτ_tω| rises to W's top.
+    #[test]
+    fn flights_converge_to_the_band_supremum_in_few_flights() {
+        let target = TransferFunction::new(&[1.0], &[0.5, 1.0], 0.0).unwrap();
+        let source = TransferFunction::new(&[1.0], &[0.2, 1.0], 0.0).unwrap();
+        let mut estimator = Estimator::new(config((0.1, 20.0)), 1).unwrap();
+        let mut seconds = 0.0;
+        while let Some(plan) = estimator.suggest_flight() {
+            plan.multisine().validate().unwrap();
+            seconds += plan.duration_s();
+            let w = plan.frequencies_rad_s().to_vec();
+            let at = |g: &TransferFunction| {
+                w.iter()
+                    .map(|&x| sample(x, g.frequency_response(x)))
+                    .collect()
+            };
+            estimator
+                .observe_flight(FlightObservation {
+                    target: at(&target),
+                    sources: vec![at(&source)],
+                    plan,
+                })
+                .unwrap();
+        }
+        assert!(estimator.converged());
+        let truth = shareguard_lti::ErrorSystem::new(&target, &source)
+            .unwrap()
+            .band_supremum(0.1, 20.0)
+            .unwrap()
+            .value;
+        let e_hat = estimator.estimates()[0].unwrap().e_hat;
+        assert!(
+            (1.0..=1.05).contains(&(e_hat / truth)),
+            "{e_hat} vs {truth}"
+        );
+        assert!(
+            estimator.flights().len() <= 6,
+            "{} flights",
+            estimator.flights().len()
+        );
+        assert!(seconds < 150.0, "{seconds} s");
+    }
+
+    #[test]
+    fn a_flight_with_missing_samples_is_refused_unchanged() {
+        let mut estimator = Estimator::new(config((0.1, 20.0)), 1).unwrap();
+        let plan = estimator.suggest_flight().unwrap();
+        let one = sample(
+            plan.frequencies_rad_s()[0],
+            shareguard_lti::Complex64::new(1.0, 0.0),
+        );
+        let error = estimator.observe_flight(FlightObservation {
+            plan,
+            target: vec![one],
+            sources: vec![vec![one]],
+        });
+        assert!(error.is_err());
+        assert_eq!(estimator.iterations(), 0);
+    }
+}

@@ -1,0 +1,247 @@
+//! The multi-frequency design on quadrotors with the three axes in one flight: each axis' estimator
+//! proposes its next flight (`Estimator::suggest_flight`), the proposals are merged into one
+//! three-axis multisine (the frequencies of one axis, then the next, the first axis rotating from
+//! flight to flight, each moved by up to one resolution 2π/T within W if it collides, and kept only if the
+//! whole flight
+//! stays separable and free of harmonic and intermodulation collisions across the axes, on the
+//! longest of their windows), and every robot flies it once; each axis' output is fitted at its own
+//! frequencies and its estimator told. Robot seconds count every second flown, settle included.
+
+use shareguard::certify::DriverError;
+use shareguard::estimator::{Estimator, FlightObservation, FlightPlan};
+use shareguard::experiment::FrequencyResponseSample;
+use shareguard::multisine::{fit_multisine, AxisExcitation, MultisinePlan};
+
+use crate::simulation::{Axis, Quadrotor, Reference3};
+
+/// One merged flight: the three-axis plan and, per axis, its share as that axis' flight plan.
+pub struct JointFlight {
+    pub plan: MultisinePlan,
+    pub axes: [Option<FlightPlan>; 3],
+}
+
+/// The largest part of each axis' proposal that flies together (see the module's doc), the axes
+/// taken from `first` on in turn so that none is starved, frequencies kept within `band` (rad/s);
+/// the window is doubled, up to `max_window_s`, while an axis that proposed a flight would carry
+/// nothing. `None` when no axis proposes a flight.
+pub fn merge(
+    proposals: &[Option<FlightPlan>; 3],
+    first: usize,
+    band: (f64, f64),
+    max_window_s: f64,
+) -> Option<JointFlight> {
+    let proposed: Vec<&FlightPlan> = proposals.iter().flatten().collect();
+    let mut window_s = proposed.iter().map(|p| p.window_s).fold(0.0, f64::max);
+    loop {
+        let joint = place(proposals, first, band, window_s)?;
+        let starved = (0..3).any(|a| proposals[a].is_some() && joint.axes[a].is_none());
+        if !starved || window_s >= max_window_s {
+            return Some(joint);
+        }
+        window_s = (2.0 * window_s).min(max_window_s);
+    }
+}
+
+/// One attempt of [`merge`] on a window of `window_s`.
+fn place(
+    proposals: &[Option<FlightPlan>; 3],
+    first: usize,
+    band: (f64, f64),
+    window_s: f64,
+) -> Option<JointFlight> {
+    let proposed: Vec<&FlightPlan> = proposals.iter().flatten().collect();
+    let template = *proposed.first()?;
+    let settle_s = proposed.iter().map(|p| p.settle_s).fold(0.0, f64::max);
+    let sample_period_s = template.sample_period_s;
+    let empty = AxisExcitation {
+        frequencies_rad_s: Vec::new(),
+        amplitudes: Vec::new(),
+        phases_rad: Vec::new(),
+    };
+    let mut plan = MultisinePlan {
+        axes: vec![empty; 3],
+        settle_s,
+        window_s,
+        sample_period_s,
+    };
+    let mut kept: [Vec<usize>; 3] = Default::default();
+    let resolution = std::f64::consts::TAU / window_s;
+    for a in (0..3).map(|k| (first + k) % 3) {
+        let Some(p) = &proposals[a] else { continue };
+        let e = &p.excitation;
+        for i in 0..e.frequencies_rad_s.len() {
+            // The proposed frequency, or the nearest flyable one within one resolution of it
+            // inside W (the axes' estimators often propose the same frequencies).
+            for step in [0.0, 0.5, -0.5, 1.0, -1.0] {
+                let omega = e.frequencies_rad_s[i] + step * resolution;
+                if !(band.0..=band.1).contains(&omega) {
+                    continue;
+                }
+                let axis = &mut plan.axes[a];
+                axis.frequencies_rad_s.push(omega);
+                axis.amplitudes.push(e.amplitudes[i]);
+                axis.phases_rad.push(e.phases_rad[i]);
+                if flyable(&plan) {
+                    kept[a].push(i);
+                    break;
+                }
+                let axis = &mut plan.axes[a];
+                axis.frequencies_rad_s.pop();
+                axis.amplitudes.pop();
+                axis.phases_rad.pop();
+            }
+        }
+    }
+    let axes = std::array::from_fn(|a| {
+        let p = proposals[a].as_ref()?;
+        (!kept[a].is_empty()).then(|| FlightPlan {
+            excitation: plan.axes[a].clone(),
+            settle_s,
+            window_s,
+            sample_period_s: p.sample_period_s,
+        })
+    });
+    Some(JointFlight { plan, axes })
+}
+
+/// Whether a plan with possibly empty axes validates once its empty axes are left out.
+fn flyable(plan: &MultisinePlan) -> bool {
+    let mut flown = plan.clone();
+    flown.axes.retain(|a| !a.frequencies_rad_s.is_empty());
+    !flown.axes.is_empty() && flown.validate().is_ok()
+}
+
+/// The reference of every axis, faded in over the settle time (zero where an axis carries
+/// nothing).
+fn references(plan: &MultisinePlan) -> Result<Reference3, String> {
+    let count = plan.sample_count().map_err(|e| e.to_string())?;
+    let mut axes: [Vec<f64>; 3] = std::array::from_fn(|_| vec![0.0; count]);
+    for (a, excitation) in plan.axes.iter().enumerate() {
+        if excitation.frequencies_rad_s.is_empty() {
+            continue;
+        }
+        let single = MultisinePlan {
+            axes: vec![excitation.clone()],
+            ..plan.clone()
+        };
+        axes[a] = single
+            .faded_reference(0, plan.settle_s)
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(Reference3 {
+        sample_period_s: plan.sample_period_s,
+        axes,
+    })
+}
+
+/// Flies `flight` on `quadrotor` and fits each axis at its own frequencies (the axes that carry
+/// some), in x, y, z order.
+fn measure(
+    quadrotor: &mut Quadrotor,
+    flight: &JointFlight,
+) -> Result<[Vec<FrequencyResponseSample>; 3], DriverError> {
+    let robot = quadrotor.spec().name.clone();
+    let error = |error: String| DriverError::Flight {
+        robot: robot.clone(),
+        error,
+    };
+    let reference = references(&flight.plan).map_err(&error)?;
+    let output = quadrotor
+        .fly(&reference)
+        .map_err(|e| error(e.to_string()))?;
+    let flown: Vec<usize> = (0..3)
+        .filter(|&a| !flight.plan.axes[a].frequencies_rad_s.is_empty())
+        .collect();
+    let mut fitted_plan = flight.plan.clone();
+    fitted_plan.axes.retain(|a| !a.frequencies_rad_s.is_empty());
+    let outputs: Vec<Vec<f64>> = flown.iter().map(|&a| output.output[a].clone()).collect();
+    let fit = fit_multisine(&fitted_plan, &outputs).map_err(|e| error(e.to_string()))?;
+    let mut samples: [Vec<FrequencyResponseSample>; 3] = Default::default();
+    for (axis_fit, &a) in fit.axes.into_iter().zip(&flown) {
+        samples[a] = axis_fit.samples;
+    }
+    Ok(samples)
+}
+
+/// Runs the three axes' estimators (x, y, z) to the end on `target` and `sources` (each robot
+/// flies every merged flight once). Returns the number of flights.
+pub fn run_joint_flights(
+    estimators: &mut [Estimator; 3],
+    target: &mut Quadrotor,
+    sources: &mut [Quadrotor],
+    progress: &mut dyn FnMut(usize),
+) -> Result<usize, DriverError> {
+    let mut flights = 0;
+    loop {
+        let proposals: [Option<FlightPlan>; 3] =
+            std::array::from_fn(|a| estimators[a].suggest_flight());
+        let config = estimators[0].config();
+        let (band, max_window) = (config.band, config.flight.max_window_s);
+        let Some(flight) = merge(&proposals, flights % 3, band, max_window) else {
+            return Ok(flights);
+        };
+        let target_samples = measure(target, &flight)?;
+        let source_samples = sources
+            .iter_mut()
+            .map(|s| measure(s, &flight))
+            .collect::<Result<Vec<_>, _>>()?;
+        for axis in Axis::ALL {
+            let a = axis.index();
+            let Some(plan) = flight.axes[a].clone() else {
+                continue;
+            };
+            estimators[a].observe_flight(FlightObservation {
+                plan,
+                target: target_samples[a].clone(),
+                sources: source_samples.iter().map(|s| s[a].clone()).collect(),
+            })?;
+        }
+        flights += 1;
+        progress(flights);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use shareguard::estimator::{Design, EstimatorConfig};
+
+    /// The three axes' estimators propose the same first flight: merged, every axis carries some
+    /// of it, inside W, and the whole flight validates.
+    #[test]
+    fn identical_proposals_share_one_flight() {
+        let band = (0.3, 2.5);
+        let config = EstimatorConfig {
+            band,
+            design: Design::Multisine,
+            amplitude: 0.25,
+            ..EstimatorConfig::default()
+        };
+        let proposal = Estimator::new(config.clone(), 5)
+            .unwrap()
+            .suggest_flight()
+            .unwrap();
+        let proposals = [
+            Some(proposal.clone()),
+            Some(proposal.clone()),
+            Some(proposal),
+        ];
+        for first in 0..3 {
+            let joint = merge(&proposals, first, band, config.flight.max_window_s).unwrap();
+            assert!(flyable(&joint.plan));
+            for (a, axis) in joint.axes.iter().enumerate() {
+                let axis = axis.as_ref().unwrap_or_else(|| panic!("axis {a} starved"));
+                assert!(axis
+                    .frequencies_rad_s()
+                    .iter()
+                    .all(|w| (band.0..=band.1).contains(w)));
+            }
+            // The first axis keeps its whole proposal.
+            assert_eq!(
+                joint.axes[first].as_ref().unwrap().frequencies_rad_s(),
+                proposals[first].as_ref().unwrap().frequencies_rad_s()
+            );
+        }
+        assert!(merge(&[None, None, None], 0, band, 32.0).is_none());
+    }
+}

@@ -79,7 +79,7 @@ fn measure_flight(
         error,
     };
     let reference = multisine
-        .faded_reference(0, plan.settle_s)
+        .faded_reference(0, 0.5 * plan.settle_s)
         .map_err(|e| flight_error(e.to_string()))?;
     let output = robot.run(&reference, plan.sample_period_s)?;
     let fit = fit_multisine(&multisine, &[output]).map_err(|e| flight_error(e.to_string()))?;

@@ -125,7 +125,7 @@ fn references(plan: &MultisinePlan) -> Result<Reference3, String> {
             ..plan.clone()
         };
         axes[a] = single
-            .faded_reference(0, plan.settle_s)
+            .faded_reference(0, 0.5 * plan.settle_s)
             .map_err(|e| e.to_string())?;
     }
     Ok(Reference3 {

@@ -16,7 +16,10 @@
 //! Σα / (settle + T), the acquired improvement per target second, is flown.
 //!
 //! **Stop:** after at least two flights, when for every source sup_W (μₙ + 3σₙ) ≤
-//! (1 + `stop_tolerance`)·Ê*ₙ: no frequency of W can then raise an Ê* by more than the tolerance.
+//! (1 + `stop_tolerance`)·Ê*ₙ (no frequency of W can then raise an Ê* by more than the tolerance)
+//! and 3σₙ(ω*) ≤ [`SIGMA_STOP_FACTOR`]·`stop_tolerance`·μₙ(ω*) (Ê* close to the mean). Once
+//! the first holds for every source, a source failing the second gets **refinement flights**: its
+//! maximiser alone (with the others'), the whole amplitude budget on it, the window doubled.
 
 use serde::{Deserialize, Serialize};
 use shareguard_gp::{expected_improvement, GaussianProcess};
@@ -24,6 +27,9 @@ use shareguard_gp::{expected_improvement, GaussianProcess};
 use super::{Estimator, EstimatorError};
 use crate::experiment::FrequencyResponseSample;
 use crate::multisine::{AxisExcitation, MultisinePlan};
+
+/// The stop also needs 3σ(ω*) ≤ this × `stop_tolerance` × μ(ω*).
+pub const SIGMA_STOP_FACTOR: f64 = 2.5;
 
 /// A pick of a later flight counts while its α is at least this fraction of the first pick's.
 pub const PICK_FRACTION: f64 = 0.1;
@@ -151,6 +157,14 @@ pub struct FlightObservation {
     pub plan: FlightPlan,
     pub target: Vec<FrequencyResponseSample>,
     pub sources: Vec<Vec<FrequencyResponseSample>>,
+}
+
+/// Where the estimate stands after a flight.
+#[derive(Clone, Debug, PartialEq)]
+enum StopState {
+    Explore,
+    Refine(Vec<f64>),
+    Stop,
 }
 
 /// A window and the frequencies it would carry, with their summed acquisition.
@@ -332,23 +346,63 @@ impl Estimator {
             .max(1e-18)
     }
 
-    /// The multi-frequency stopping rule (see the module's doc).
-    pub(super) fn flight_converged(&self, grid: &[f64]) -> bool {
-        if self.flights.len() < 2 {
-            return false;
-        }
+    /// The multi-frequency stopping rule (see the module's doc): `Stop` when every source meets
+    /// both conditions, `Refine(ω*)` the maximisers of the sources whose W is explored (the first
+    /// condition holds for every source) but whose σ(ω*) is still too wide, else `Explore`.
+    fn stop_state(&self, grid: &[f64]) -> StopState {
         let estimates = self.estimates();
-        (0..self.source_count).all(|n| {
+        let tolerance = self.config.flight.stop_tolerance;
+        let mut refine = Vec::new();
+        for n in 0..self.source_count {
             let (Some(gp), Some(estimate)) = (self.gps[n].as_ref(), estimates[n]) else {
-                return false;
+                return StopState::Explore;
             };
             let highest = gp
                 .predict_many(grid)
                 .iter()
                 .map(|&(m, v)| m + 3.0 * v.max(0.0).sqrt())
                 .fold(f64::NEG_INFINITY, f64::max);
-            highest <= (1.0 + self.config.flight.stop_tolerance) * estimate.e_hat
-        })
+            if highest > (1.0 + tolerance) * estimate.e_hat {
+                return StopState::Explore;
+            }
+            if 3.0 * estimate.sigma > SIGMA_STOP_FACTOR * tolerance * estimate.mean.abs() {
+                refine.push(estimate.omega_star_rad_s);
+            }
+        }
+        match (refine.is_empty(), self.flights.len() >= 2) {
+            (true, true) => StopState::Stop,
+            (true, false) => StopState::Explore,
+            (false, _) => StopState::Refine(refine),
+        }
+    }
+
+    /// A flight at the maximisers `omegas` only (as many as fly together), with the whole
+    /// amplitude budget on them and a window twice the last flight's (capped): the fastest way to
+    /// narrow σ(ω*).
+    fn refinement_flight(&self, omegas: &[f64]) -> FlightPlan {
+        let options = &self.config.flight;
+        let last = self
+            .flights
+            .last()
+            .map_or(options.min_window_s, |f| f.plan.window_s);
+        let window = (2.0 * last).clamp(options.min_window_s, options.max_window_s);
+        let mut picks: Vec<f64> = Vec::new();
+        for &omega in omegas {
+            if self.flyable(&picks, omega, window) {
+                picks.push(omega);
+            }
+        }
+        if picks.is_empty() {
+            picks.push(omegas[0]);
+        }
+        FlightPlan::new(
+            picks,
+            self.config.amplitude,
+            window,
+            options,
+            self.config.duration.sample_period_s,
+        )
+        .within_one_sinusoid(self.config.amplitude)
     }
 
     /// The next flight, or `None` when the estimate has stopped or is out of flights.
@@ -402,8 +456,12 @@ impl Estimator {
         }
         let (grid, _) = self.refit_all()?;
         self.flights.push(flight);
-        self.stopped = self.flight_converged(&grid);
-        self.next_flight_plan = Some(self.next_flight(&grid));
+        let state = self.stop_state(&grid);
+        self.stopped = state == StopState::Stop;
+        self.next_flight_plan = Some(match state {
+            StopState::Refine(omegas) => self.refinement_flight(&omegas),
+            _ => self.next_flight(&grid),
+        });
         Ok(())
     }
 }

@@ -353,8 +353,8 @@ impl Estimator {
         let estimates = self.estimates();
         let tolerance = self.config.flight.stop_tolerance;
         let mut refine = Vec::new();
-        for n in 0..self.source_count {
-            let (Some(gp), Some(estimate)) = (self.gps[n].as_ref(), estimates[n]) else {
+        for (gp, estimate) in self.gps.iter().zip(&estimates) {
+            let (Some(gp), Some(estimate)) = (gp.as_ref(), estimate) else {
                 return StopState::Explore;
             };
             let highest = gp

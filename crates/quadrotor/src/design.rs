@@ -163,6 +163,33 @@ fn measure(
     Ok(samples)
 }
 
+/// Flies one merged flight on `target` and every source and tells each axis' estimator what its
+/// frequencies gave.
+pub fn fly_joint(
+    estimators: &mut [Estimator; 3],
+    flight: &JointFlight,
+    target: &mut Quadrotor,
+    sources: &mut [Quadrotor],
+) -> Result<(), DriverError> {
+    let target_samples = measure(target, flight)?;
+    let source_samples = sources
+        .iter_mut()
+        .map(|s| measure(s, flight))
+        .collect::<Result<Vec<_>, _>>()?;
+    for axis in Axis::ALL {
+        let a = axis.index();
+        let Some(plan) = flight.axes[a].clone() else {
+            continue;
+        };
+        estimators[a].observe_flight(FlightObservation {
+            plan,
+            target: target_samples[a].clone(),
+            sources: source_samples.iter().map(|s| s[a].clone()).collect(),
+        })?;
+    }
+    Ok(())
+}
+
 /// Runs the three axes' estimators (x, y, z) to the end on `target` and `sources` (each robot
 /// flies every merged flight once). Returns the number of flights.
 pub fn run_joint_flights(
@@ -180,22 +207,7 @@ pub fn run_joint_flights(
         let Some(flight) = merge(&proposals, flights % 3, band, max_window) else {
             return Ok(flights);
         };
-        let target_samples = measure(target, &flight)?;
-        let source_samples = sources
-            .iter_mut()
-            .map(|s| measure(s, &flight))
-            .collect::<Result<Vec<_>, _>>()?;
-        for axis in Axis::ALL {
-            let a = axis.index();
-            let Some(plan) = flight.axes[a].clone() else {
-                continue;
-            };
-            estimators[a].observe_flight(FlightObservation {
-                plan,
-                target: target_samples[a].clone(),
-                sources: source_samples.iter().map(|s| s[a].clone()).collect(),
-            })?;
-        }
+        fly_joint(estimators, &flight, target, sources)?;
         flights += 1;
         progress(flights);
     }

@@ -99,6 +99,7 @@ fn place(
             settle_s,
             window_s,
             sample_period_s: p.sample_period_s,
+            refinement: p.refinement,
         })
     });
     Some(JointFlight { plan, axes })

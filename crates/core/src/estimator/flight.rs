@@ -19,7 +19,7 @@
 //! (1 + `stop_tolerance`)·Ê*ₙ (no frequency of W can then raise an Ê* by more than the tolerance)
 //! and 3σₙ(ω*) ≤ [`SIGMA_STOP_FACTOR`]·`stop_tolerance`·μₙ(ω*) (Ê* close to the mean). Once
 //! the first holds for every source, a source failing the second gets **refinement flights**: its
-//! maximiser alone (with the others'), the whole amplitude budget on it, the window doubled.
+//! maximiser alone (with the others'), the whole amplitude budget on it, the window doubled from the shortest at each consecutive one.
 
 use serde::{Deserialize, Serialize};
 use shareguard_gp::{expected_improvement, GaussianProcess};
@@ -86,6 +86,9 @@ pub struct FlightPlan {
     pub settle_s: f64,
     pub window_s: f64,
     pub sample_period_s: f64,
+    /// A refinement flight at the maximisers (see the module's doc).
+    #[serde(default)]
+    pub refinement: bool,
 }
 
 impl FlightPlan {
@@ -104,6 +107,7 @@ impl FlightPlan {
             settle_s: options.settle_s,
             window_s,
             sample_period_s,
+            refinement: false,
         }
     }
 
@@ -381,11 +385,15 @@ impl Estimator {
     /// narrow σ(ω*).
     fn refinement_flight(&self, omegas: &[f64]) -> FlightPlan {
         let options = &self.config.flight;
-        let last = self
+        // Consecutive refinements double the window from the shortest.
+        let refinements = self
             .flights
-            .last()
-            .map_or(options.min_window_s, |f| f.plan.window_s);
-        let window = (2.0 * last).clamp(options.min_window_s, options.max_window_s);
+            .iter()
+            .rev()
+            .take_while(|f| f.plan.refinement)
+            .count();
+        let window = (options.min_window_s * 2f64.powi(refinements as i32))
+            .clamp(options.min_window_s, options.max_window_s);
         let mut picks: Vec<f64> = Vec::new();
         for &omega in omegas {
             if self.flyable(&picks, omega, window) {
@@ -395,14 +403,17 @@ impl Estimator {
         if picks.is_empty() {
             picks.push(omegas[0]);
         }
-        FlightPlan::new(
-            picks,
-            self.config.amplitude,
-            window,
-            options,
-            self.config.duration.sample_period_s,
-        )
-        .within_one_sinusoid(self.config.amplitude)
+        FlightPlan {
+            refinement: true,
+            ..FlightPlan::new(
+                picks,
+                self.config.amplitude,
+                window,
+                options,
+                self.config.duration.sample_period_s,
+            )
+            .within_one_sinusoid(self.config.amplitude)
+        }
     }
 
     /// The next flight, or `None` when the estimate has stopped or is out of flights.

@@ -220,14 +220,7 @@ impl Estimator {
                 picks.push(w);
             }
         }
-        FlightPlan::new(
-            picks,
-            self.config.amplitude,
-            window,
-            options,
-            self.config.duration.sample_period_s,
-        )
-        .within_one_sinusoid(self.config.amplitude)
+        self.flight_of(picks, window)
     }
 
     /// The next flight after a refit (see the module's doc).
@@ -247,14 +240,7 @@ impl Estimator {
             window = (2.0 * window).min(options.max_window_s);
         }
         match best {
-            Some((_, c)) => FlightPlan::new(
-                c.frequencies,
-                self.config.amplitude,
-                c.window_s,
-                options,
-                self.config.duration.sample_period_s,
-            )
-            .within_one_sinusoid(self.config.amplitude),
+            Some((_, c)) => self.flight_of(c.frequencies, c.window_s),
             None => self.first_flight(),
         }
     }
@@ -313,6 +299,18 @@ impl Estimator {
             frequencies: picks,
             value,
         }
+    }
+
+    /// The flight of `frequencies` on a window of `window_s`, within one sinusoid's envelope.
+    fn flight_of(&self, frequencies: Vec<f64>, window_s: f64) -> FlightPlan {
+        FlightPlan::new(
+            frequencies,
+            self.config.amplitude,
+            window_s,
+            &self.config.flight,
+            self.config.duration.sample_period_s,
+        )
+        .within_one_sinusoid(self.config.amplitude)
     }
 
     /// Whether `picks` and ω fly together in a window of `window_s`: the multisine's separation
@@ -405,14 +403,7 @@ impl Estimator {
         }
         FlightPlan {
             refinement: true,
-            ..FlightPlan::new(
-                picks,
-                self.config.amplitude,
-                window,
-                options,
-                self.config.duration.sample_period_s,
-            )
-            .within_one_sinusoid(self.config.amplitude)
+            ..self.flight_of(picks, window)
         }
     }
 
@@ -501,6 +492,7 @@ fn believe(gp: &GaussianProcess, u: f64, weight: f64) -> Option<GaussianProcess>
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::estimator::tests::sample;
     use crate::estimator::EstimatorConfig;
     use shareguard_lti::{FrequencyResponse, TransferFunction};
 
@@ -509,16 +501,6 @@ mod tests {
             band,
             design: Design::Multisine,
             ..EstimatorConfig::default()
-        }
-    }
-
-    fn sample(omega: f64, g: shareguard_lti::Complex64) -> FrequencyResponseSample {
-        FrequencyResponseSample {
-            omega_rad_s: omega,
-            response: [g.re, g.im],
-            standard_error: 1e-3,
-            harmonic_ratio: 0.0,
-            fitted_samples: 1000,
         }
     }
 

@@ -678,7 +678,8 @@ fn maximise(grid: &[f64], values: &[f64], f: &dyn Fn(f64) -> f64) -> (f64, f64) 
 mod tests {
     use super::*;
 
-    fn sample(omega: f64, g: shareguard_lti::Complex64) -> FrequencyResponseSample {
+    /// A fitted sample of response g at ω (standard error 1e-3), for the estimator's tests.
+    pub(super) fn sample(omega: f64, g: shareguard_lti::Complex64) -> FrequencyResponseSample {
         FrequencyResponseSample {
             omega_rad_s: omega,
             response: [g.re, g.im],

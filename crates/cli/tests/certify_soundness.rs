@@ -225,7 +225,11 @@ fn a_log_of_another_trajectory_is_refused_sample_by_sample() {
         ),
     );
     assert!(v["baseline_error"].as_f64().unwrap() > 0.0);
-    assert_eq!(v["certificates"][0]["certified"]["kind"], "residual");
+    // A learned module's bound: the residual or the module kind, the smaller.
+    let certified = &v["certificates"][0]["certified"];
+    let kind = certified["kind"].as_str().unwrap();
+    assert!(kind == "residual" || kind == "module", "{kind}");
+    assert_eq!(certified["bound"], certified["bounds"][kind]);
     // paper-1 has ‖y_d‖₂ within 2 % of paper-2's and of x = 0.25 sin(0.25 t)'s: refused anyway,
     // naming the log, the column and the first time they part.
     for trajectory in ["paper-2", "x=0.25*sin(0.25*t)"] {

@@ -268,13 +268,28 @@ fn a_study_of_fly_logs_reaches_algorithm_1_on_the_same_flights() {
         .sqrt();
     let axis = &with_residual["certificates"][0]["axes"][0];
     assert!((axis["source_residual"].as_f64().unwrap() - residual).abs() < 1e-9 * residual);
+    // The learned module's candidates: Ê*‖y_d‖₂ + (1 + Ê*)‖e_s,s‖₂, and the module bound on the
+    // logged output z's spectrum; the certified bound is the smaller.
+    let certified = &with_residual["certificates"][0]["certified"];
     let expected = bound + (1.0 + expected.e_hat) * residual;
-    let got = with_residual["certificates"][0]["bound"].as_f64().unwrap();
+    let residual_bound = certified["bounds"]["residual"].as_f64().unwrap();
     assert!(
-        (got - expected).abs() < 1e-4 * expected,
-        "{got} vs {expected}"
+        (residual_bound - expected).abs() < 1e-4 * expected,
+        "{residual_bound} vs {expected}"
     );
-    assert!(residual > 0.0 && got > bound);
+    let module = certified["bounds"]["module"].as_f64().unwrap();
+    let got = with_residual["certificates"][0]["bound"].as_f64().unwrap();
+    assert_eq!(got, residual_bound.min(module));
+    assert_eq!(
+        certified["kind"],
+        if module < residual_bound {
+            "module"
+        } else {
+            "residual"
+        }
+    );
+    assert_eq!(certified["module_origin"], "measured");
+    assert!(residual > 0.0 && module > residual);
     // Bad residual arguments exit with 2 and say what to write.
     let wrong = |residual: String, duration: &str, message: &str| {
         let out = shareguard()

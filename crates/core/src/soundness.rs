@@ -625,23 +625,13 @@ pub fn check_logged_trajectory(
     }
     let largest = wanted.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let tolerance = LOG_RELATIVE_TOLERANCE * largest + LOG_ABSOLUTE_TOLERANCE_M;
-    let mut j = 0;
-    for (k, &want) in wanted.iter().enumerate() {
-        let t = k as f64 * sample_period;
-        while j + 1 < time.len() && time[j + 1] <= t {
-            j += 1;
-        }
-        let value = if j + 1 < time.len() && time[j + 1] > time[j] && t > time[j] {
-            let u = ((t - time[j]) / (time[j + 1] - time[j])).min(1.0);
-            logged[j] + u * (logged[j + 1] - logged[j])
-        } else {
-            logged[j]
-        };
+    let resampled = resample(time, logged, sample_period, wanted.len());
+    for (k, (&value, &want)) in resampled.iter().zip(wanted).enumerate() {
         // A NaN sample differs too.
         let within = (value - want).abs() <= tolerance;
         if !within {
             return Err(LogMismatch::Differs {
-                time: number(t),
+                time: number(k as f64 * sample_period),
                 logged: number(value),
                 wanted: number(want),
                 tolerance: number(tolerance),
@@ -649,6 +639,28 @@ pub fn check_logged_trajectory(
         }
     }
     Ok(())
+}
+
+/// A logged signal (`time` increasing, `values` beside it) at t_k = k·`sample_period`,
+/// k = 0 … `count` − 1: linear between the log's samples, its end values beyond them.
+pub fn resample(time: &[f64], values: &[f64], sample_period: f64, count: usize) -> Vec<f64> {
+    let mut j = 0;
+    (0..count)
+        .map(|k| {
+            let t = k as f64 * sample_period;
+            while j + 1 < time.len() && time[j + 1] <= t {
+                j += 1;
+            }
+            match (values.get(j), values.get(j + 1), time.get(j + 1)) {
+                (Some(&a), Some(&b), Some(&next)) if next > time[j] && t > time[j] => {
+                    let u = ((t - time[j]) / (next - time[j])).min(1.0);
+                    a + u * (b - a)
+                }
+                (Some(&a), _, _) => a,
+                _ => f64::NAN,
+            }
+        })
+        .collect()
 }
 
 #[cfg(test)]

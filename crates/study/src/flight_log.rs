@@ -267,6 +267,8 @@ pub struct TrackingLog {
     pub errors: Vec<f64>,
     /// Per axis, ‖y_d‖₂.
     pub desired_norms: Vec<f64>,
+    /// Per axis, the `AXIS_a` column: the output the robot flew.
+    pub outputs: Vec<Vec<f64>>,
 }
 
 /// Reads a [`TrackingLog`] for `axes`: norms are sums of squares times the median time step.
@@ -305,12 +307,14 @@ pub fn tracking_log(text: &str, axes: &[String]) -> Result<TrackingLog, LogError
         }
     }
     let time = std::mem::take(&mut columns[0]);
+    let outputs = columns.iter().skip(2).step_by(2).cloned().collect();
     let desired = columns.into_iter().skip(1).step_by(2).collect();
     Ok(TrackingLog {
         time,
         desired,
         errors,
         desired_norms,
+        outputs,
     })
 }
 

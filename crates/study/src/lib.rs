@@ -15,5 +15,6 @@ pub use flight_log::{tracking_errors, Columns, FlightLog, LogError};
 pub use rusqlite;
 pub use store::{Ingested, Store, StoreError, StoredPlan, APPLICATION_ID};
 pub use study::{
-    AxisBound, AxisStatus, NextExperiment, Status, Study, StudyCertificate, StudyConfig, StudyError,
+    AxisBound, AxisStatus, NextExperiment, SourceResidual, Status, Study, StudyCertificate,
+    StudyConfig, StudyError,
 };

@@ -398,6 +398,24 @@ pub fn baseline_without_noise(measured: &[f64], noise_std: &[Option<f64>], secon
         .sqrt()
 }
 
+/// A source's module flown by the source itself on the trajectory (a `--source-residual` log):
+/// per axis of the study ‖e_s,s‖₂ and, when the log holds it, the source's output z on y_d's grid
+/// (then the certificate may use the module bound on z's spectrum, `shareguard::bound::module_bound`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SourceResidual {
+    pub norms: Vec<f64>,
+    pub outputs: Option<Vec<Vec<f64>>>,
+}
+
+impl From<Vec<f64>> for SourceResidual {
+    fn from(norms: Vec<f64>) -> Self {
+        Self {
+            norms,
+            outputs: None,
+        }
+    }
+}
+
 /// One axis' state.
 #[derive(Clone, Debug, Serialize)]
 pub struct AxisStatus {
@@ -770,6 +788,32 @@ impl Study {
         })
     }
 
+    /// The spectrum of the source's logged output `z` (sampled like y_d) against `upper`, when the
+    /// residual log gave z and y_d's samples are known; refused when z is not sampled like y_d.
+    fn output_spectrum(
+        &self,
+        desired: &DesiredAxis,
+        z: Option<&[f64]>,
+        band: (f64, f64),
+        upper: impl Fn(f64) -> f64 + Sync,
+    ) -> Result<Option<shareguard::soundness::SignalSpectrum>, StudyError> {
+        let (Some(z), Some((samples, dt))) = (z, desired.samples.as_ref()) else {
+            return Ok(None);
+        };
+        if z.len() != samples.len() {
+            return Err(StudyError::Usage(format!(
+                "{}: axis {}: the source's output has {} samples but y_d {}: log the same trajectory",
+                self.file,
+                desired.axis,
+                z.len(),
+                samples.len()
+            )));
+        }
+        soundness::signal_spectrum(&desired.axis, z, *dt, band, upper)
+            .map(Some)
+            .map_err(|refusal| StudyError::Usage(format!("{}: {refusal}", self.file)))
+    }
+
     /// σ̂ of the target's measurement noise per axis of the study (in its order): the largest
     /// residual standard deviation of the target's stored fits on that axis, σ̂ = se·|A|·√N/2
     /// (a fit's standard error over N samples of whole periods, inverted: it also counts any
@@ -805,7 +849,7 @@ impl Study {
         desired: &[Vec<f64>],
         sample_period_s: f64,
         baseline_error: Option<f64>,
-        source_residuals: &BTreeMap<String, Vec<f64>>,
+        source_residuals: &BTreeMap<String, SourceResidual>,
     ) -> Result<Vec<StudyCertificate>, StudyError> {
         if desired.len() != self.config.axes.len() {
             return Err(StudyError::Usage(format!(
@@ -835,7 +879,7 @@ impl Study {
         &self,
         desired: &[DesiredAxis],
         baseline_error: Option<f64>,
-        source_residuals: &BTreeMap<String, Vec<f64>>,
+        source_residuals: &BTreeMap<String, SourceResidual>,
     ) -> Result<Vec<StudyCertificate>, StudyError> {
         let axes_wanted = |what: &str| {
             StudyError::Usage(format!(
@@ -860,7 +904,12 @@ impl Study {
                     self.config.sources.join(", ")
                 )));
             }
-            if residual.len() != self.config.axes.len() {
+            if residual.norms.len() != self.config.axes.len()
+                || residual
+                    .outputs
+                    .as_ref()
+                    .is_some_and(|o| o.len() != self.config.axes.len())
+            {
                 return Err(axes_wanted(&format!("the residual of `{source}`")));
             }
         }
@@ -904,20 +953,31 @@ impl Study {
                     ),
                     _ => None,
                 };
+                let module = match (index, residual) {
+                    (Some(i), Some(r)) => Some(ModuleEvidence {
+                        origin: ModuleOrigin::Measured,
+                        residual: r.norms[i],
+                        model_error: 0.0,
+                        output: self.output_spectrum(
+                            d,
+                            r.outputs.as_ref().map(|o| o[i].as_slice()),
+                            band,
+                            |omega| {
+                                estimators[i]
+                                    .upper_band(n, omega)
+                                    .unwrap_or(estimate.map_or(f64::INFINITY, |e| e.e_hat))
+                            },
+                        )?,
+                    }),
+                    _ => None,
+                };
                 axes.push(AxisEvidence {
                     axis: d.axis.clone(),
                     desired_norm: d.norm,
                     has_content: d.has_content,
                     estimate,
                     band,
-                    module: index.and_then(|i| {
-                        residual.map(|r| ModuleEvidence {
-                            origin: ModuleOrigin::Measured,
-                            residual: r[i],
-                            model_error: 0.0,
-                            output: None,
-                        })
-                    }),
+                    module,
                     spectrum,
                 });
             }
@@ -949,7 +1009,7 @@ impl Study {
                 .filter_map(|(i, (axis, &desired_norm))| {
                     // An axis without an estimate is one the trajectory does not use (checked).
                     let e_hat = axis.estimates[n]?.e_hat;
-                    let source_residual = residual.map(|r| r[i]);
+                    let source_residual = residual.map(|r| r.norms[i]);
                     Some(AxisBound {
                         axis: axis.axis.clone(),
                         e_hat,

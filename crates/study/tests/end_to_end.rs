@@ -132,19 +132,19 @@ fn a_study_reaches_the_estimates_of_algorithm_1() {
         .is_err());
     // A learned module's own residual on y_d: Ê*‖y_d‖₂ + (1 + Ê*)‖e_s,s‖₂ for that source only.
     let first = study.config.sources[0].clone();
-    let residuals = std::collections::BTreeMap::from([(first.clone(), vec![0.05])]);
+    let residuals = std::collections::BTreeMap::from([(first.clone(), vec![0.05].into())]);
     let with = study.certify(&desired, dt, Some(0.3), &residuals).unwrap();
     let e_hat = estimator.estimates()[0].unwrap().e_hat;
     assert_eq!(with[0].bound, e_hat * norm + (1.0 + e_hat) * 0.05);
     assert_eq!(with[0].axes[0].source_residual, Some(0.05));
     assert_eq!(with[1], certificates[1]);
-    let unknown = std::collections::BTreeMap::from([("t".to_string(), vec![0.05])]);
+    let unknown = std::collections::BTreeMap::from([("t".to_string(), vec![0.05].into())]);
     let e = study
         .certify(&desired, dt, None, &unknown)
         .unwrap_err()
         .to_string();
     assert!(e.contains("`t` is not a source"), "{e}");
-    let short = std::collections::BTreeMap::from([(first, vec![])]);
+    let short = std::collections::BTreeMap::from([(first, Vec::new().into())]);
     assert!(study.certify(&desired, dt, None, &short).is_err());
     let target_seconds = status.robot_seconds["t"];
     assert!((target_seconds - target.seconds_flown()).abs() < 1e-6 * target_seconds);

@@ -9,11 +9,11 @@ use std::path::{Path, PathBuf};
 use serde_json::json;
 use shareguard::limits::{checked_sample_count, MAX_SIGNAL_SAMPLES, MIN_SAMPLE_PERIOD_S};
 use shareguard::settings::MIN_SAMPLES_PER_PERIOD;
-use shareguard::soundness::{check_logged_trajectory, BoundKind, Verdict};
+use shareguard::soundness::{check_logged_trajectory, resample, BoundKind, Verdict};
 use shareguard_study::flight_log::tracking_log;
 use shareguard_study::study::{baseline_without_noise, DesiredAxis};
 use shareguard_study::text::quote;
-use shareguard_study::{Columns, Ingested, NextExperiment, Study, StudyError};
+use shareguard_study::{Columns, Ingested, NextExperiment, SourceResidual, Study, StudyError};
 
 use crate::commands::fly;
 use crate::error::{CliError, CliResult};
@@ -464,7 +464,7 @@ fn certify(
     }
     // Per-axis ‖y_a − y_d‖₂ of a log that must have flown this trajectory, sample by sample,
     // and the seconds it covers.
-    let log_errors = |path: &Path, flag: &str| -> CliResult<(Vec<f64>, f64)> {
+    let log_errors = |path: &Path, flag: &str| -> CliResult<(Vec<f64>, f64, Vec<Vec<f64>>)> {
         let log = tracking_log(&read(path)?, axes)
             .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?;
         for ((axis, &i), logged) in axes.iter().zip(&indices).zip(&log.desired) {
@@ -477,13 +477,20 @@ fn certify(
             })?;
         }
         let seconds = log.time.len() as f64 * dt;
-        Ok((log.errors, seconds))
+        // The outputs on the trajectory's grid (the log may have its own rate).
+        let outputs = log
+            .outputs
+            .iter()
+            .zip(&indices)
+            .map(|(output, &i)| resample(&log.time, output, dt, reference.axes[i].len()))
+            .collect();
+        Ok((log.errors, seconds, outputs))
     };
     // Remark 1 with noise on neither side: the baseline log's noise energy comes off.
     let noise_std = opened.target_noise_std().map_err(study_error)?;
     let (measured_baseline, baseline) = match baseline_log {
         Some(path) => {
-            let (errors, seconds) = log_errors(path, "--baseline-log")?;
+            let (errors, seconds, _) = log_errors(path, "--baseline-log")?;
             (
                 Some(errors.iter().fold(0.0, |sum: f64, e| sum.hypot(*e))),
                 Some(baseline_without_noise(&errors, &noise_std, seconds)),
@@ -499,8 +506,12 @@ fn certify(
                 quote(spec)
             ))
         })?;
-        let (errors, _) = log_errors(Path::new(path), "--source-residual")?;
-        if residuals.insert(source.to_string(), errors).is_some() {
+        let (norms, _, outputs) = log_errors(Path::new(path), "--source-residual")?;
+        let residual = SourceResidual {
+            norms,
+            outputs: Some(outputs),
+        };
+        if residuals.insert(source.to_string(), residual).is_some() {
             return Err(CliError::Input(format!(
                 "--source-residual: source `{}` given twice",
                 quote(source)
@@ -554,10 +565,10 @@ fn certify(
             "  {:<12} bound e* = {:<10} {verdict}{}{}: {}",
             c.source,
             significant(c.bound, 5),
-            if c.certified.kind == BoundKind::Residual {
-                "  (with its module's residual)"
-            } else {
-                ""
+            match c.certified.kind {
+                BoundKind::Residual => "  (with its module's residual)",
+                BoundKind::Module => "  (with its module's output on y_d)",
+                _ => "",
             },
             if c.converged {
                 ""

@@ -750,27 +750,36 @@ impl Study {
         Ok(self.store.ingest(plan_id, content.as_bytes(), &sample)?)
     }
 
-    /// Every axis' estimator rebuilt from the store, in the study's axis order.
-    fn estimators(&self) -> Result<Vec<Estimator>, StudyError> {
-        let samples = self.stored_samples()?;
+    /// Every axis' estimator rebuilt from `samples` (the store's), in the study's axis order.
+    fn estimators(
+        &self,
+        samples: &BTreeMap<String, FrequencyResponseSample>,
+    ) -> Result<Vec<Estimator>, StudyError> {
         (0..self.config.axes.len())
-            .map(|a| self.replay(a, &samples).map(|(estimator, _, _)| estimator))
+            .map(|a| self.replay(a, samples).map(|(estimator, _, _)| estimator))
             .collect()
     }
 
     pub fn status(&self) -> Result<Status, StudyError> {
         let samples = self.stored_samples()?;
-        let mut axes = Vec::new();
-        for (a, axis) in self.config.axes.iter().enumerate() {
-            let (estimator, _, _) = self.replay(a, &samples)?;
-            axes.push(AxisStatus {
+        self.status_of(&self.estimators(&samples)?, samples.len())
+    }
+
+    /// The status from the axes' rebuilt estimators and the count of stored samples.
+    fn status_of(&self, estimators: &[Estimator], samples: usize) -> Result<Status, StudyError> {
+        let axes = self
+            .config
+            .axes
+            .iter()
+            .zip(estimators)
+            .map(|(axis, estimator)| AxisStatus {
                 axis: axis.clone(),
                 iterations: estimator.iterations(),
                 converged: estimator.converged(),
                 finished: estimator.suggest().is_none(),
                 estimates: estimator.estimates(),
-            });
-        }
+            })
+            .collect();
         let mut robot_seconds: BTreeMap<String, f64> = self
             .config
             .robots()
@@ -784,7 +793,7 @@ impl Study {
         Ok(Status {
             axes,
             robot_seconds,
-            samples: samples.len(),
+            samples,
         })
     }
 
@@ -913,8 +922,9 @@ impl Study {
                 return Err(axes_wanted(&format!("the residual of `{source}`")));
             }
         }
-        let status = self.status()?;
-        let estimators = self.estimators()?;
+        let samples = self.stored_samples()?;
+        let estimators = self.estimators(&samples)?;
+        let status = self.status_of(&estimators, samples.len())?;
         let band = self.config.band;
         // Rule 5's spectrum once per axis; each source's U is applied to it below.
         let spectra: Vec<Option<BandSpectrum>> = desired

@@ -451,20 +451,21 @@ fn certify(spec: &CertifySpec, checked: &Checked, file: &SystemsFile) -> CliResu
                 number(sample_period)
             ))
         })?;
+        let spectrum_error = |e: soundness::Refusal| {
+            CliError::Input(format!(
+                "{path}: [[trajectories]] entry {entry}: {e}: lower [certify] band's ω_max or sample_period"
+            ))
+        };
+        // y_d's spectrum once; each source's U is applied to it.
+        let desired_spectrum =
+            soundness::band_spectrum("y", &flown, sample_period, (band_low, band_high))
+                .map_err(spectrum_error)?;
         for (name, estimate) in &estimates {
             let n = spec.sources.iter().position(|s| s == name).unwrap_or(0);
-            let spectrum = soundness::signal_spectrum(
-                "y",
-                &flown,
-                sample_period,
-                (band_low, band_high),
-                |omega| estimator.upper_band(n, omega).unwrap_or(estimate.e_hat),
-            )
-            .map_err(|e| {
-                CliError::Input(format!(
-                    "{path}: [[trajectories]] entry {entry}: {e}: lower [certify] band's ω_max or sample_period"
-                ))
-            })?;
+            let spectrum = soundness::spectrum_against("y", &desired_spectrum, |omega| {
+                estimator.upper_band(n, omega).unwrap_or(estimate.e_hat)
+            })
+            .map_err(spectrum_error)?;
             let evidence = Evidence {
                 axes: vec![AxisEvidence {
                     // The systems are SISO: their one output is y (y_d its desired value).

@@ -301,8 +301,9 @@ impl Estimator {
         }
     }
 
-    /// The flight of `frequencies` on a window of `window_s`, within one sinusoid's envelope.
-    fn flight_of(&self, frequencies: Vec<f64>, window_s: f64) -> FlightPlan {
+    /// The flight of `frequencies` on a window of `window_s`, amplitudes A/√k (not yet scaled to
+    /// one sinusoid's envelope: the separability checks need only the frequencies).
+    fn plan_of(&self, frequencies: Vec<f64>, window_s: f64) -> FlightPlan {
         FlightPlan::new(
             frequencies,
             self.config.amplitude,
@@ -310,7 +311,12 @@ impl Estimator {
             &self.config.flight,
             self.config.duration.sample_period_s,
         )
-        .within_one_sinusoid(self.config.amplitude)
+    }
+
+    /// The flight of `frequencies` on a window of `window_s`, within one sinusoid's envelope.
+    fn flight_of(&self, frequencies: Vec<f64>, window_s: f64) -> FlightPlan {
+        self.plan_of(frequencies, window_s)
+            .within_one_sinusoid(self.config.amplitude)
     }
 
     /// Whether `picks` and ω fly together in a window of `window_s`: the multisine's separation
@@ -318,16 +324,10 @@ impl Estimator {
     fn flyable(&self, picks: &[f64], omega: f64, window_s: f64) -> bool {
         let mut frequencies = picks.to_vec();
         frequencies.push(omega);
-        FlightPlan::new(
-            frequencies,
-            self.config.amplitude,
-            window_s,
-            &self.config.flight,
-            self.config.duration.sample_period_s,
-        )
-        .multisine()
-        .validate()
-        .is_ok()
+        self.plan_of(frequencies, window_s)
+            .multisine()
+            .validate()
+            .is_ok()
     }
 
     /// The largest measured f of source n (EI's incumbent).

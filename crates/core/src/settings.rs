@@ -246,7 +246,59 @@ impl EstimatorConfig {
             MAX_GRID_POINTS,
         )?;
         self.convergence.validate()?;
-        self.duration.validate(self.band)
+        self.duration.validate(self.band)?;
+        self.flight.validate()
+    }
+}
+
+impl crate::estimator::FlightOptions {
+    /// Each field of the multi-frequency design in its range: 1 to MAX_FREQUENCIES_PER_AXIS
+    /// frequencies, a settle in [0, MAX_SIGNAL_SECONDS] s, windows 0 < min ≤ max ≤
+    /// MAX_SIGNAL_SECONDS s, periods in [1, MAX_PERIODS], spacing in [1, 10] resolutions and a
+    /// stopping tolerance in (0, 1]. The longest flight is then bounded before it is planned.
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
+        check_count(
+            "flight.max_frequencies",
+            self.max_frequencies,
+            1,
+            crate::multisine::MAX_FREQUENCIES_PER_AXIS,
+        )?;
+        check_range(
+            "flight.settle_s",
+            self.settle_s,
+            0.0,
+            MAX_SIGNAL_SECONDS,
+            true,
+        )?;
+        check_range(
+            "flight.min_window_s",
+            self.min_window_s,
+            0.0,
+            MAX_SIGNAL_SECONDS,
+            false,
+        )?;
+        check_range(
+            "flight.max_window_s",
+            self.max_window_s,
+            self.min_window_s,
+            MAX_SIGNAL_SECONDS,
+            true,
+        )?;
+        check_range("flight.periods", self.periods, 1.0, MAX_PERIODS, true)?;
+        check_range(
+            "flight.spacing_resolutions",
+            self.spacing_resolutions,
+            1.0,
+            10.0,
+            true,
+        )?;
+        check_range(
+            "flight.stop_tolerance",
+            self.stop_tolerance,
+            0.0,
+            1.0,
+            false,
+        )
     }
 }
 
@@ -287,6 +339,63 @@ pub fn check_noise_std(noise_std: f64, amplitude: f64) -> Result<(), InvalidSett
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn flight_options_out_of_range_name_their_field() {
+        use crate::estimator::{EstimatorConfig, FlightOptions};
+        assert_eq!(EstimatorConfig::default().validate(), Ok(()));
+        let cases: [(&str, FlightOptions); 6] = [
+            (
+                "flight.max_frequencies",
+                FlightOptions {
+                    max_frequencies: 0,
+                    ..FlightOptions::default()
+                },
+            ),
+            (
+                "flight.max_frequencies",
+                FlightOptions {
+                    max_frequencies: 33,
+                    ..FlightOptions::default()
+                },
+            ),
+            (
+                "flight.settle_s",
+                FlightOptions {
+                    settle_s: f64::NAN,
+                    ..FlightOptions::default()
+                },
+            ),
+            (
+                "flight.min_window_s",
+                FlightOptions {
+                    min_window_s: 0.0,
+                    ..FlightOptions::default()
+                },
+            ),
+            (
+                "flight.max_window_s",
+                FlightOptions {
+                    max_window_s: 1.0,
+                    ..FlightOptions::default()
+                },
+            ),
+            (
+                "flight.stop_tolerance",
+                FlightOptions {
+                    stop_tolerance: 0.0,
+                    ..FlightOptions::default()
+                },
+            ),
+        ];
+        for (field, flight) in cases {
+            let config = EstimatorConfig {
+                flight,
+                ..EstimatorConfig::default()
+            };
+            assert_eq!(config.validate().unwrap_err().field, field);
+        }
+    }
 
     #[test]
     fn the_default_configuration_is_valid() {

@@ -591,8 +591,10 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
                         let per_axis: Vec<(f64, f64)> = (0..3)
                             .map(|i| (axes[i].estimates[s - 1].e_hat, desired_norms[i]))
                             .collect();
+                        // The certificates rest on the multi-frequency design's estimate: its
+                        // samples spread over W, where the paper's crowd ω* (BENCHMARKS.md).
                         let uppers = [0, 1, 2].map(|i| AxisUpper {
-                            estimator: &axes[i].estimator,
+                            estimator: &flight_axes[i].estimator,
                             source: s - 1,
                             low: low[i][s - 1].as_ref(),
                         });
@@ -857,6 +859,7 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
         "converged": {"x": axes[0].converged, "y": axes[1].converged, "z": axes[2].converged},
         "target_seconds_per_axis": {"x": axes[0].target_seconds, "y": axes[1].target_seconds, "z": axes[2].target_seconds},
         "design": "paper",
+        "certificates": {"design": "multisine", "target_seconds": flight_seconds + hold_seconds},
         "designs": {
             "paper": {"target_seconds": target_seconds, "flight_seconds": paper_seconds, "hold_seconds": hold_seconds, "iterations": iterations},
             "multisine": {
@@ -1061,7 +1064,8 @@ fn summary(
     });
     let _ = writeln!(
         text,
-        "certified bound of the learned module, from the source's side (* = guaranteed, ? = not certified):"
+        "certified bound of the learned module, from the source's side, on the multi-frequency design's estimate ({} s of target flight, hold included; * = guaranteed, ? = not certified):",
+        significant(result["certificates"]["target_seconds"].as_f64().unwrap_or(0.0), 4)
     );
     table(
         &mut text,

@@ -512,7 +512,7 @@ pub fn report(
     let multisine = &r["designs"]["multisine"];
     let _ = writeln!(
         m,
-        "\nThe multi-frequency design (`design = \"multisine\"`, work in progress): the three axes in one flight, several frequencies each, {} flights, {} s of target flight (plus the same {} s hold experiment; the paper's design above: {} s of flight). Ê* per axis and source:\n",
+        "\nThe multi-frequency design (`design = \"multisine\"`, work in progress): the three axes in one flight, several frequencies each, {} flights, {} s of target flight (plus the same {} s hold experiment; the paper's design above: {} s of flight). The certified bounds of Table II rest on this estimate: its samples spread over W, where the paper's crowd ω*. Ê* per axis and source:\n",
         multisine["flights"],
         significant(num(&multisine["flight_seconds"]), 4),
         significant(num(&multisine["hold_seconds"]), 3),

@@ -86,6 +86,10 @@ impl Default for ConvergenceOptions {
     }
 }
 
+/// p, the steepest log-log slope |d ln|E| / d ln ω| that [`Estimator::upper_band`] allows
+/// between two measured frequencies.
+pub const ENVELOPE_SLOPE: f64 = 3.0;
+
 /// Everything the estimator needs to know besides the observations.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EstimatorConfig {
@@ -607,40 +611,30 @@ impl Estimator {
 
     /// U(ω), source n's upper value of |E(jω)| at ω (rad/s), the curve the spectral bound
     /// integrates ([`crate::soundness::signal_spectrum`]): the larger of the GP's μ(ω) + 3σ(ω)
-    /// (whose value at ω* is Ê*) and the sample envelope, max(f_i + 3s_i, f_{i+1} + 3s_{i+1}) of
-    /// the two measured frequencies bracketing ω (the nearest one beyond the outermost). Algorithm 1
-    /// samples where |E| is largest, so between distant samples the GP's band is an interpolation
-    /// that is often too confident (measured: μ + 3σ 9 % below |E| between samples at 0.71 and
-    /// 5.0 rad/s, `tests/certified_bound_lti.rs`); the envelope assumes only that |E| does not peak
-    /// between two measured frequencies above the larger of them, and the GP's band covers a peak it
-    /// predicts there.
+    /// (whose value at ω* is Ê*) and the sample envelope of the two measured frequencies
+    /// ω_a < ω < ω_b bracketing ω, with F = f + 3s at each,
+    ///
+    /// min( max(F_a, F_b), F_a (ω/ω_a)^p, F_b (ω_b/ω)^p ),  p = [`ENVELOPE_SLOPE`],
+    ///
+    /// and beyond the outermost sample the nearest one's F. Algorithm 1 samples where |E| is
+    /// largest, so between distant samples the GP's band is an interpolation that is often too
+    /// confident (measured: μ + 3σ 9 % below |E| between samples at 0.71 and 5.0 rad/s,
+    /// `tests/certified_bound_lti.rs`). The envelope assumes that between two measured frequencies
+    /// |E| does not peak above the larger of them and that its log-log slope
+    /// |d ln|E| / d ln ω| is at most p there. The slope is the sum of each root's share: in
+    /// [0, 1) for a real zero of E, in (−1, 0] for a real pole, within (−2, 2) for a pair damped
+    /// at ζ ≥ 1/√2; so p = 3 fails only where more than three real roots' worth act together
+    /// between two samples or a lightly damped pair sits there (the GP's band covers a peak it
+    /// predicts). The envelope is sharp: for |E| = cω^{±p} and exact samples it equals |E| on the
+    /// whole of [ω_a, ω_b].
     pub fn upper_band(&self, n: usize, omega: f64) -> Option<f64> {
         let (m, s) = self.posterior(n, omega)?;
-        let u = self.config.transform.forward(omega);
-        let samples = &self.samples[n];
-        let upper = |&(_, f, s): &(f64, f64, f64)| f + 3.0 * s;
-        let below = samples
+        let t = self.config.transform;
+        let uppers: Vec<(f64, f64)> = self.samples[n]
             .iter()
-            .filter(|p| p.0 <= u)
-            .max_by(|a, b| a.0.total_cmp(&b.0));
-        let above = samples
-            .iter()
-            .filter(|p| p.0 >= u)
-            .min_by(|a, b| a.0.total_cmp(&b.0));
-        // Of several samples at the bracketing frequency, the largest value counts.
-        let at = |frequency: f64| {
-            samples
-                .iter()
-                .filter(|p| p.0 == frequency)
-                .map(upper)
-                .fold(f64::NEG_INFINITY, f64::max)
-        };
-        let envelope = match (below, above) {
-            (Some(b), Some(a)) => at(b.0).max(at(a.0)),
-            (Some(p), None) | (None, Some(p)) => at(p.0),
-            (None, None) => f64::NEG_INFINITY,
-        };
-        Some((m + 3.0 * s).max(envelope).max(0.0))
+            .map(|&(u, f, s)| (t.inverse(u), f + 3.0 * s))
+            .collect();
+        Some((m + 3.0 * s).max(sample_envelope(&uppers, omega)).max(0.0))
     }
 
     /// The fitted hyperparameters of source n.
@@ -674,6 +668,41 @@ fn maximise(grid: &[f64], values: &[f64], f: &dyn Fn(f64) -> f64) -> (f64, f64) 
     }
 }
 
+/// The sample envelope of [`Estimator::upper_band`] at ω (rad/s) from `uppers`, the pairs
+/// (ω_i, F_i = f_i + 3s_i): between the bracketing ω_a ≤ ω ≤ ω_b,
+/// min(max(F_a, F_b), F_a (ω/ω_a)^p, F_b (ω_b/ω)^p) with p = [`ENVELOPE_SLOPE`]; beyond the
+/// outermost sample its F; −∞ without samples. Of several samples at one frequency the largest F
+/// counts.
+pub fn sample_envelope(uppers: &[(f64, f64)], omega: f64) -> f64 {
+    let below = uppers
+        .iter()
+        .filter(|p| p.0 <= omega)
+        .map(|p| p.0)
+        .max_by(f64::total_cmp);
+    let above = uppers
+        .iter()
+        .filter(|p| p.0 >= omega)
+        .map(|p| p.0)
+        .min_by(f64::total_cmp);
+    let at = |frequency: f64| {
+        uppers
+            .iter()
+            .filter(|p| p.0 == frequency)
+            .map(|p| p.1)
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    match (below, above) {
+        (Some(a), Some(b)) => {
+            let (lower, upper) = (at(a), at(b));
+            let from_below = lower * (omega / a).powf(ENVELOPE_SLOPE);
+            let from_above = upper * (b / omega).powf(ENVELOPE_SLOPE);
+            lower.max(upper).min(from_below).min(from_above)
+        }
+        (Some(p), None) | (None, Some(p)) => at(p),
+        (None, None) => f64::NEG_INFINITY,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -687,6 +716,61 @@ mod tests {
             harmonic_ratio: 0.0,
             fitted_samples: 100,
         }
+    }
+
+    /// |E(jω)| of k·Π(s + z_i)/Π(s + p_j) with real roots: log-log slope in (−#poles, #zeros).
+    fn real_root_gain(gain: f64, zeros: &[f64], poles: &[f64], omega: f64) -> f64 {
+        let factor = |r: &f64| (omega * omega + r * r).sqrt();
+        gain * zeros.iter().map(factor).product::<f64>() / poles.iter().map(factor).product::<f64>()
+    }
+
+    proptest::proptest! {
+        /// Within both assumptions (|E| monotone, of up to three real zeros or three real poles,
+        /// so |slope| < 3 and no peak between samples), the envelope of exact samples is above
+        /// |E| everywhere between the outermost samples.
+        #[test]
+        fn the_envelope_covers_a_gain_within_its_assumptions(
+            roots in proptest::collection::vec(0.05f64..20.0, 0..=3),
+            rising in proptest::bool::ANY,
+            frequencies in proptest::collection::vec(0.1f64..10.0, 2..8),
+            gain in 0.01f64..10.0,
+        ) {
+            let (zeros, poles) = if rising { (roots, Vec::new()) } else { (Vec::new(), roots) };
+            let uppers: Vec<(f64, f64)> = frequencies
+                .iter()
+                .map(|&w| (w, real_root_gain(gain, &zeros, &poles, w)))
+                .collect();
+            let low = frequencies.iter().copied().fold(f64::INFINITY, f64::min);
+            let high = frequencies.iter().copied().fold(0.0, f64::max);
+            for k in 0..=400 {
+                let w = low * (high / low).powf(k as f64 / 400.0);
+                let e = real_root_gain(gain, &zeros, &poles, w);
+                proptest::prop_assert!(sample_envelope(&uppers, w) >= e * (1.0 - 1e-12), "{w}");
+            }
+        }
+    }
+
+    /// Sharp: on |E| = cω^p the envelope is |E| itself; a steeper |E| escapes it.
+    #[test]
+    fn the_envelope_is_exact_on_its_slope_and_escaped_beyond_it() {
+        for slope in [ENVELOPE_SLOPE, -ENVELOPE_SLOPE] {
+            let e = |w: f64| 0.2 * w.powf(slope);
+            let uppers = [(0.5, e(0.5)), (2.0, e(2.0))];
+            for k in 0..=50 {
+                let w = 0.5 * 4f64.powf(k as f64 / 50.0);
+                let relative = sample_envelope(&uppers, w) / e(w) - 1.0;
+                assert!(relative.abs() < 1e-12, "{slope} at {w}: {relative}");
+            }
+        }
+        let steeper = |w: f64| 0.2 * w.powf(ENVELOPE_SLOPE + 0.5);
+        let uppers = [(0.5, steeper(0.5)), (2.0, steeper(2.0))];
+        assert!(sample_envelope(&uppers, 1.0) < steeper(1.0));
+        // A peak between two samples above both escapes too: the GP's band is what covers it.
+        let peaked = |w: f64| real_root_gain(1.0, &[0.05], &[4.0, 12.5, 18.0], w);
+        let uppers_peaked = [(0.1, peaked(0.1)), (40.0, peaked(40.0))];
+        assert!(sample_envelope(&uppers_peaked, 2.0) < peaked(2.0));
+        assert_eq!(sample_envelope(&[], 1.0), f64::NEG_INFINITY);
+        assert_eq!(sample_envelope(&uppers, 3.0), steeper(2.0));
     }
 
     #[test]

@@ -90,6 +90,46 @@ fn example_estimates_cover_the_truth_and_are_deterministic() {
     assert_eq!(verdict("parrot"), vec![false, false]);
 }
 
+/// `design = "multisine"`: several frequencies per flight, the same verdicts on the example's
+/// robots, Ê* still covering the truth, fewer target seconds than the paper's design.
+#[test]
+fn the_multi_frequency_design_is_offered_and_agrees() {
+    let dir = temp_dir("multisine");
+    let text = std::fs::read_to_string(example())
+        .unwrap()
+        .replace("seed = 0", "seed = 0\ndesign = \"multisine\"");
+    let path = dir.join("multisine.toml");
+    std::fs::write(&path, text).unwrap();
+    let (bytes, v) = json_of(&path);
+    let (again, _) = json_of(&path);
+    assert_eq!(bytes, again, "byte-identical JSON");
+    let (_, paper) = json_of(&example());
+    assert_eq!(v["design"], "multisine");
+    assert_eq!(paper["design"], "paper");
+    assert_eq!(v["converged"], true);
+    assert!(v["flights"].as_u64().unwrap() >= 2);
+    let seconds = |r: &Value| r["target_seconds"].as_f64().unwrap();
+    assert!(
+        seconds(&v) < seconds(&paper),
+        "{} vs {}",
+        seconds(&v),
+        seconds(&paper)
+    );
+    for s in v["sources"].as_array().unwrap() {
+        let ratio = s["e_hat"].as_f64().unwrap() / s["true_band_sup"].as_f64().unwrap();
+        assert!((0.99..=1.15).contains(&ratio), "{}: {ratio}", s["name"]);
+    }
+    let verdicts = |r: &Value| -> Vec<Value> {
+        r["certificates"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c["certified"]["verdict"].clone())
+            .collect()
+    };
+    assert_eq!(verdicts(&v), verdicts(&paper));
+}
+
 #[test]
 fn another_seed_changes_the_run_and_plots_are_written() {
     let dir = temp_dir("seed");

@@ -308,10 +308,19 @@ impl crate::estimator::FlightOptions {
 pub const MAX_RUN_SAMPLES: f64 = 1e9;
 
 impl EstimatorConfig {
+    /// The longest experiment of the design, s: `longest_duration_s(ω_min)` (the paper's) or
+    /// settle + the longest window (the multi-frequency one).
+    pub fn longest_experiment_s(&self) -> f64 {
+        match self.design {
+            crate::estimator::Design::Paper => self.duration.longest_duration_s(self.band.0),
+            crate::estimator::Design::Multisine => self.flight.settle_s + self.flight.max_window_s,
+        }
+    }
+
     /// An upper bound on the samples Algorithm 1 flies with `sources` sources: `max_iterations`
-    /// experiments, each at most `longest_duration_s(ω_min)` long, on the target and every source.
+    /// experiments on the target and every source, each at most [`Self::longest_experiment_s`].
     pub fn worst_case_samples(&self, sources: usize) -> f64 {
-        let longest = self.duration.longest_duration_s(self.band.0);
+        let longest = self.longest_experiment_s();
         let per_experiment = (longest / self.duration.sample_period_s).ceil() + 1.0;
         self.convergence.max_iterations as f64 * (sources as f64 + 1.0) * per_experiment
     }

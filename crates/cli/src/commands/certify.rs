@@ -9,7 +9,8 @@ use shareguard::certify::{
     baseline_error, certificates, run_design, DriverError, TrajectoryCertificate,
 };
 use shareguard::estimator::{
-    ConvergenceOptions, Estimator, EstimatorConfig, EstimatorError, FlightOptions, SourceEstimate,
+    ConvergenceOptions, Design, Estimator, EstimatorConfig, EstimatorError, FlightOptions,
+    SourceEstimate,
 };
 use shareguard::experiment::DurationPolicy;
 use shareguard::limits::MAX_SIGNAL_SECONDS;
@@ -120,8 +121,7 @@ fn estimator_config(spec: &CertifySpec, path: &str) -> CliResult<EstimatorConfig
         fit: defaults.fit,
         grid_points: spec.grid_points.unwrap_or(defaults.grid_points),
         seed: spec.seed,
-        // The multi-frequency design is not offered until it meets its accuracy (issue 13).
-        design: defaults.design,
+        design: spec.design.unwrap_or(defaults.design),
         flight: FlightOptions {
             settle_s: duration.min_settle_s,
             ..defaults.flight
@@ -210,11 +210,17 @@ fn check(spec: &CertifySpec, file: &SystemsFile, plot: bool) -> CliResult<Checke
         }
         sources.push(system.clone());
     }
-    // The fit window must follow the delay: the shortest settle time is the one at ω_max.
-    let settle = config
-        .duration
-        .plan(config.band.1, config.amplitude)
-        .settle_s;
+    // The fit window must follow the delay: the shortest settle time is the one at ω_max (one
+    // for every flight of the multi-frequency design).
+    let settle = match config.design {
+        Design::Paper => {
+            config
+                .duration
+                .plan(config.band.1, config.amplitude)
+                .settle_s
+        }
+        Design::Multisine => config.flight.settle_s,
+    };
     for (name, system) in
         std::iter::once((&spec.target, &target)).chain(spec.sources.iter().zip(&sources))
     {
@@ -242,10 +248,10 @@ fn check(spec: &CertifySpec, file: &SystemsFile, plot: bool) -> CliResult<Checke
     let worst = config.worst_case_samples(sources.len()) + baseline_samples;
     if worst > MAX_RUN_SAMPLES {
         return input(format!(
-            "{path}: [certify] max_iterations = {}: with {} source(s), experiments up to {:.4e} s at ω_min and sample_period = {} s the run could fly {worst:.3e} samples, beyond the limit of {MAX_RUN_SAMPLES:e}: lower max_iterations, raise ω_min or sample_period, or list fewer sources or trajectories",
+            "{path}: [certify] max_iterations = {}: with {} source(s), experiments up to {:.4e} s and sample_period = {} s the run could fly {worst:.3e} samples, beyond the limit of {MAX_RUN_SAMPLES:e}: lower max_iterations, raise ω_min or sample_period, or list fewer sources or trajectories",
             config.convergence.max_iterations,
             sources.len(),
-            config.duration.longest_duration_s(config.band.0),
+            config.longest_experiment_s(),
             number(sample_period)
         ));
     }
@@ -554,7 +560,9 @@ fn json_report(spec: &CertifySpec, path: &str, run: &Run) -> Value {
         "amplitude": spec.amplitude,
         "seed": spec.seed,
         "signal_norm": "sqrt(sum_k x_k^2 * dt)",
+        "design": run.estimator.config().design,
         "iterations": run.estimator.iterations(),
+        "flights": run.estimator.flights().len(),
         "converged": run.estimator.converged(),
         "target_seconds": run.target_seconds,
         "target_baseline_seconds": run.baseline_seconds,
@@ -597,7 +605,11 @@ fn text_report(spec: &CertifySpec, path: &str, run: &Run) -> String {
     );
     let _ = writeln!(
         out,
-        "Algorithm 1: {} after {} iterations; target flown {:.1} s (a module of its own needs ~400 s), each source {:.1} s",
+        "Algorithm 1 ({} design): {} after {} iterations; target flown {:.1} s (a module of its own needs ~400 s), each source {:.1} s",
+        match e.config().design {
+            Design::Paper => "paper",
+            Design::Multisine => "multisine",
+        },
         if e.converged() { "converged" } else { "NOT converged" },
         e.iterations(),
         run.target_seconds,

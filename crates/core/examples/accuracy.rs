@@ -76,6 +76,18 @@ fn main() {
                                     design,
                                     ..EstimatorConfig::default()
                                 };
+                                let mut config = config;
+                                if let Some(v) =
+                                    std::env::var("SETTLE").ok().and_then(|v| v.parse().ok())
+                                {
+                                    config.flight.settle_s = v;
+                                }
+                                if let Some(v) = std::env::var("FREQUENCIES")
+                                    .ok()
+                                    .and_then(|v| v.parse().ok())
+                                {
+                                    config.flight.max_frequencies = v;
+                                }
                                 let mut t =
                                     LtiRobot::new("t", target.clone(), 0.01, seed * 100).unwrap();
                                 let mut robots: Vec<LtiRobot> = sources
@@ -225,10 +237,15 @@ fn summarise(
     let mut its = iterations.to_vec();
     its.sort_by(f64::total_cmp);
     println!(
-        "  iterations: min {}, median {}, max {}; not converged {not_converged}; target seconds mean {:.0}; {elapsed:.1} s",
+        "  iterations: min {}, median {}, max {}; not converged {not_converged}; target seconds mean {:.0}, median {:.0}; {elapsed:.1} s",
         its[0],
         quantile(&its, 0.5),
         its[its.len() - 1],
-        mean(seconds)
+        mean(seconds),
+        {
+            let mut s = seconds.to_vec();
+            s.sort_by(f64::total_cmp);
+            quantile(&s, 0.5)
+        }
     );
 }

@@ -1,11 +1,13 @@
 //! The multi-frequency design on quadrotors with the three axes in one flight: each axis' estimator
 //! proposes its next flight (`Estimator::suggest_flight`), the proposals are merged into one
-//! three-axis multisine (the frequencies of one axis, then the next, the first axis rotating from
-//! flight to flight, each moved by up to one resolution 2π/T within W if it collides, and kept only if the
-//! whole flight
-//! stays separable and free of harmonic and intermodulation collisions across the axes, on the
-//! longest of their windows), and every robot flies it once; each axis' output is fitted at its own
-//! frequencies and its estimator told. Robot seconds count every second flown, settle included.
+//! three-axis multisine on the longest proposed window (round robin: every axis' first frequency,
+//! then every axis' second, …, the first axis rotating from flight to flight; each frequency moved
+//! to the nearest free harmonic of the window within two resolutions 2π/T inside W if it
+//! collides, and kept only if the whole flight stays separable and free of harmonic and
+//! intermodulation collisions), the window doubled (which keeps every harmonic) while an axis
+//! that proposed a flight would carry nothing; every robot flies it once, and each axis' output
+//! is fitted at its own frequencies and its estimator told. Robot seconds count every second
+//! flown, settle included.
 
 use shareguard::certify::DriverError;
 use shareguard::estimator::{Estimator, FlightObservation, FlightPlan};
@@ -35,10 +37,11 @@ pub fn merge(
     loop {
         let joint = place(proposals, first, band, window_s)?;
         let starved = (0..3).any(|a| proposals[a].is_some() && joint.axes[a].is_none());
-        if !starved || window_s >= max_window_s {
+        // Doubling keeps every harmonic of the window a harmonic of the longer one.
+        if !starved || 2.0 * window_s > max_window_s * (1.0 + 1e-12) {
             return Some(joint);
         }
-        window_s = (2.0 * window_s).min(max_window_s);
+        window_s *= 2.0;
     }
 }
 
@@ -66,13 +69,23 @@ fn place(
     };
     let mut kept: [Vec<usize>; 3] = Default::default();
     let resolution = std::f64::consts::TAU / window_s;
-    for a in (0..3).map(|k| (first + k) % 3) {
-        let Some(p) = &proposals[a] else { continue };
-        let e = &p.excitation;
-        for i in 0..e.frequencies_rad_s.len() {
-            // The proposed frequency, or the nearest flyable one within one resolution of it
-            // inside W (the axes' estimators often propose the same frequencies).
-            for step in [0.0, 0.5, -0.5, 1.0, -1.0] {
+    let longest = proposed
+        .iter()
+        .map(|p| p.frequencies_rad_s().len())
+        .max()
+        .unwrap_or(0);
+    // Round robin: each axis' first frequency, then each one's second, …, so that none is
+    // starved by another's proposal.
+    for i in 0..longest {
+        for a in (0..3).map(|k| (first + k) % 3) {
+            let Some(p) = &proposals[a] else { continue };
+            let e = &p.excitation;
+            if i >= e.frequencies_rad_s.len() {
+                continue;
+            }
+            // The proposed frequency, or the nearest flyable harmonic of the window within two
+            // resolutions of it inside W (the axes' estimators often propose the same ones).
+            for step in [0.0, 1.0, -1.0, 2.0, -2.0] {
                 let omega = e.frequencies_rad_s[i] + step * resolution;
                 if !(band.0..=band.1).contains(&omega) {
                     continue;

@@ -3,23 +3,32 @@
 //! A flight holds `settle_s`, then a fit window of T seconds, with the sum of k sinusoids
 //! A_i sin(ω_i t + φ_i) (Schroeder phases, A_i = A/√k so the summed power is that of one sinusoid
 //! of amplitude A, scaled down where the sum's peak, rate or acceleration would exceed those of one
-//! sinusoid of amplitude A at the flight's highest frequency), faded in over the settle time. Its cost is settle + T target seconds, and T limits what it can carry: every
-//! ω_i ≥ `periods`·2π/T (whole periods of the lowest frequency in the window) and every pair at
-//! least `spacing_resolutions`·2π/T apart (separable in a joint least-squares fit).
+//! sinusoid of amplitude A at the flight's highest frequency), faded in over half the settle time.
+//! Its cost is settle + T target seconds.
 //!
-//! **The first flight** spreads `max_frequencies` frequencies log-uniformly over the part of W the
-//! longest window reaches. **Every later flight** is chosen after the refit: for each window
-//! T = `min_window_s`·2^j ≤ `max_window_s`, frequencies are picked greedily by α(ω) = maxₙ EIₙ(ω)
-//! with each pick's value believed (the GPs conditioned on μₙ at the picks, so EI falls around
-//! them: sequential conditioning on the posterior mean), under T's spacing and lowest frequency,
-//! while α stays above [`PICK_FRACTION`] of the first pick's; the window with the largest
-//! Σα / (settle + T), the acquired improvement per target second, is flown.
+//! **Windows and lines.** T is one of T_M = 2πM/ω_max rounded up to whole samples, M = M₀·2ʲ
+//! (M₀ the fewest periods of ω_max filling `min_window_s`, up to `max_window_s`), and every
+//! frequency is a harmonic mΔ, Δ = 2π/T, inside W with m ≥ `periods`: each holds whole periods in
+//! the window, their sines and cosines (and the products a nonlinearity makes of them) are
+//! orthogonal over it, ω_max itself is a line of every window, and doubling a window keeps its
+//! lines. Lines of one flight are at least `spacing_resolutions`·Δ apart (1: adjacent harmonics).
+//! Against arbitrary frequencies 1.5Δ apart, measured in BENCHMARKS.md (issue 13): fewer target
+//! seconds at the same or better Ê*/truth.
+//!
+//! **The first flight** is on the shortest window with at least `max_frequencies` lines, the
+//! lines nearest `max_frequencies` targets log-uniform over them. **Every later flight** is chosen
+//! after the refit: for each window, lines are picked greedily by α(ω) = maxₙ EIₙ(ω) with each
+//! pick's value believed (the GPs conditioned on μₙ at the picks, so EI falls around them:
+//! sequential conditioning on the posterior mean), while α stays above [`PICK_FRACTION`] of the
+//! first pick's; the window with the largest Σα / (settle + T), the acquired improvement per
+//! target second, is flown.
 //!
 //! **Stop:** after at least two flights, when for every source sup_W (μₙ + 3σₙ) ≤
 //! (1 + `stop_tolerance`)·Ê*ₙ (no frequency of W can then raise an Ê* by more than the tolerance)
 //! and 3σₙ(ω*) ≤ [`SIGMA_STOP_FACTOR`]·`stop_tolerance`·μₙ(ω*) (Ê* close to the mean). Once
-//! the first holds for every source, a source failing the second gets **refinement flights**: its
-//! maximiser alone (with the others'), the whole amplitude budget on it, the window doubled from the shortest at each consecutive one.
+//! the first holds for every source, a source failing the second gets **refinement flights**: the
+//! line nearest its maximiser alone (with the others'), the whole amplitude budget on it, the
+//! window doubled from the shortest at each consecutive one.
 
 use serde::{Deserialize, Serialize};
 use shareguard_gp::{expected_improvement, GaussianProcess};
@@ -67,12 +76,12 @@ pub struct FlightOptions {
 impl Default for FlightOptions {
     fn default() -> Self {
         Self {
-            max_frequencies: 6,
+            max_frequencies: 4,
             settle_s: 5.0,
             min_window_s: 4.0,
             max_window_s: 32.0,
             periods: 1.0,
-            spacing_resolutions: 1.5,
+            spacing_resolutions: 1.0,
             stop_tolerance: 0.02,
         }
     }
@@ -179,44 +188,70 @@ struct Candidate {
 }
 
 impl Estimator {
-    /// The first flight: `max_frequencies` log-uniform over the part of W the longest window reaches.
+    /// The windows a flight may have, shortest first: T_M = 2πM/ω_max for M = M₀·2ʲ, M₀ the
+    /// fewest whole periods of ω_max filling `min_window_s`, up to `max_window_s` (at least one).
+    /// Every frequency of a flight is a harmonic mΔ of Δ = ω_max/M = 2π/T_M, so the window holds
+    /// whole periods of each and their sines and cosines are orthogonal over it.
+    pub(super) fn windows(&self) -> Vec<f64> {
+        let options = &self.config.flight;
+        let high = self.config.band.1;
+        let dt = self.config.duration.sample_period_s;
+        let period = std::f64::consts::TAU / high;
+        // A whole number of samples (rounded up, so that MΔ ≤ ω_max), which the exact
+        // orthogonality over the window also needs.
+        // Doubling keeps both (and every harmonic a harmonic), as the joint flights' merge does.
+        let shortest = (options.min_window_s / period).ceil().max(1.0);
+        let mut window = (shortest * period / dt - 1e-9).ceil() * dt;
+        let mut windows = vec![window];
+        while 2.0 * window <= options.max_window_s * (1.0 + 1e-12) {
+            window *= 2.0;
+            windows.push(window);
+        }
+        windows
+    }
+
+    /// The harmonics mΔ (Δ = 2π/`window_s`) inside W and at least `periods`·Δ, lowest first.
+    pub(super) fn lines(&self, window_s: f64) -> Vec<f64> {
+        let (low, high) = self.config.band;
+        let delta = std::f64::consts::TAU / window_s;
+        let first = (low / delta - 1e-9)
+            .ceil()
+            .max(self.config.flight.periods.ceil())
+            .max(1.0) as usize;
+        let last = (high / delta + 1e-9).floor() as usize;
+        (first..=last).map(|m| m as f64 * delta).collect()
+    }
+
+    /// The first flight: on the shortest window whose harmonics inside W number at least
+    /// `max_frequencies` (else the longest), `max_frequencies` of them spread log-uniformly over
+    /// them (each target's nearest free harmonic that flies with the others).
     pub(super) fn first_flight(&self) -> FlightPlan {
         let options = &self.config.flight;
-        let (low, high) = self.config.band;
-        let reach = options.periods * std::f64::consts::TAU / options.max_window_s;
-        let lowest = low.max(reach).min(high);
         let k = options.max_frequencies.max(1);
-        let targets: Vec<f64> = (0..k)
-            .map(|i| {
-                let x = if k == 1 {
-                    1.0
-                } else {
-                    i as f64 / (k - 1) as f64
-                };
-                lowest * (high / lowest).powf(x)
-            })
-            .collect();
-        let spacing = targets
-            .windows(2)
-            .map(|w| w[1] - w[0])
-            .fold(f64::INFINITY, f64::min);
-        let needed = options.periods * std::f64::consts::TAU / lowest;
-        let separable = options.spacing_resolutions * std::f64::consts::TAU / spacing;
-        let window = needed
-            .max(separable)
-            .clamp(options.min_window_s, options.max_window_s);
-        // Each target, or the nearest point within ±10 % of it that keeps the flight separable
-        // and free of harmonic and intermodulation collisions.
+        let windows = self.windows();
+        let window = windows
+            .iter()
+            .copied()
+            .find(|&w| self.lines(w).len() >= k)
+            .unwrap_or(windows[windows.len() - 1]);
+        let lines = self.lines(window);
+        let (Some(&lowest), Some(&highest)) = (lines.first(), lines.last()) else {
+            return self.flight_of(vec![self.config.band.1], window);
+        };
         let mut picks: Vec<f64> = Vec::with_capacity(k);
-        for target in targets {
-            let nearby = (0..=20).map(|j| {
-                let step = if j % 2 == 0 { j / 2 } else { -((j + 1) / 2) } as f64;
-                (target * (1.0 + 0.005 * step)).clamp(low, high)
-            });
-            if let Some(w) = nearby
-                .into_iter()
-                .find(|&w| self.flyable(&picks, w, window))
-            {
+        for i in 0..k {
+            let x = if k == 1 {
+                1.0
+            } else {
+                i as f64 / (k - 1) as f64
+            };
+            let target = lowest * (highest / lowest).powf(x);
+            let nearest = lines
+                .iter()
+                .copied()
+                .filter(|&w| !picks.contains(&w) && self.flyable(&picks, w, window))
+                .min_by(|a, b| (a - target).abs().total_cmp(&(b - target).abs()));
+            if let Some(w) = nearest {
                 picks.push(w);
             }
         }
@@ -224,20 +259,15 @@ impl Estimator {
     }
 
     /// The next flight after a refit (see the module's doc).
-    pub(super) fn next_flight(&self, grid: &[f64]) -> FlightPlan {
+    pub(super) fn next_flight(&self) -> FlightPlan {
         let options = &self.config.flight;
         let mut best: Option<(f64, Candidate)> = None;
-        let mut window = options.min_window_s;
-        loop {
-            let candidate = self.candidate(grid, window);
+        for window in self.windows() {
+            let candidate = self.candidate(window);
             let score = candidate.value / (options.settle_s + window);
             if !candidate.frequencies.is_empty() && best.as_ref().is_none_or(|(s, _)| score > *s) {
                 best = Some((score, candidate));
             }
-            if window >= options.max_window_s {
-                break;
-            }
-            window = (2.0 * window).min(options.max_window_s);
         }
         match best {
             Some((_, c)) => self.flight_of(c.frequencies, c.window_s),
@@ -246,11 +276,11 @@ impl Estimator {
     }
 
     /// The greedy picks of one window.
-    fn candidate(&self, grid: &[f64], window_s: f64) -> Candidate {
+    fn candidate(&self, window_s: f64) -> Candidate {
         let options = &self.config.flight;
         let t = self.config.transform;
-        let lowest = options.periods * std::f64::consts::TAU / window_s;
         let spacing = options.spacing_resolutions * std::f64::consts::TAU / window_s;
+        let lines: Vec<f64> = self.lines(window_s).iter().map(|&w| t.forward(w)).collect();
         let mut picks: Vec<f64> = Vec::new();
         let mut value = 0.0;
         let mut first = f64::NAN;
@@ -269,13 +299,14 @@ impl Estimator {
                     })
                     .fold(0.0, f64::max)
             };
-            let pick = grid
+            let pick = lines
                 .iter()
                 .copied()
                 .filter(|&u| {
                     let w = t.inverse(u);
-                    w >= lowest
-                        && picks.iter().all(|&p| (w - p).abs() >= spacing)
+                    picks
+                        .iter()
+                        .all(|&p| (w - p).abs() >= spacing * (1.0 - 1e-9))
                         && self.flyable(&picks, w, window_s)
                 })
                 .map(|u| (u, alpha(u)))
@@ -382,7 +413,6 @@ impl Estimator {
     /// amplitude budget on them and a window twice the last flight's (capped): the fastest way to
     /// narrow σ(ω*).
     fn refinement_flight(&self, omegas: &[f64]) -> FlightPlan {
-        let options = &self.config.flight;
         // Consecutive refinements double the window from the shortest.
         let refinements = self
             .flights
@@ -390,16 +420,25 @@ impl Estimator {
             .rev()
             .take_while(|f| f.plan.refinement)
             .count();
-        let window = (options.min_window_s * 2f64.powi(refinements as i32))
-            .clamp(options.min_window_s, options.max_window_s);
+        let windows = self.windows();
+        let window = windows[refinements.min(windows.len() - 1)];
+        let lines = self.lines(window);
+        let nearest = |omega: f64| {
+            lines
+                .iter()
+                .copied()
+                .min_by(|a, b| (a - omega).abs().total_cmp(&(b - omega).abs()))
+                .unwrap_or(omega)
+        };
         let mut picks: Vec<f64> = Vec::new();
         for &omega in omegas {
-            if self.flyable(&picks, omega, window) {
-                picks.push(omega);
+            let line = nearest(omega);
+            if !picks.contains(&line) && self.flyable(&picks, line, window) {
+                picks.push(line);
             }
         }
         if picks.is_empty() {
-            picks.push(omegas[0]);
+            picks.push(nearest(omegas[0]));
         }
         FlightPlan {
             refinement: true,
@@ -462,7 +501,7 @@ impl Estimator {
         self.stopped = state == StopState::Stop;
         self.next_flight_plan = Some(match state {
             StopState::Refine(omegas) => self.refinement_flight(&omegas),
-            _ => self.next_flight(&grid),
+            _ => self.next_flight(),
         });
         Ok(())
     }
@@ -529,6 +568,17 @@ mod tests {
         let mut seconds = 0.0;
         while let Some(plan) = estimator.suggest_flight() {
             plan.multisine().validate().unwrap();
+            // Whole samples in the window, every frequency a harmonic of it.
+            let samples = plan.window_s / plan.sample_period_s;
+            assert!(
+                (samples - samples.round()).abs() < 1e-6,
+                "{}",
+                plan.window_s
+            );
+            for &w in plan.frequencies_rad_s() {
+                let m = w * plan.window_s / std::f64::consts::TAU;
+                assert!((m - m.round()).abs() < 1e-9, "{w} on {}", plan.window_s);
+            }
             seconds += plan.duration_s();
             let w = plan.frequencies_rad_s().to_vec();
             let at = |g: &TransferFunction| {

@@ -83,6 +83,8 @@ fn measure_flight(
         .map_err(|e| flight_error(e.to_string()))?;
     let output = robot.run(&reference, plan.sample_period_s)?;
     let fit = fit_multisine(&multisine, &[output]).map_err(|e| flight_error(e.to_string()))?;
+    fit.check_linear(&multisine)
+        .map_err(|e| flight_error(e.to_string()))?;
     Ok(fit
         .axes
         .into_iter()
@@ -179,6 +181,56 @@ mod tests {
     use crate::estimator::EstimatorConfig;
     use crate::robot::LtiRobot;
     use shareguard_lti::{ErrorSystem, TransferFunction};
+
+    /// A robot whose output saturates at `limit`: the multi-frequency driver refuses its flight.
+    struct Saturating {
+        inner: LtiRobot,
+        limit: f64,
+    }
+
+    impl Robot for Saturating {
+        fn name(&self) -> &str {
+            self.inner.name()
+        }
+        fn run(&mut self, reference: &[f64], sample_period: f64) -> Result<Vec<f64>, RobotError> {
+            let output = self.inner.run(reference, sample_period)?;
+            Ok(output
+                .into_iter()
+                .map(|y| y.clamp(-self.limit, self.limit))
+                .collect())
+        }
+        fn seconds_flown(&self) -> f64 {
+            self.inner.seconds_flown()
+        }
+    }
+
+    #[test]
+    fn the_multi_frequency_driver_refuses_a_saturating_robot() {
+        let g = TransferFunction::new(&[1.0], &[0.5, 1.0], 0.0).unwrap();
+        let config = EstimatorConfig {
+            design: crate::estimator::Design::Multisine,
+            ..EstimatorConfig::default()
+        };
+        let source = TransferFunction::new(&[1.0], &[0.2, 1.0], 0.0).unwrap();
+        let robot = |g: &TransferFunction, limit: f64, seed: u64| Saturating {
+            inner: LtiRobot::new("clipped", g.clone(), 0.001, seed).unwrap(),
+            limit,
+        };
+        let mut estimator = Estimator::new(config.clone(), 1).unwrap();
+        let (mut t, mut s) = (robot(&g, 0.3, 1), robot(&source, 10.0, 2));
+        let error = run_flights(&mut estimator, &mut t, &mut [&mut s], &mut |_| {}).unwrap_err();
+        let text = error.to_string();
+        assert!(
+            text.contains("clipped") && text.contains("not linear"),
+            "{text}"
+        );
+        assert_eq!(estimator.iterations(), 0);
+        // Unclipped, the same robots fly.
+        let mut estimator = Estimator::new(config, 1).unwrap();
+        let (mut t, mut s) = (robot(&g, 10.0, 1), robot(&source, 10.0, 2));
+        run_flights(&mut estimator, &mut t, &mut [&mut s], &mut |_| {}).unwrap();
+        assert!(estimator.converged());
+    }
 
     #[test]
     fn estimate_covers_the_band_supremum_on_a_delayed_pair() {

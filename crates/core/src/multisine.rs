@@ -893,6 +893,74 @@ fn fit_axis(
     }
 }
 
+/// The largest content at 2ω and 3ω of a frequency (against its fundamental), at the sums and
+/// differences of an axis' frequencies, and at the other axes' frequencies (both against the
+/// axis' fundamentals) accepted as the response of a linear robot whose axes are decoupled: the
+/// single-sine fit's harmonic limit, for all three.
+pub const MAX_CONTENT_RATIO: f64 = 0.05;
+/// Content counts against [`MAX_CONTENT_RATIO`] only beyond this many standard deviations of what
+/// the noise alone puts there (4σ̂²/N per sinusoid fitted to the residual), so that a frequency the
+/// robot barely passes is not refused for its noise.
+pub const CONTENT_SIGMAS: f64 = 3.0;
+
+/// Why a fitted flight is not the response of a linear, decoupled robot.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ResponseCheckError {
+    #[error("axis {axis} at {omega} rad/s: its content at 2ω and 3ω is {percent:.3} % of the fundamental (at most 5 %): the response is not linear (clipped, saturated or rate-limited); lower the amplitude")]
+    Harmonic {
+        axis: usize,
+        omega: f64,
+        percent: f64,
+    },
+    #[error("axis {axis}: its content at the sums and differences of its frequencies is {percent:.3} % of its fundamentals (at most 5 %): the response is not linear; lower the amplitude or fly fewer frequencies at once")]
+    Intermodulation { axis: usize, percent: f64 },
+    #[error("axis {axis}: its content at the other axes' frequencies is {percent:.3} % of its own (at most 5 %): the axes are coupled; fly them in separate flights")]
+    CrossAxis { axis: usize, percent: f64 },
+}
+
+impl MultisineFit {
+    /// Refuses a flight whose fit shows a nonlinear or coupled response (each content ratio above
+    /// [`MAX_CONTENT_RATIO`] and beyond [`CONTENT_SIGMAS`] of the noise's share), axis by axis.
+    pub fn check_linear(&self, plan: &MultisinePlan) -> Result<(), ResponseCheckError> {
+        let n = self.fitted_samples.max(1) as f64;
+        for (axis, (fit, excitation)) in self.axes.iter().zip(&plan.axes).enumerate() {
+            let noise = 4.0 * fit.residual_std.powi(2) / n;
+            let fundamental = |i: usize| {
+                let s = &fit.samples[i];
+                (s.response[0].powi(2) + s.response[1].powi(2)) * excitation.amplitudes[i].powi(2)
+            };
+            let excess = |ratio: f64, energy: f64, sinusoids: usize| {
+                ratio > MAX_CONTENT_RATIO
+                    && ratio * ratio * energy > CONTENT_SIGMAS.powi(2) * sinusoids as f64 * noise
+            };
+            let own: f64 = (0..fit.samples.len()).map(fundamental).sum();
+            for (i, sample) in fit.samples.iter().enumerate() {
+                if excess(sample.harmonic_ratio, fundamental(i), 2) {
+                    return Err(ResponseCheckError::Harmonic {
+                        axis,
+                        omega: sample.omega_rad_s,
+                        percent: 100.0 * sample.harmonic_ratio,
+                    });
+                }
+            }
+            let k = fit.samples.len();
+            if excess(fit.intermodulation_ratio, own, k * k.saturating_sub(1)) {
+                return Err(ResponseCheckError::Intermodulation {
+                    axis,
+                    percent: 100.0 * fit.intermodulation_ratio,
+                });
+            }
+            if excess(fit.cross_axis_ratio, own, fit.cross_axis.len()) {
+                return Err(ResponseCheckError::CrossAxis {
+                    axis,
+                    percent: 100.0 * fit.cross_axis_ratio,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
 /// √(part/whole) of two energies; ∞ when the whole vanishes, as in `fit_response`.
 fn ratio(part: f64, whole: f64) -> f64 {
     if whole > 0.0 {

@@ -19,7 +19,8 @@ use rand_distr::{Distribution, Normal};
 use shareguard::experiment::{fit_response, DurationPolicy};
 use shareguard::multisine::{
     fit_multisine, fit_multisine_with, schroeder_phases, AxisExcitation, MultisineFitError,
-    MultisineFitOptions, MultisinePlan, PlanError, Product, MAX_FREQUENCIES_PER_AXIS,
+    MultisineFitOptions, MultisinePlan, PlanError, Product, ResponseCheckError, MAX_CONTENT_RATIO,
+    MAX_FREQUENCIES_PER_AXIS,
 };
 use shareguard_lti::{sinusoid_response, FrequencyResponse, StateSpace, TransferFunction};
 
@@ -287,8 +288,10 @@ fn a_static_nonlinearity_raises_harmonic_and_intermodulation_ratios() {
         ),
     ];
     let mut ratios = Vec::new();
+    let mut checks = Vec::new();
     for (name, y) in cases {
         let fit = fit_multisine(&plan, &[y]).unwrap();
+        checks.push(fit.check_linear(&plan));
         let axis = &fit.axes[0];
         let harmonic = axis
             .samples
@@ -315,6 +318,53 @@ fn a_static_nonlinearity_raises_harmonic_and_intermodulation_ratios() {
     // Clipping is odd: 3ω and third-order products, which show as 3ω content.
     let (harmonic, _) = ratios[2];
     assert!(harmonic > 0.01, "{:?}", ratios[2]);
+    // The flight's check accepts the linear response and refuses the quadratic one.
+    assert_eq!(checks[0], Ok(()));
+    assert!(
+        matches!(
+            checks[1],
+            Err(ResponseCheckError::Intermodulation { axis: 0, .. })
+                | Err(ResponseCheckError::Harmonic { axis: 0, .. })
+        ),
+        "{:?}",
+        checks[1]
+    );
+}
+
+/// The check refuses a response clipped hard enough to exceed the single-sine fit's 5 % limit,
+/// and a quadratic whose intermodulation alone exceeds it, with a message naming the fix.
+#[test]
+fn the_linearity_check_refuses_clipping_and_intermodulation() {
+    let g = second_order();
+    let mut rng = ChaCha8Rng::seed_from_u64(2005);
+    let plan = random_plan(&mut rng, 1, 4, (0.5, 8.0), (15.0, 20.0));
+    let count = plan.sample_count().unwrap();
+    let linear = exact_response(&g, &plan.axes[0], plan.sample_period_s, count);
+    let peak = linear.iter().fold(0.0f64, |m, y| m.max(y.abs()));
+    let clipped: Vec<f64> = linear
+        .iter()
+        .map(|y| y.clamp(-0.4 * peak, 0.4 * peak))
+        .collect();
+    let error = fit_multisine(&plan, &[clipped])
+        .unwrap()
+        .check_linear(&plan)
+        .unwrap_err();
+    assert!(
+        matches!(error, ResponseCheckError::Harmonic { axis: 0, .. }),
+        "{error:?}"
+    );
+    assert!(error.to_string().contains("lower the amplitude"), "{error}");
+    let quadratic: Vec<f64> = linear.iter().map(|y| y + 0.5 * y * y).collect();
+    let fit = fit_multisine(&plan, &[quadratic]).unwrap();
+    assert!(fit.axes[0].intermodulation_ratio > MAX_CONTENT_RATIO);
+    assert!(fit.check_linear(&plan).is_err());
+    // Noise alone is not content: white noise of 1 % of the peak passes.
+    let normal = Normal::new(0.0, 0.01 * peak).unwrap();
+    let noisy: Vec<f64> = linear.iter().map(|y| y + normal.sample(&mut rng)).collect();
+    assert_eq!(
+        fit_multisine(&plan, &[noisy]).unwrap().check_linear(&plan),
+        Ok(())
+    );
 }
 
 #[test]
@@ -398,6 +448,17 @@ fn coupled_axes_show_cross_axis_content_and_decoupled_axes_none() {
     assert!(fit.axes[0].cross_axis_ratio > 0.1);
     assert!(fit.axes[1].cross_axis_ratio < 1e-6);
     assert!(decoupled.axes.iter().all(|a| a.cross_axis_ratio < 1e-6));
+    // The flight's check refuses the coupled robot, naming the axis, and accepts the decoupled one.
+    let refused = fit.check_linear(&plan).unwrap_err();
+    assert!(
+        matches!(refused, ResponseCheckError::CrossAxis { axis: 0, .. }),
+        "{refused:?}"
+    );
+    assert!(
+        refused.to_string().contains("separate flights"),
+        "{refused}"
+    );
+    assert_eq!(decoupled.check_linear(&plan), Ok(()));
     // The coupling path itself is measured: 0.2·G(jω) at y's frequencies, and x's own Ĝ is kept.
     for c in &fit.axes[0].cross_axis {
         assert_eq!(c.from_axis, 1);

@@ -170,6 +170,8 @@ fn measure(
     fitted_plan.axes.retain(|a| !a.frequencies_rad_s.is_empty());
     let outputs: Vec<Vec<f64>> = flown.iter().map(|&a| output.output[a].clone()).collect();
     let fit = fit_multisine(&fitted_plan, &outputs).map_err(|e| error(e.to_string()))?;
+    fit.check_linear(&fitted_plan)
+        .map_err(|e| error(e.to_string()))?;
     let mut samples: [Vec<FrequencyResponseSample>; 3] = Default::default();
     for (axis_fit, &a) in fit.axes.into_iter().zip(&flown) {
         samples[a] = axis_fit.samples;

@@ -109,6 +109,9 @@ fn main() {
                                 let trace = std::env::var("TRACE").is_ok();
                                 let clock = std::time::Instant::now();
                                 run_design(&mut estimator, &mut t, &mut refs, &mut |e| {
+                                    if trace {
+                                        trace_flight(name, seed, e);
+                                    }
                                     if let (true, Some(o)) = (trace, e.observations().last()) {
                                         eprintln!(
                                             "seed {seed} it {} ω {:.4} t {:.2}s",
@@ -201,6 +204,31 @@ fn main() {
         all.len(),
         100.0 * inside as f64 / all.len() as f64,
         minimum
+    );
+}
+
+/// With TRACE: the last flight of the multi-frequency design and every source's Ê*@ω*±σ after it.
+fn trace_flight(name: &str, seed: u64, e: &Estimator) {
+    let Some(f) = e.flights().last() else { return };
+    let estimates: Vec<String> = e
+        .estimates()
+        .iter()
+        .flatten()
+        .map(|x| format!("{:.3}@{:.2}±{:.4}", x.e_hat, x.omega_star_rad_s, x.sigma))
+        .collect();
+    let frequencies: Vec<String> = f
+        .plan
+        .frequencies_rad_s()
+        .iter()
+        .map(|w| format!("{w:.2}"))
+        .collect();
+    eprintln!(
+        "{name} seed {seed} flight {} window {:.2} s refinement {}: ω {} | {}",
+        e.flights().len(),
+        f.plan.window_s,
+        f.plan.refinement,
+        frequencies.join(" "),
+        estimates.join(" ")
     );
 }
 

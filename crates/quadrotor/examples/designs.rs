@@ -5,10 +5,9 @@
 
 use shareguard::certify::run_algorithm1;
 use shareguard::estimator::{Design, Estimator, EstimatorConfig};
-use shareguard::experiment::DurationPolicy;
 use shareguard::robot::Robot;
 use shareguard_quadrotor::design::run_joint_flights;
-use shareguard_quadrotor::identification::measure_point;
+use shareguard_quadrotor::identification::{measure_point, LONG_EXPERIMENT, REPRODUCE_EXPERIMENT};
 use shareguard_quadrotor::{fleet, Axis, AxisRobot, Quadrotor, RobotSpec};
 
 const BAND: (f64, f64) = (0.3, 2.5);
@@ -17,13 +16,7 @@ fn config(design: Design, seed: u64) -> EstimatorConfig {
     let mut config = EstimatorConfig {
         band: BAND,
         amplitude: 0.25,
-        duration: DurationPolicy {
-            min_settle_s: 2.0,
-            settle_periods: 0.5,
-            periods: 1.0,
-            min_window_s: 4.0,
-            sample_period_s: 0.01,
-        },
+        duration: REPRODUCE_EXPERIMENT,
         seed,
         design,
         ..EstimatorConfig::default()
@@ -49,13 +42,7 @@ fn config(design: Design, seed: u64) -> EstimatorConfig {
 
 /// sup over a 0.1 rad/s grid of W of |E| from long experiments, per axis (x, y, z) and source.
 fn truths(specs: &[RobotSpec]) -> Vec<[f64; 3]> {
-    let long = DurationPolicy {
-        min_settle_s: 40.0,
-        settle_periods: 0.0,
-        periods: 1.0,
-        min_window_s: 40.0,
-        sample_period_s: 0.01,
-    };
+    let long = LONG_EXPERIMENT;
     let grid: Vec<f64> = (0..=22).map(|k| 0.3 + 0.1 * k as f64).collect();
     specs[1..]
         .iter()

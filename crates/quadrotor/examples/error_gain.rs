@@ -4,7 +4,7 @@
 //! `cargo run --release -p shareguard-quadrotor --example error_gain [-- s1 s2]`.
 
 use shareguard::experiment::DurationPolicy;
-use shareguard_quadrotor::identification::measure_point;
+use shareguard_quadrotor::identification::{measure_point, LONG_EXPERIMENT, REPRODUCE_EXPERIMENT};
 use shareguard_quadrotor::{fleet, Axis};
 
 fn main() {
@@ -15,20 +15,8 @@ fn main() {
         sources
     };
     let target = fleet::target();
-    let long = DurationPolicy {
-        min_settle_s: 40.0,
-        settle_periods: 0.0,
-        periods: 1.0,
-        min_window_s: 40.0,
-        sample_period_s: 0.01,
-    };
-    let short = DurationPolicy {
-        min_settle_s: 2.0,
-        settle_periods: 0.5,
-        periods: 1.0,
-        min_window_s: 4.0,
-        sample_period_s: 0.01,
-    };
+    let long = LONG_EXPERIMENT;
+    let short = REPRODUCE_EXPERIMENT;
     for name in &sources {
         let Some(source) = fleet::robot(name) else {
             eprintln!("unknown robot {name}");

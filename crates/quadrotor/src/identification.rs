@@ -21,6 +21,27 @@ use shareguard_lti::{
 use crate::fleet::RobotSpec;
 use crate::simulation::{Axis, FlightError, Quadrotor, Reference3};
 
+/// The long experiments that stand for the truth of |E| on the fleet: 40 s of settle (the Parrots'
+/// slowest tail has τ ≈ 25 s), 40 s fitted, at 0.01 s (measured at 2.5 rad/s on t vs s3: within
+/// 1.6e-4 of 200 s of settle and 100 s fitted).
+pub const LONG_EXPERIMENT: DurationPolicy = DurationPolicy {
+    min_settle_s: 40.0,
+    settle_periods: 0.0,
+    periods: 1.0,
+    min_window_s: 40.0,
+    sample_period_s: 0.01,
+};
+
+/// `reproduce`'s experiments of the paper's design: half a period (at least 2 s) to settle, one
+/// period fitted (at least 4 s), at 0.01 s.
+pub const REPRODUCE_EXPERIMENT: DurationPolicy = DurationPolicy {
+    min_settle_s: 2.0,
+    settle_periods: 0.5,
+    periods: 1.0,
+    min_window_s: 4.0,
+    sample_period_s: 0.01,
+};
+
 /// How the experiments last: settle 8 s, then whole periods filling at least 10 s, Δt = 0.01 s.
 pub fn experiment_policy() -> DurationPolicy {
     DurationPolicy {

@@ -33,6 +33,7 @@ use shareguard_inverse::{train_module, InverseError, InverseModule, TrainingPlan
 use shareguard_lti::signal::two_norm;
 use shareguard_quadrotor::design::run_joint_flights;
 use shareguard_quadrotor::hold::{fly_hold, low_frequency_bound, HoldFlight};
+use shareguard_quadrotor::identification::REPRODUCE_EXPERIMENT;
 use shareguard_quadrotor::{fleet, Axis, AxisRobot, FlightError, Quadrotor, Reference3, RobotSpec};
 
 use crate::commands::train::inverse_error;
@@ -271,11 +272,8 @@ fn estimator_config(quick: bool, seed: u64) -> EstimatorConfig {
         // Half a period (at least 2 s) to settle, one period fitted (at least 4 s): the fleet's
         // measurement noise is 0.5 mm on a 0.25 m response.
         duration: DurationPolicy {
-            min_settle_s: 2.0,
-            settle_periods: 0.5,
-            periods: 1.0,
-            min_window_s: 4.0,
             sample_period_s: SAMPLE_PERIOD_S,
+            ..REPRODUCE_EXPERIMENT
         },
         seed,
         ..EstimatorConfig::default()

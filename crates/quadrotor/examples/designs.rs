@@ -7,7 +7,9 @@ use shareguard::certify::run_algorithm1;
 use shareguard::estimator::{Design, Estimator, EstimatorConfig};
 use shareguard::robot::Robot;
 use shareguard_quadrotor::design::run_joint_flights;
-use shareguard_quadrotor::identification::{measure_point, LONG_EXPERIMENT, REPRODUCE_EXPERIMENT};
+use shareguard_quadrotor::identification::{
+    error_supremum, long_experiment_responses, REPRODUCE_EXPERIMENT,
+};
 use shareguard_quadrotor::{fleet, Axis, AxisRobot, Quadrotor, RobotSpec};
 
 const BAND: (f64, f64) = (0.3, 2.5);
@@ -40,23 +42,18 @@ fn config(design: Design, seed: u64) -> EstimatorConfig {
     config
 }
 
-/// sup over a 0.1 rad/s grid of W of |E| from long experiments, per axis (x, y, z) and source.
+/// sup over a 0.1 rad/s grid of W of |E| from long experiments, per source and axis (x, y, z).
 fn truths(specs: &[RobotSpec]) -> Vec<[f64; 3]> {
-    let long = LONG_EXPERIMENT;
     let grid: Vec<f64> = (0..=22).map(|k| 0.3 + 0.1 * k as f64).collect();
+    let responses = |spec: &RobotSpec, seed: u64| {
+        Axis::ALL.map(|axis| long_experiment_responses(spec, axis, &grid, 0.25, seed).unwrap())
+    };
+    let target = responses(&specs[0], 1);
     specs[1..]
         .iter()
         .map(|source| {
-            Axis::ALL.map(|axis| {
-                grid.iter()
-                    .map(|&omega| {
-                        let plan = long.plan(omega, 0.25);
-                        let t = measure_point(&specs[0], axis, &plan, 1).unwrap().response();
-                        let s = measure_point(source, axis, &plan, 2).unwrap().response();
-                        (t / s - 1.0).norm()
-                    })
-                    .fold(0.0, f64::max)
-            })
+            let source = responses(source, 2);
+            std::array::from_fn(|a| error_supremum(&target[a], &source[a]))
         })
         .collect()
 }

@@ -99,6 +99,35 @@ pub fn derive_seed(seed: u64, indices: &[u64]) -> u64 {
     z
 }
 
+/// `spec`'s responses Ĝ(jω) on `axis` at every frequency of `grid` (rad/s) from
+/// [`LONG_EXPERIMENT`] flights of amplitude `amplitude`, each seeded from `seed` and its index.
+pub fn long_experiment_responses(
+    spec: &RobotSpec,
+    axis: Axis,
+    grid: &[f64],
+    amplitude: f64,
+    seed: u64,
+) -> Result<Vec<Complex64>, FlightError> {
+    grid.par_iter()
+        .enumerate()
+        .map(|(i, &omega)| {
+            let plan = LONG_EXPERIMENT.plan(omega, amplitude);
+            measure_point(spec, axis, &plan, derive_seed(seed, &[i as u64]))
+                .map(|sample| sample.response())
+        })
+        .collect()
+}
+
+/// max over the grid of |Ĝ_t/Ĝ_s − 1| from two robots' [`long_experiment_responses`] on the same
+/// grid: the long-experiment supremum of |E_t,s| that the fleet's estimates are compared with.
+pub fn error_supremum(target: &[Complex64], source: &[Complex64]) -> f64 {
+    target
+        .iter()
+        .zip(source)
+        .map(|(t, s)| (t / s - 1.0).norm())
+        .fold(0.0, f64::max)
+}
+
 /// Flies one sinusoid A sin(ωt) on `axis` (the others hold 0) and fits it.
 pub fn measure_point(
     spec: &RobotSpec,

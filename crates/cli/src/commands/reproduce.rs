@@ -33,7 +33,9 @@ use shareguard_inverse::{train_module, InverseError, InverseModule, TrainingPlan
 use shareguard_lti::signal::two_norm;
 use shareguard_quadrotor::design::run_joint_flights;
 use shareguard_quadrotor::hold::{fly_hold, low_frequency_bound, HoldFlight};
-use shareguard_quadrotor::identification::REPRODUCE_EXPERIMENT;
+use shareguard_quadrotor::identification::{
+    error_supremum, long_experiment_responses, REPRODUCE_EXPERIMENT,
+};
 use shareguard_quadrotor::{fleet, Axis, AxisRobot, FlightError, Quadrotor, Reference3, RobotSpec};
 
 use crate::commands::train::inverse_error;
@@ -368,6 +370,53 @@ fn algorithm1_flights(
         })
         .collect::<CliResult<_>>()?;
     Ok((axes, target.seconds_flown(), flights))
+}
+
+/// Frequencies of the long experiments that stand for the truth of Table I: W about every
+/// 0.2 rad/s, both ends included (|E| is smooth on W here: on every 0.1 rad/s the suprema were
+/// within 0.14 % of these, seed 0).
+fn long_experiment_grid() -> Vec<f64> {
+    let steps = ((BAND.1 - BAND.0) / 0.2).round() as usize;
+    (0..=steps)
+        .map(|k| BAND.0 + (BAND.1 - BAND.0) * k as f64 / steps as f64)
+        .collect()
+}
+
+/// `<source>.<axis>` = sup over [`long_experiment_grid`] of |E_t,s| from long experiments
+/// (`identification::LONG_EXPERIMENT`, 40 s settle and 40 s fitted) on the target and each source.
+fn long_experiment_table(specs: &[RobotSpec], names: &[&str], seed: u64) -> CliResult<Value> {
+    let grid = long_experiment_grid();
+    let responses = specs
+        .par_iter()
+        .enumerate()
+        .map(|(r, spec)| {
+            Axis::ALL
+                .iter()
+                .map(|&axis| {
+                    let tag = mix(seed, 9000 + 10 * r as u64 + axis.index() as u64);
+                    long_experiment_responses(spec, axis, &grid, AMPLITUDE_M, tag)
+                        .map_err(|e| CliError::Runtime(format!("long experiments: {e}")))
+                })
+                .collect::<CliResult<Vec<_>>>()
+        })
+        .collect::<CliResult<Vec<_>>>()?;
+    let table: Map<String, Value> = names
+        .iter()
+        .enumerate()
+        .skip(1)
+        .map(|(s, name)| {
+            let per_axis: Map<String, Value> = Axis::ALL
+                .iter()
+                .map(|&axis| {
+                    let a = axis.index();
+                    let sup = error_supremum(&responses[0][a], &responses[s][a]);
+                    (axis.name().to_string(), json!(sup))
+                })
+                .collect();
+            (name.to_string(), Value::Object(per_axis))
+        })
+        .collect();
+    Ok(Value::Object(table))
 }
 
 /// Seconds before each multi-frequency flight's fit window: the paper design's shortest settle.
@@ -721,6 +770,13 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
             .collect()
     };
     let table1_multisine = table1_of(&flight_axes);
+    let t0 = Instant::now();
+    let table1_long_experiment = if args.quick {
+        Value::Null
+    } else {
+        long_experiment_table(&specs, &names, args.seed)?
+    };
+    stages.push(("long experiments", t0.elapsed().as_secs_f64()));
     // The bound with the module's own residual (see `residual_bound`).
     let residual: Vec<Vec<Option<Certificate>>> = rows
         .iter()
@@ -870,6 +926,7 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
             },
         },
         "table1_multisine": table1_multisine,
+        "table1_long_experiment": table1_long_experiment,
         "modules": modules.iter().map(|m| crate::commands::train::module_json(m)).collect::<Vec<_>>(),
         "table1": table1,
         "table2": table2,

@@ -512,23 +512,37 @@ pub fn report(
     let multisine = &r["designs"]["multisine"];
     let _ = writeln!(
         m,
-        "\nThe multi-frequency design (`design = \"multisine\"`, work in progress): the three axes in one flight, several frequencies each, {} flights, {} s of target flight (plus the same {} s hold experiment; the paper's design above: {} s of flight). The certified bounds of Table II rest on this estimate: its samples spread over W, where the paper's crowd ω*. Ê* per axis and source:\n",
+        "\nThe multi-frequency design (`design = \"multisine\"`, work in progress): the three axes in one flight, several frequencies each, {} flights, {} s of target flight (plus the same {} s hold experiment; the paper's design above: {} s of flight). The certified bounds of Table II rest on this estimate: its samples spread over W, where the paper's crowd ω*. Both designs' Ê* against the supremum over W (every 0.2 rad/s) of |E| from long experiments (40 s settle, 40 s fitted):\n",
         multisine["flights"],
         significant(num(&multisine["flight_seconds"]), 4),
         significant(num(&multisine["hold_seconds"]), 3),
         significant(num(&r["designs"]["paper"]["flight_seconds"]), 4),
     );
+    let long = &r["table1_long_experiment"];
     let _ = writeln!(
         m,
-        "| direction | {} |\n|---|---|---|---|---|---|",
-        SOURCES.map(|s| format!("Ê*_t,{s}")).join(" | ")
+        "| source | axis | Ê* paper design | Ê* multi-frequency | sup_W \\|E\\| long experiments | paper / long | multi-frequency / long |\n|---|---|---|---|---|---|---|"
     );
-    for a in AXES {
-        let cells: Vec<String> = SOURCES
-            .iter()
-            .map(|s| s3(&r["table1_multisine"][s][a]["e_hat"]))
-            .collect();
-        let _ = writeln!(m, "| {a} | {} |", cells.join(" | "));
+    for s in SOURCES {
+        for a in AXES {
+            let (paper, multisine) = (
+                num(&r["table1"][s][a]["e_hat"]),
+                num(&r["table1_multisine"][s][a]["e_hat"]),
+            );
+            let truth = long[s][a].as_f64();
+            let ratio = |e: f64| truth.map_or("–".to_string(), |t| format!("{:.3}", e / t));
+            let _ = writeln!(
+                m,
+                "| {s} | {a} | {} | {} | {} | {} | {} |",
+                s3(&r["table1"][s][a]["e_hat"]),
+                s3(&r["table1_multisine"][s][a]["e_hat"]),
+                truth.map_or("– (not run with --quick)".to_string(), |t| significant(
+                    t, 3
+                )),
+                ratio(paper),
+                ratio(multisine)
+            );
+        }
     }
     let _ = writeln!(m, "\n## Table II\n");
     let _ = writeln!(

@@ -6,7 +6,7 @@
 use shareguard::certify::run_algorithm1;
 use shareguard::estimator::{Design, Estimator, EstimatorConfig};
 use shareguard::robot::Robot;
-use shareguard_quadrotor::design::run_joint_flights;
+use shareguard_quadrotor::design::{run_joint_flights, FLIGHT_SETTLE_S};
 use shareguard_quadrotor::identification::{
     error_supremum, long_experiment_responses, REPRODUCE_EXPERIMENT,
 };
@@ -23,7 +23,7 @@ fn config(design: Design, seed: u64) -> EstimatorConfig {
         design,
         ..EstimatorConfig::default()
     };
-    config.flight.settle_s = 2.0;
+    config.flight.settle_s = FLIGHT_SETTLE_S;
     if let Some(k) = std::env::var("FREQUENCIES")
         .ok()
         .and_then(|v| v.parse().ok())

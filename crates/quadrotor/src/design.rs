@@ -16,6 +16,12 @@ use shareguard::multisine::{fit_multisine, AxisExcitation, MultisinePlan};
 
 use crate::simulation::{Axis, Quadrotor, Reference3};
 
+/// Seconds each of the fleet's joint flights holds before its fit window (the first half fading
+/// in): with 2 s the Parrots' slow tails read |E| up to 0.9 % low against the long experiments, with
+/// 3 s at most 0.1 % (their own noise), 3 s more in all (`--example designs -- 5`, seeds 0–4:
+/// Ê*/truth 0.991–1.028 in 56.3 s, 0.999–1.033 in 59.3 s).
+pub const FLIGHT_SETTLE_S: f64 = 3.0;
+
 /// One merged flight: the three-axis plan and, per axis, its share as that axis' flight plan.
 pub struct JointFlight {
     pub plan: MultisinePlan,

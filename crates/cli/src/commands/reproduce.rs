@@ -31,7 +31,7 @@ use shareguard_inverse::transfer::{
 };
 use shareguard_inverse::{train_module, InverseError, InverseModule, TrainingPlan};
 use shareguard_lti::signal::two_norm;
-use shareguard_quadrotor::design::run_joint_flights;
+use shareguard_quadrotor::design::{run_joint_flights, FLIGHT_SETTLE_S};
 use shareguard_quadrotor::hold::{fly_hold, low_frequency_bound, HoldFlight};
 use shareguard_quadrotor::identification::{
     error_supremum, long_experiment_responses, REPRODUCE_EXPERIMENT,
@@ -418,9 +418,6 @@ fn long_experiment_table(specs: &[RobotSpec], names: &[&str], seed: u64) -> CliR
         .collect();
     Ok(Value::Object(table))
 }
-
-/// Seconds before each multi-frequency flight's fit window: the paper design's shortest settle.
-const FLIGHT_SETTLE_S: f64 = 2.0;
 
 fn flight_context(spec: &RobotSpec, module: Option<&InverseModule>) -> String {
     format!(

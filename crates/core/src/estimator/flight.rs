@@ -10,8 +10,8 @@
 //! (M₀ the fewest periods of ω_max filling `min_window_s`, up to `max_window_s`), and every
 //! frequency is a harmonic mΔ, Δ = 2π/T, inside W with m ≥ `periods`: each holds whole periods in
 //! the window, their sines and cosines (and the products a nonlinearity makes of them) are
-//! orthogonal over it, ω_max itself is a line of every window, and doubling a window keeps its
-//! lines. Lines of one flight are at least `spacing_resolutions`·Δ apart (1: adjacent harmonics).
+//! orthogonal over it, the top line is ω_max (below it by less than ω_maxΔt/T, the rounding of
+//! T to whole samples), and doubling a window keeps its lines. Lines of one flight are at least `spacing_resolutions`·Δ apart (1: adjacent harmonics).
 //! Against arbitrary frequencies 1.5Δ apart, measured in BENCHMARKS.md (issue 13): fewer target
 //! seconds at the same or better Ê*/truth.
 //!
@@ -198,8 +198,8 @@ impl Estimator {
         let dt = self.config.duration.sample_period_s;
         let period = std::f64::consts::TAU / high;
         // A whole number of samples (rounded up, so that MΔ ≤ ω_max), which the exact
-        // orthogonality over the window also needs.
-        // Doubling keeps both (and every harmonic a harmonic), as the joint flights' merge does.
+        // orthogonality over the window also needs; doubling keeps both (and every harmonic a
+        // harmonic), as the joint flights' merge does.
         let shortest = (options.min_window_s / period).ceil().max(1.0);
         let mut window = (shortest * period / dt - 1e-9).ceil() * dt;
         let mut windows = vec![window];

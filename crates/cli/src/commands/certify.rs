@@ -605,13 +605,17 @@ fn text_report(spec: &CertifySpec, path: &str, run: &Run) -> String {
     );
     let _ = writeln!(
         out,
-        "Algorithm 1 ({} design): {} after {} iterations; target flown {:.1} s (a module of its own needs ~400 s), each source {:.1} s",
+        "Algorithm 1 ({} design): {} after {} {}; target flown {:.1} s (a module of its own needs ~400 s), each source {:.1} s",
         match e.config().design {
             Design::Paper => "paper",
             Design::Multisine => "multisine",
         },
         if e.converged() { "converged" } else { "NOT converged" },
         e.iterations(),
+        match e.config().design {
+            Design::Paper => "experiments",
+            Design::Multisine => "flights",
+        },
         run.target_seconds,
         run.source_seconds.first().copied().unwrap_or(0.0)
     );

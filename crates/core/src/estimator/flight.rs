@@ -222,6 +222,29 @@ impl Estimator {
         (first..=last).map(|m| m as f64 * delta).collect()
     }
 
+    /// The lines of `window_s` the acquisition weighs, as GP inputs u: all of them, or, where they
+    /// outnumber `grid_points` (a wide band on a long window), the one nearest each point of the
+    /// posterior's grid, so that planning a flight costs what a refit does.
+    fn candidate_lines(&self, window_s: f64) -> Vec<f64> {
+        let t = self.config.transform;
+        let lines = self.lines(window_s);
+        if lines.len() <= self.config.grid_points {
+            return lines.iter().map(|&w| t.forward(w)).collect();
+        }
+        let delta = std::f64::consts::TAU / window_s;
+        let (first, last) = (lines[0], lines[lines.len() - 1]);
+        let mut chosen: Vec<f64> = self
+            .grid()
+            .iter()
+            .map(|&u| {
+                let m = (t.inverse(u) / delta).round() * delta;
+                m.clamp(first, last)
+            })
+            .collect();
+        chosen.dedup();
+        chosen.iter().map(|&w| t.forward(w)).collect()
+    }
+
     /// The first flight: on the shortest window whose harmonics inside W number at least
     /// `max_frequencies` (else the longest), `max_frequencies` of them spread log-uniformly over
     /// them (each target's nearest free harmonic that flies with the others).
@@ -246,11 +269,12 @@ impl Estimator {
                 i as f64 / (k - 1) as f64
             };
             let target = lowest * (highest / lowest).powf(x);
-            let nearest = lines
-                .iter()
-                .copied()
-                .filter(|&w| !picks.contains(&w) && self.flyable(&picks, w, window))
-                .min_by(|a, b| (a - target).abs().total_cmp(&(b - target).abs()));
+            // The nearest line that flies with the picks, tried nearest first.
+            let mut by_distance = lines.clone();
+            by_distance.sort_by(|a, b| (a - target).abs().total_cmp(&(b - target).abs()));
+            let nearest = by_distance
+                .into_iter()
+                .find(|&w| !picks.contains(&w) && self.flyable(&picks, w, window));
             if let Some(w) = nearest {
                 picks.push(w);
             }
@@ -280,7 +304,7 @@ impl Estimator {
         let options = &self.config.flight;
         let t = self.config.transform;
         let spacing = options.spacing_resolutions * std::f64::consts::TAU / window_s;
-        let lines: Vec<f64> = self.lines(window_s).iter().map(|&w| t.forward(w)).collect();
+        let lines = self.candidate_lines(window_s);
         let mut picks: Vec<f64> = Vec::new();
         let mut value = 0.0;
         let mut first = f64::NAN;
@@ -611,6 +635,23 @@ mod tests {
             estimator.flights().len()
         );
         assert!(seconds < 150.0, "{seconds} s");
+    }
+
+    /// A band of 1–10⁴ rad/s on a 32 s window has about 50 000 lines; the acquisition weighs at
+    /// most `grid_points` of them, all harmonics of the window.
+    #[test]
+    fn a_wide_band_plans_on_at_most_the_grid_points() {
+        let mut config = config((1.0, 1e4));
+        config.duration.sample_period_s = 2e-5;
+        let estimator = Estimator::new(config.clone(), 1).unwrap();
+        let window = *estimator.windows().last().unwrap();
+        assert!(estimator.lines(window).len() > 10 * config.grid_points);
+        let chosen = estimator.candidate_lines(window);
+        assert!(!chosen.is_empty() && chosen.len() <= config.grid_points);
+        for u in chosen {
+            let m = config.transform.inverse(u) * window / std::f64::consts::TAU;
+            assert!((m - m.round()).abs() < 1e-6, "{m}");
+        }
     }
 
     #[test]

@@ -778,30 +778,29 @@ struct WindowFit {
 
 impl WindowFit {
     fn new(window: &[f64]) -> Self {
+        // The line part is the segment's line (the quadratic term is orthogonal to both).
+        let line = SegmentLine::new(window);
         let count = window.len() as f64;
         let centre = 0.5 * (count - 1.0);
         let x = |k: usize| (k as f64 - centre) / centre;
-        let mean = window.iter().sum::<f64>() / count;
         let mean_square = (0..window.len()).map(|k| x(k).powi(2)).sum::<f64>() / count;
         let q = |k: usize| x(k).powi(2) - mean_square;
-        let (mut xy, mut xx, mut qy, mut qq) = (0.0, 0.0, 0.0, 0.0);
+        let (mut qy, mut qq) = (0.0, 0.0);
         for (k, y) in window.iter().enumerate() {
-            xy += x(k) * (y - mean);
-            xx += x(k).powi(2);
-            qy += q(k) * (y - mean);
+            qy += q(k) * (y - line.mean);
             qq += q(k).powi(2);
         }
-        let (c1, c2) = (xy / xx, qy / qq);
+        let (c1, c2) = (0.5 * line.change, qy / qq);
         let residual: f64 = window
             .iter()
             .enumerate()
-            .map(|(k, y)| (y - mean - c1 * x(k) - c2 * q(k)).powi(2))
+            .map(|(k, y)| (y - line.mean - c1 * x(k) - c2 * q(k)).powi(2))
             .sum();
         let noise_std = (residual / (count - 3.0)).sqrt();
         Self {
-            mean,
-            drift: 2.0 * c1,
-            drift_error: 2.0 * noise_std / xx.sqrt(),
+            mean: line.mean,
+            drift: line.change,
+            drift_error: line.error_per_sigma * noise_std,
             bend: c2,
             bend_error: noise_std / qq.sqrt(),
             noise_std,

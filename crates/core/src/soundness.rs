@@ -625,7 +625,7 @@ pub fn check_logged_trajectory(
     }
     let largest = wanted.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let tolerance = LOG_RELATIVE_TOLERANCE * largest + LOG_ABSOLUTE_TOLERANCE_M;
-    let resampled = resample(time, logged, sample_period, wanted.len());
+    let resampled = resample(time, logged, 0.0, sample_period, wanted.len());
     for (k, (&value, &want)) in resampled.iter().zip(wanted).enumerate() {
         // A NaN sample differs too.
         let within = (value - want).abs() <= tolerance;
@@ -641,13 +641,20 @@ pub fn check_logged_trajectory(
     Ok(())
 }
 
-/// A logged signal (`time` increasing, `values` beside it) at t_k = k·`sample_period`,
-/// k = 0 … `count` − 1: linear between the log's samples, its end values beyond them.
-pub fn resample(time: &[f64], values: &[f64], sample_period: f64, count: usize) -> Vec<f64> {
+/// A logged signal (`time` increasing, `values` beside it) at t_k = `start_s` + k·`sample_period`,
+/// k = 0 … `count` − 1: linear between the log's samples (t in [t_j, t_{j+1}), so that a log on
+/// the grid itself is read back exactly), its end values beyond them.
+pub fn resample(
+    time: &[f64],
+    values: &[f64],
+    start_s: f64,
+    sample_period: f64,
+    count: usize,
+) -> Vec<f64> {
     let mut j = 0;
     (0..count)
         .map(|k| {
-            let t = k as f64 * sample_period;
+            let t = start_s + k as f64 * sample_period;
             while j + 1 < time.len() && time[j + 1] <= t {
                 j += 1;
             }

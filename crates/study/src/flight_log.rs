@@ -4,6 +4,7 @@
 
 use shareguard::experiment::{fit_response, ExperimentPlan, FrequencyResponseSample};
 use shareguard::limits::MAX_SIGNAL_SAMPLES;
+use shareguard::soundness;
 
 use crate::text::{number, quote, shorten_numbers};
 
@@ -342,20 +343,7 @@ impl FlightLog {
 
     /// `samples` linear interpolations at t = k·Δt from the log's start, k = 0, 1, …
     fn resample(&self, values: &[f64], dt: f64, samples: usize) -> Vec<f64> {
-        let t0 = self.time_s[0];
-        let mut j = 0;
-        (0..samples)
-            .map(|k| {
-                let t = t0 + k as f64 * dt;
-                // t in [t_j, t_{j+1}), so that a log on the plan's own grid is read back exactly.
-                while j + 2 < self.time_s.len() && self.time_s[j + 1] <= t {
-                    j += 1;
-                }
-                let (ta, tb) = (self.time_s[j], self.time_s[j + 1]);
-                let s = ((t - ta) / (tb - ta)).clamp(0.0, 1.0);
-                values[j] + s * (values[j + 1] - values[j])
-            })
-            .collect()
+        soundness::resample(&self.time_s, values, self.time_s[0], dt, samples)
     }
 
     /// Checks the log against `plan` (long enough, the planned reference, a linear response) and

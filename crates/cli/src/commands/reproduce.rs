@@ -733,19 +733,8 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
         .collect();
 
     let axis_names = ["x", "y", "z"];
-    let mut table1 = Map::new();
-    for (s, name) in names.iter().enumerate().skip(1) {
-        let mut per_axis = Map::new();
-        for (i, a) in axes.iter().enumerate() {
-            let e = &a.estimates[s - 1];
-            per_axis.insert(
-                axis_names[i].into(),
-                json!({"e_hat": e.e_hat, "omega_star_rad_s": e.omega_star_rad_s, "mean": e.mean, "sigma": e.sigma, "paper": paper::TABLE1[i][s - 1]}),
-            );
-        }
-        table1.insert(name.to_string(), Value::Object(per_axis));
-    }
-    let table1_of = |axes: &[AxisEstimate]| -> Map<String, Value> {
+    // `<source>.<axis>` = each design's estimate; the paper's Table I beside the paper design's.
+    let table1_of = |axes: &[AxisEstimate], with_paper: bool| -> Map<String, Value> {
         names
             .iter()
             .enumerate()
@@ -756,17 +745,19 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
                     .enumerate()
                     .map(|(i, a)| {
                         let e = &a.estimates[s - 1];
-                        (
-                            axis_names[i].to_string(),
-                            json!({"e_hat": e.e_hat, "omega_star_rad_s": e.omega_star_rad_s}),
-                        )
+                        let mut entry = json!({"e_hat": e.e_hat, "omega_star_rad_s": e.omega_star_rad_s, "mean": e.mean, "sigma": e.sigma});
+                        if with_paper {
+                            entry["paper"] = json!(paper::TABLE1[i][s - 1]);
+                        }
+                        (axis_names[i].to_string(), entry)
                     })
                     .collect();
                 (name.to_string(), Value::Object(per_axis))
             })
             .collect()
     };
-    let table1_multisine = table1_of(&flight_axes);
+    let table1 = table1_of(&axes, true);
+    let table1_multisine = table1_of(&flight_axes, false);
     let t0 = Instant::now();
     let table1_long_experiment = if args.quick {
         Value::Null

@@ -482,7 +482,7 @@ fn certify(
             .outputs
             .iter()
             .zip(&indices)
-            .map(|(output, &i)| resample(&log.time, output, dt, reference.axes[i].len()))
+            .map(|(output, &i)| resample(&log.time, output, 0.0, dt, reference.axes[i].len()))
             .collect();
         Ok((log.errors, seconds, outputs))
     };

@@ -75,8 +75,8 @@ pub struct CertifySpec {
     pub sample_period: Option<f64>,
     /// Grid points of the acquisition over W.
     pub grid_points: Option<usize>,
-    /// How Algorithm 1 experiments: "paper" (default, one sinusoid per experiment, the paper's) or
-    /// "multisine" (several frequencies per flight, chosen jointly).
+    /// How Algorithm 1 experiments: "multisine" (default: several frequencies per flight, chosen
+    /// jointly) or "paper" (one sinusoid per experiment, the paper's Algorithm 1).
     pub design: Option<shareguard::estimator::Design>,
 }
 

@@ -51,10 +51,8 @@ fn example_estimates_cover_the_truth_and_are_deterministic() {
         for key in ["omega_star_rad_s", "mean", "sigma"] {
             assert!(s[key].as_f64().is_some(), "{key}");
         }
-        assert_eq!(
-            s["samples"].as_array().unwrap().len() as u64,
-            v["iterations"].as_u64().unwrap()
-        );
+        // Every flight of the (default) multi-frequency design measures one or more lines.
+        assert!(s["samples"].as_array().unwrap().len() as u64 >= v["iterations"].as_u64().unwrap());
     }
     let certificates = v["certificates"].as_array().unwrap();
     assert_eq!(certificates.len(), 10);
@@ -90,20 +88,21 @@ fn example_estimates_cover_the_truth_and_are_deterministic() {
     assert_eq!(verdict("parrot"), vec![false, false]);
 }
 
-/// `design = "multisine"`: several frequencies per flight, the same verdicts on the example's
-/// robots, Ê* still covering the truth, fewer target seconds than the paper's design.
+/// The multi-frequency design is the default; `design = "paper"` is Algorithm 1 as published:
+/// the same verdicts on the example's robots, Ê* still covering the truth, fewer target seconds
+/// than the paper's design.
 #[test]
-fn the_multi_frequency_design_is_offered_and_agrees() {
+fn the_multi_frequency_design_is_the_default_and_agrees_with_the_paper() {
     let dir = temp_dir("multisine");
     let text = std::fs::read_to_string(example())
         .unwrap()
-        .replace("seed = 0", "seed = 0\ndesign = \"multisine\"");
-    let path = dir.join("multisine.toml");
+        .replace("seed = 0", "seed = 0\ndesign = \"paper\"");
+    let path = dir.join("paper.toml");
     std::fs::write(&path, text).unwrap();
-    let (bytes, v) = json_of(&path);
-    let (again, _) = json_of(&path);
+    let (bytes, v) = json_of(&example());
+    let (again, _) = json_of(&example());
     assert_eq!(bytes, again, "byte-identical JSON");
-    let (_, paper) = json_of(&example());
+    let (_, paper) = json_of(&path);
     assert_eq!(v["design"], "multisine");
     assert_eq!(paper["design"], "paper");
     assert_eq!(v["converged"], true);

@@ -138,6 +138,19 @@ fn main() {
                                                 estimator.iterations(),
                                                 estimator.hyperparameters(n).unwrap()
                                             );
+                                            if std::env::var("SAMPLES").is_ok() {
+                                                eprintln!(
+                                                    "   samples {:?}",
+                                                    estimator
+                                                        .samples(n)
+                                                        .iter()
+                                                        .map(|p| format!(
+                                                            "{:.2}:{:.4}±{:.4}",
+                                                            p.0, p.1, p.2
+                                                        ))
+                                                        .collect::<Vec<_>>()
+                                                );
+                                            }
                                         }
                                     }
                                 }

@@ -836,6 +836,7 @@ fn fit_axis(
 ) -> AxisFit {
     let (c, residual, variance) = regress(design, solver, y);
     let frequencies = plan.frequencies();
+    let local = local_residual_content(plan, design, &residual);
     let response_of = |column: usize, f: &FrequencyRef| {
         let excitation = &plan.axes[f.axis];
         let (amplitude, phase) = (
@@ -844,11 +845,11 @@ fn fit_axis(
         );
         let rotation = nalgebra::Complex::from_polar(1.0 / amplitude, -phase);
         let g = nalgebra::Complex::new(c[2 * column], c[2 * column + 1]) * rotation;
-        let se = (variance
+        let white = variance
             * (solver.inverse[(2 * column, 2 * column)]
-                + solver.inverse[(2 * column + 1, 2 * column + 1)]))
-            .sqrt()
-            / amplitude.abs();
+                + solver.inverse[(2 * column + 1, 2 * column + 1)]);
+        let colored = local[column] > LOCAL_SIGNIFICANCE * white;
+        let se = if colored { local[column] } else { white }.sqrt() / amplitude.abs();
         ([g.re, g.im], se)
     };
     let amplitude_sq = |column: usize| c[2 * column].powi(2) + c[2 * column + 1].powi(2);
@@ -891,6 +892,51 @@ fn fit_axis(
         cross_axis,
         residual_std: variance.sqrt(),
     }
+}
+
+/// Lines of the window weighed around each frequency by [`local_residual_content`].
+pub const LOCAL_LINES: usize = 4;
+
+/// The local content replaces the white-noise variance of a fitted response when it exceeds it
+/// by this factor: the 99th percentile of χ²₈/8, the ratio's law under white noise with
+/// [`LOCAL_LINES`] = 4 lines (8 coefficients), so white noise alone trips it on 1 % of lines.
+pub const LOCAL_SIGNIFICANCE: f64 = 2.51;
+
+/// Per frequency of the flight (in [`MultisinePlan::frequencies`]' order): the mean |c|² of the
+/// residual's sinusoids at the [`LOCAL_LINES`] lines 2πj/T nearest it that the flight does not
+/// excite (below the Nyquist frequency). Under white noise of variance σ² each is about
+/// 4σ²/n, the variance of a fitted coefficient pair; a transient not yet settled or distortion
+/// leaking over the window raises the lines near the ones it biases, so a fitted response's
+/// variance is taken as the larger of the two (Pintelon and Schoukens' local noise estimate,
+/// from a single period).
+fn local_residual_content(plan: &MultisinePlan, design: &Design, residual: &[f64]) -> Vec<f64> {
+    let delta = plan.resolution_rad_s();
+    let highest = PI / plan.sample_period_s - delta;
+    let excited = |omega: f64| {
+        design
+            .omegas
+            .iter()
+            .any(|w| (w - omega).abs() < 0.5 * delta)
+    };
+    let last = (highest / delta).floor().max(0.0) as i64;
+    design
+        .omegas
+        .iter()
+        .map(|&omega| {
+            let centre = (omega / delta).round() as i64;
+            let mut free: Vec<i64> = (1..=last).filter(|&j| !excited(j as f64 * delta)).collect();
+            free.sort_by_key(|&j| ((j - centre).abs(), j));
+            let chosen = &free[..free.len().min(LOCAL_LINES)];
+            if chosen.is_empty() {
+                return 0.0;
+            }
+            chosen
+                .iter()
+                .map(|&j| residual_content(&design.times, residual, j as f64 * delta))
+                .sum::<f64>()
+                / chosen.len() as f64
+        })
+        .collect()
 }
 
 /// The largest content at 2ω and 3ω of a frequency (against its fundamental), at the sums and

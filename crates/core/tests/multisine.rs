@@ -830,3 +830,45 @@ fn a_fit_near_the_work_limit_takes_seconds() {
         start.elapsed().as_secs_f64()
     );
 }
+
+/// A mode (3 rad/s, ζ = 0.1) still ringing after a 2 s settle biases the lines near it more than
+/// white noise would; the local residual content (`multisine::LOCAL_LINES` unexcited lines around
+/// each) makes every fitted response's standard error cover its error within 3 se, where the
+/// white-noise standard error alone, σ̂·2/√n/A, would not on the worst line. (At ζ = 0.05 the
+/// line next to the resonance is biased 3.8 se: the local estimate assumes the leakage varies
+/// little between neighbouring lines, which a sharper resonance breaks.)
+#[test]
+fn the_standard_error_covers_an_unsettled_transient() {
+    let g = TransferFunction::new(&[9.0], &[1.0, 0.6, 9.0], 0.0).unwrap();
+    let window = 1000.0 * 0.01;
+    let delta = 2.0 * PI / window;
+    let lines: Vec<f64> = [3.0, 5.0, 12.0, 16.0].iter().map(|m| m * delta).collect();
+    let excitation = AxisExcitation::schroeder(lines.clone(), vec![0.5; lines.len()]);
+    let plan = plan_of(vec![excitation], 2.0, window);
+    let count = plan.sample_count().unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(2011);
+    let noise = Normal::new(0.0, 1e-5).unwrap();
+    let y: Vec<f64> = exact_response(&g, &plan.axes[0], plan.sample_period_s, count)
+        .into_iter()
+        .map(|v| v + noise.sample(&mut rng))
+        .collect();
+    let fit = fit_multisine(&plan, &[y]).unwrap();
+    let axis = &fit.axes[0];
+    let white = axis.residual_std * 2.0 / (fit.fitted_samples as f64).sqrt() / 0.5;
+    let mut worst: f64 = 0.0;
+    for s in &axis.samples {
+        let truth = g.frequency_response(s.omega_rad_s);
+        let error = (shareguard_lti::Complex64::new(s.response[0], s.response[1]) - truth).norm();
+        assert!(
+            error <= 3.0 * s.standard_error,
+            "{:.3} rad/s: error {error:.2e}, se {:.2e}",
+            s.omega_rad_s,
+            s.standard_error
+        );
+        worst = worst.max(error);
+    }
+    assert!(
+        worst > 3.0 * white,
+        "worst {worst:.2e}, white se {white:.2e}"
+    );
+}

@@ -1,5 +1,11 @@
 //! Gaussian-process regression with a constant prior mean, eq. (4) of the paper:
 //! μ(u*) = m + k*ᵀ (K + σ_n² I)⁻¹ (y − m),  σ²(u*) = k(u*, u*) − k*ᵀ (K + σ_n² I)⁻¹ k*.
+//!
+//! With [`GaussianProcess::with_mean_uncertainty`], σ² also carries the uncertainty of the mean
+//! level, which the data estimate (ordinary kriging, the limit of a constant kernel term of
+//! unbounded variance): σ²(u*) + (1 − 1ᵀK_y⁻¹k*)² / (1ᵀK_y⁻¹1). Far from the data, or when the
+//! fit calls the data's variation noise (a tiny amplitude), σ² is then at least the variance of
+//! the data's weighted mean instead of the amplitude alone.
 
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 
@@ -21,6 +27,11 @@ pub struct GaussianProcess {
     /// (K + σ_n² diag(w) + jitter·I)⁻¹ (y − m).
     alpha: Vec<f64>,
     jitter: f64,
+    /// L⁻¹1 and 1ᵀK_y⁻¹1, for the mean level's uncertainty.
+    ones_solved: Vec<f64>,
+    ones_precision: f64,
+    /// Whether σ² carries the mean level's uncertainty (see the module doc).
+    mean_uncertainty: bool,
 }
 
 impl GaussianProcess {
@@ -66,9 +77,12 @@ impl GaussianProcess {
         let centred = DVector::from_iterator(n, outputs.iter().map(|y| y - mean));
         let alpha = cholesky.solve(&centred).as_slice().to_vec();
         let l = cholesky.l_dirty();
-        let factor_rows = (0..n)
+        let factor_rows: Vec<f64> = (0..n)
             .flat_map(|i| (0..n).map(move |j| if j <= i { l[(i, j)] } else { 0.0 }))
             .collect();
+        let mut ones_solved = vec![1.0; n];
+        forward_substitute(&factor_rows, &mut ones_solved);
+        let ones_precision = dot(&ones_solved, &ones_solved);
         Ok(Self {
             kernel,
             hyperparameters,
@@ -79,7 +93,31 @@ impl GaussianProcess {
             factor_rows,
             alpha,
             jitter,
+            ones_solved,
+            ones_precision,
+            mean_uncertainty: false,
         })
+    }
+
+    /// The same posterior with σ² carrying the mean level's uncertainty, or not (see the module
+    /// doc); the mean and the likelihood are unchanged.
+    pub fn with_mean_uncertainty(mut self, on: bool) -> Self {
+        self.mean_uncertainty = on;
+        self
+    }
+
+    pub fn mean_uncertainty(&self) -> bool {
+        self.mean_uncertainty
+    }
+
+    /// (1 − 1ᵀK_y⁻¹k*)² / (1ᵀK_y⁻¹1) from v = L⁻¹k* through its dot with L⁻¹1.
+    fn mean_level_variance(&self, ones_dot_solved: f64) -> f64 {
+        if !self.mean_uncertainty
+            || self.ones_precision.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
+        {
+            return 0.0;
+        }
+        (1.0 - ones_dot_solved).powi(2) / self.ones_precision
     }
 
     pub fn kernel(&self) -> Kernel {
@@ -157,6 +195,7 @@ impl GaussianProcess {
         }
         let l = &self.factor_rows;
         let mut variances = vec![hp.amplitude; m];
+        let mut ones_dots = vec![0.0; m];
         for i in 0..n {
             let (solved, rest) = v.split_at_mut(i * m);
             let row = &mut rest[..m];
@@ -166,29 +205,36 @@ impl GaussianProcess {
                 }
             }
             let pivot = l[i * n + i];
-            for (x, variance) in row.iter_mut().zip(variances.iter_mut()) {
+            let one = self.ones_solved[i];
+            for ((x, variance), ones_dot) in row
+                .iter_mut()
+                .zip(variances.iter_mut())
+                .zip(ones_dots.iter_mut())
+            {
                 *x /= pivot;
                 *variance -= *x * *x;
+                *ones_dot += one * *x;
             }
         }
         means
             .into_iter()
             .zip(variances)
-            .map(|(mean, variance)| (mean, variance.max(0.0)))
+            .zip(ones_dots)
+            .map(|((mean, variance), ones_dot)| {
+                (mean, variance.max(0.0) + self.mean_level_variance(ones_dot))
+            })
             .collect()
     }
 
     /// (μ, σ²) from k* = (k(u, xᵢ))ᵢ: μ = m + k*ᵀα, σ² = a − ‖L⁻¹k*‖² (k* is overwritten by L⁻¹k*).
     fn posterior_from_covariances(&self, k: &mut [f64]) -> (f64, f64) {
-        let n = k.len();
         let mean = self.mean + dot(k, &self.alpha);
-        let l = &self.factor_rows;
-        for i in 0..n {
-            let s = dot(&l[i * n..i * n + i], &k[..i]);
-            k[i] = (k[i] - s) / l[i * n + i];
-        }
+        forward_substitute(&self.factor_rows, k);
         let variance = (self.hyperparameters.amplitude - dot(k, k)).max(0.0);
-        (mean, variance)
+        (
+            mean,
+            variance + self.mean_level_variance(dot(&self.ones_solved, k)),
+        )
     }
 
     /// ln p(y | u, θ) = −½ (y − m)ᵀ α − ½ ln |K_y| − (n/2) ln 2π.
@@ -210,6 +256,15 @@ impl GaussianProcess {
 }
 
 /// Non-empty, equal lengths, finite samples, finite positive noise weights.
+/// x ← L⁻¹x for the lower-triangular L stored row-major in `factor_rows`.
+fn forward_substitute(factor_rows: &[f64], x: &mut [f64]) {
+    let n = x.len();
+    for i in 0..n {
+        let s = dot(&factor_rows[i * n..i * n + i], &x[..i]);
+        x[i] = (x[i] - s) / factor_rows[i * n + i];
+    }
+}
+
 pub(crate) fn check_training_data(
     inputs: &[f64],
     outputs: &[f64],
@@ -345,6 +400,66 @@ mod tests {
                     g[k]
                 );
             }
+        }
+    }
+
+    /// The mean level's variance, against the dense ordinary-kriging formula
+    /// a − kᵀK_y⁻¹k + (1 − 1ᵀK_y⁻¹k)²/(1ᵀK_y⁻¹1), and as the limit of a constant kernel term of
+    /// variance v → ∞ (v = 10³·a: within 1 %), at the data and far from them, pointwise and in
+    /// batch; it never lowers σ².
+    #[test]
+    fn mean_uncertainty_is_the_limit_of_an_unbounded_constant_term() {
+        let inputs = [0.1, 0.35, 0.4, 0.9, 1.6];
+        let outputs = [0.2, 0.5, 0.45, 0.1, -0.3];
+        let weights = [0.5, 1.0, 2.0, 1.0, 0.3];
+        let h = hp();
+        let gp = GaussianProcess::with_noise_weights(
+            Kernel::Matern52,
+            h,
+            0.1,
+            &inputs,
+            &outputs,
+            &weights,
+        )
+        .unwrap();
+        let with = gp.clone().with_mean_uncertainty(true);
+        let n = inputs.len();
+        let covariance = |constant: f64| {
+            let mut k_y = DMatrix::<f64>::zeros(n, n);
+            for i in 0..n {
+                for j in 0..n {
+                    k_y[(i, j)] = Kernel::Matern52.covariance(&h, inputs[i], inputs[j]) + constant;
+                }
+                k_y[(i, i)] += h.noise_variance * weights[i];
+            }
+            k_y.try_inverse().unwrap()
+        };
+        let (plain_inverse, big) = (covariance(0.0), 1e3 * h.amplitude);
+        let big_inverse = covariance(big);
+        let ones = DVector::from_element(n, 1.0);
+        for u in [0.1, 0.37, 1.0, 3.0, 10.0] {
+            let k = DVector::from_iterator(
+                n,
+                inputs
+                    .iter()
+                    .map(|&x| Kernel::Matern52.covariance(&h, u, x)),
+            );
+            let quadratic =
+                |a: &DVector<f64>, b: &DVector<f64>| (a.transpose() * &plain_inverse * b)[(0, 0)];
+            let kriging = h.amplitude - quadratic(&k, &k)
+                + (1.0 - quadratic(&ones, &k)).powi(2) / quadratic(&ones, &ones);
+            let shifted = k.add_scalar(big);
+            let limit = h.amplitude + big - (shifted.transpose() * &big_inverse * &shifted)[(0, 0)];
+            let (_, plain) = gp.predict(u);
+            let (_, var) = with.predict(u);
+            let (_, batch) = with.predict_many(&[u])[0];
+            assert!(var >= plain - 1e-15, "{u}: {var} < {plain}");
+            assert!(
+                (var - kriging).abs() <= 1e-9 * kriging,
+                "{u}: {var} vs {kriging}"
+            );
+            assert!((var - limit).abs() <= 1e-2 * var, "{u}: {var} vs {limit}");
+            assert!((var - batch).abs() <= 1e-9 * var, "{u}: {var} vs {batch}");
         }
     }
 

@@ -1,6 +1,8 @@
 //! Both designs of Algorithm 1 on the quadrotor fleet, as `reproduce` runs them (W = [0.3, 2.5]
 //! rad/s, A = 0.25 m, Δt = 0.01 s): target seconds and Ê*/truth per axis and source, the truth
-//! being sup_W |E_t,s| from long experiments (40 s settle, 40 s fitted) on a 0.1 rad/s grid:
+//! being sup_W |E_t,s| from long experiments (40 s settle, 40 s fitted) on a 0.02 rad/s grid of
+//! the robots without their sensor noise (with it, the largest of the grid's noisy values reads
+//! high by about their noise, 0.3 % of |E| on the Crazyflie pairs):
 //! `cargo run --release -p shareguard-quadrotor --example designs [-- SEEDS]`.
 
 use shareguard::certify::run_algorithm1;
@@ -42,11 +44,16 @@ fn config(design: Design, seed: u64) -> EstimatorConfig {
     config
 }
 
-/// sup over a 0.1 rad/s grid of W of |E| from long experiments, per source and axis (x, y, z).
+/// sup over a 0.02 rad/s grid of W of |E| from noise-free long experiments, per source and axis
+/// (x, y, z).
 fn truths(specs: &[RobotSpec]) -> Vec<[f64; 3]> {
-    let grid: Vec<f64> = (0..=22).map(|k| 0.3 + 0.1 * k as f64).collect();
+    let grid: Vec<f64> = (0..=110).map(|k| 0.3 + 0.02 * k as f64).collect();
     let responses = |spec: &RobotSpec, seed: u64| {
-        Axis::ALL.map(|axis| long_experiment_responses(spec, axis, &grid, 0.25, seed).unwrap())
+        let spec = RobotSpec {
+            position_noise_std_m: 0.0,
+            ..spec.clone()
+        };
+        Axis::ALL.map(|axis| long_experiment_responses(&spec, axis, &grid, 0.25, seed).unwrap())
     };
     let target = responses(&specs[0], 1);
     specs[1..]

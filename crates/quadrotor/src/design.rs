@@ -1,13 +1,12 @@
-//! The multi-frequency design on quadrotors with the three axes in one flight: each axis' estimator
-//! proposes its next flight (`Estimator::suggest_flight`), the proposals are merged into one
-//! three-axis multisine on the longest proposed window (round robin: every axis' first frequency,
-//! then every axis' second, …, the first axis rotating from flight to flight; each frequency moved
-//! to the nearest free harmonic of the window within two resolutions 2π/T inside W if it
-//! collides, and kept only if the whole flight stays separable and free of harmonic and
-//! intermodulation collisions), the window doubled (which keeps every harmonic) while an axis
-//! that proposed a flight would carry nothing; every robot flies it once, and each axis' output
-//! is fitted at its own frequencies and its estimator told. Robot seconds count every second
-//! flown, settle included.
+//! The multi-frequency design on quadrotors with the three axes in one flight, planned for all
+//! three axes' estimators at once ([`plan_joint_flight`]): a first round that deals the first
+//! window's lines to the axes in rotation, then flights whose lines are assigned where they close
+//! most of the axes' stopping gaps per second. Each axis' lines are placed into one three-axis
+//! multisine ([`place`]: the axes in turn from a rotating first one, each frequency moved to the
+//! nearest free harmonic of the window within two resolutions 2π/T inside W if it collides, and
+//! kept only if the whole flight stays separable and free of harmonic and intermodulation
+//! collisions); every robot flies it once, and each axis' output is fitted at its own frequencies
+//! and its estimator told. Robot seconds count every second flown, settle included.
 
 use shareguard::certify::DriverError;
 use shareguard::estimator::{Estimator, FlightObservation, FlightPlan};
@@ -28,30 +27,9 @@ pub struct JointFlight {
     pub axes: [Option<FlightPlan>; 3],
 }
 
-/// The largest part of each axis' proposal that flies together (see the module's doc), the axes
-/// taken from `first` on in turn so that none is starved, frequencies kept within `band` (rad/s);
-/// the window is doubled, up to `max_window_s`, while an axis that proposed a flight would carry
-/// nothing. `None` when no axis proposes a flight.
-pub fn merge(
-    proposals: &[Option<FlightPlan>; 3],
-    first: usize,
-    band: (f64, f64),
-    max_window_s: f64,
-) -> Option<JointFlight> {
-    let proposed: Vec<&FlightPlan> = proposals.iter().flatten().collect();
-    let mut window_s = proposed.iter().map(|p| p.window_s).fold(0.0, f64::max);
-    loop {
-        let joint = place(proposals, first, band, window_s)?;
-        let starved = (0..3).any(|a| proposals[a].is_some() && joint.axes[a].is_none());
-        // Doubling keeps every harmonic of the window a harmonic of the longer one.
-        if !starved || 2.0 * window_s > max_window_s * (1.0 + 1e-12) {
-            return Some(joint);
-        }
-        window_s *= 2.0;
-    }
-}
-
-/// One attempt of [`merge`] on a window of `window_s`.
+/// The largest part of each axis' flight plan that flies together on a window of `window_s` (see
+/// the module's doc), the axes taken from `first` on in turn so that none is starved, frequencies
+/// kept within `band` (rad/s). `None` when no axis has a plan.
 fn place(
     proposals: &[Option<FlightPlan>; 3],
     first: usize,
@@ -212,6 +190,137 @@ pub fn fly_joint(
     Ok(())
 }
 
+/// The next three-axis flight after `flown` of them, `None` when every axis has stopped.
+///
+/// **The first round** is three flights on the first window (`Estimator::first_window`): its
+/// `max_frequencies` top lines, dealt from the top down to axis (j + flight) mod 3, so that after
+/// the round every axis has flown every line once and each flight gives a different axis the top
+/// of W (an axis line is flown by one axis per flight: the fit separates axes by frequency).
+/// **Every later flight** is planned for all axes at once: on each window, lines are assigned
+/// greedily to the axes that go on, each step the (axis, line) pair whose line closes most of
+/// that axis' stopping gap as believed (`Estimator::assess_flight`: measured at the posterior
+/// mean, with the noise its exposure predicts), every line to one axis and each axis' lines
+/// flyable together, until no pair closes more. The cheapest window after which every axis is
+/// believed to stop is flown; failing one, the window whose flight closes most of the axes'
+/// summed gaps per target second (settle included): a flight's seconds are paid once for all
+/// three axes. Measured in BENCHMARKS.md against merging each axis' own proposal.
+pub fn plan_joint_flight(estimators: &[Estimator; 3], flown: usize) -> Option<JointFlight> {
+    let first = flown % 3;
+    let config = estimators[0].config();
+    let band = config.band;
+    let going: Vec<usize> = (0..3)
+        .filter(|&a| estimators[a].suggest_flight().is_some())
+        .collect();
+    if going.is_empty() {
+        return None;
+    }
+    if flown < 3 {
+        // The first round: the first window's lines, top down, dealt to axis (j + flown) mod 3.
+        let window_s = estimators[0].first_window();
+        let mut lines = estimators[0].planning_lines(window_s);
+        lines.reverse();
+        let mut assigned: [Vec<f64>; 3] = Default::default();
+        for (j, &line) in lines.iter().take(config.flight.max_frequencies).enumerate() {
+            let a = (j + flown) % 3;
+            if going.contains(&a) {
+                assigned[a].push(line);
+            }
+        }
+        return place(
+            &plans(estimators, &assigned, window_s),
+            first,
+            band,
+            window_s,
+        );
+    }
+    let mut best: Option<(f64, JointFlight)> = None;
+    for window_s in estimators[0].windows() {
+        let (assigned, closed) = assign_lines(estimators, &going, window_s);
+        let Some(joint) = place(
+            &plans(estimators, &assigned, window_s),
+            first,
+            band,
+            window_s,
+        ) else {
+            continue;
+        };
+        let stops = going.iter().all(|&a| {
+            joint.axes[a]
+                .as_ref()
+                .and_then(|plan| estimators[a].assess_flight(plan))
+                .is_some_and(|x| x.stops)
+        });
+        if stops {
+            return Some(joint);
+        }
+        let score = closed / (joint.plan.settle_s + window_s);
+        if best.as_ref().is_none_or(|(s, _)| score > *s) {
+            best = Some((score, joint));
+        }
+    }
+    best.map(|(_, joint)| joint)
+}
+
+/// Each axis' flight plan of its `assigned` lines on a window of `window_s` (none where it has
+/// none).
+fn plans(
+    estimators: &[Estimator; 3],
+    assigned: &[Vec<f64>; 3],
+    window_s: f64,
+) -> [Option<FlightPlan>; 3] {
+    std::array::from_fn(|a| {
+        (!assigned[a].is_empty()).then(|| estimators[a].flight_of(assigned[a].clone(), window_s))
+    })
+}
+
+/// The greedy assignment of [`plan_joint_flight`] on one window: each axis' lines and the gap
+/// they are believed to close, summed over the axes.
+fn assign_lines(
+    estimators: &[Estimator; 3],
+    going: &[usize],
+    window_s: f64,
+) -> ([Vec<f64>; 3], f64) {
+    let lines = estimators[0].planning_lines(window_s);
+    let most = estimators[0].config().flight.max_frequencies.max(1);
+    let mut assigned: [Vec<f64>; 3] = Default::default();
+    let mut closed = [0.0f64; 3];
+    let gap_closed = |a: usize, frequencies: &[f64]| {
+        let plan = estimators[a].flight_of(frequencies.to_vec(), window_s);
+        estimators[a]
+            .assess_flight(&plan)
+            .map_or(frequencies.len() as f64, |x| x.gap_closed)
+    };
+    loop {
+        let mut step: Option<(f64, usize, f64, f64)> = None;
+        for &a in going {
+            if assigned[a].len() >= most {
+                continue;
+            }
+            for &line in &lines {
+                if assigned.iter().any(|l| l.contains(&line)) {
+                    continue;
+                }
+                let mut with = assigned[a].clone();
+                with.push(line);
+                if !estimators[a].can_fly(&with, window_s) {
+                    continue;
+                }
+                let after = gap_closed(a, &with);
+                let gain = after - closed[a];
+                if gain > 0.0 && step.is_none_or(|s| gain > s.0) {
+                    step = Some((gain, a, line, after));
+                }
+            }
+        }
+        let Some((_, a, line, after)) = step else {
+            break;
+        };
+        assigned[a].push(line);
+        closed[a] = after;
+    }
+    (assigned, closed.iter().sum())
+}
+
 /// Runs the three axes' estimators (x, y, z) to the end on `target` and `sources` (each robot
 /// flies every merged flight once). Returns the number of flights.
 pub fn run_joint_flights(
@@ -222,11 +331,7 @@ pub fn run_joint_flights(
 ) -> Result<usize, DriverError> {
     let mut flights = 0;
     loop {
-        let proposals: [Option<FlightPlan>; 3] =
-            std::array::from_fn(|a| estimators[a].suggest_flight());
-        let config = estimators[0].config();
-        let (band, max_window) = (config.band, config.flight.max_window_s);
-        let Some(flight) = merge(&proposals, flights % 3, band, max_window) else {
+        let Some(flight) = plan_joint_flight(estimators, flights) else {
             return Ok(flights);
         };
         fly_joint(estimators, &flight, target, sources)?;
@@ -240,42 +345,112 @@ mod tests {
     use super::*;
     use shareguard::estimator::{Design, EstimatorConfig};
 
-    /// The three axes' estimators propose the same first flight: merged, every axis carries some
-    /// of it, inside W, and the whole flight validates.
-    #[test]
-    fn identical_proposals_share_one_flight() {
-        let band = (0.3, 2.5);
+    use shareguard_lti::{FrequencyResponse, TransferFunction};
+
+    fn estimators() -> [Estimator; 3] {
         let config = EstimatorConfig {
-            band,
+            band: (0.3, 2.5),
             design: Design::Multisine,
             amplitude: 0.25,
             ..EstimatorConfig::default()
         };
-        let proposal = Estimator::new(config.clone(), 5)
-            .unwrap()
-            .suggest_flight()
-            .unwrap();
-        let proposals = [
-            Some(proposal.clone()),
-            Some(proposal.clone()),
-            Some(proposal),
-        ];
-        for first in 0..3 {
-            let joint = merge(&proposals, first, band, config.flight.max_window_s).unwrap();
-            assert!(flyable(&joint.plan));
-            for (a, axis) in joint.axes.iter().enumerate() {
-                let axis = axis.as_ref().unwrap_or_else(|| panic!("axis {a} starved"));
-                assert!(axis
-                    .frequencies_rad_s()
-                    .iter()
-                    .all(|w| (band.0..=band.1).contains(w)));
+        std::array::from_fn(|_| Estimator::new(config.clone(), 2).unwrap())
+    }
+
+    /// Every axis' lines in `joint`, checked: inside W, flyable as one flight, no line on two
+    /// axes.
+    fn lines_of(joint: &JointFlight) -> [Vec<f64>; 3] {
+        assert!(flyable(&joint.plan));
+        let lines: [Vec<f64>; 3] = std::array::from_fn(|a| {
+            joint.axes[a]
+                .as_ref()
+                .map_or(Vec::new(), |p| p.frequencies_rad_s().to_vec())
+        });
+        for (a, mine) in lines.iter().enumerate() {
+            for w in mine {
+                assert!((0.3..=2.5).contains(w), "{w}");
+                for other in lines.iter().skip(a + 1) {
+                    assert!(other.iter().all(|x| (x - w).abs() > 1e-9), "{w} twice");
+                }
             }
-            // The first axis keeps its whole proposal.
-            assert_eq!(
-                joint.axes[first].as_ref().unwrap().frequencies_rad_s(),
-                proposals[first].as_ref().unwrap().frequencies_rad_s()
-            );
         }
-        assert!(merge(&[None, None, None], 0, band, 32.0).is_none());
+        lines
+    }
+
+    /// The first round deals the first window's lines so that each axis flies every one of them
+    /// once and the top of W goes to a different axis in each flight.
+    #[test]
+    fn the_first_round_gives_every_axis_every_line() {
+        let estimators = estimators();
+        let window = estimators[0].first_window();
+        let all = estimators[0].lines(window);
+        let top = all[all.len() - 1];
+        let mut flown: [Vec<f64>; 3] = Default::default();
+        let mut tops = Vec::new();
+        for flight in 0..3 {
+            let joint = plan_joint_flight(&estimators, flight).unwrap();
+            let lines = lines_of(&joint);
+            tops.push((0..3).find(|&a| lines[a].contains(&top)).unwrap());
+            for a in 0..3 {
+                flown[a].extend(&lines[a]);
+            }
+        }
+        tops.sort_unstable();
+        assert_eq!(tops, vec![0, 1, 2]);
+        for mut lines in flown {
+            lines.sort_by(f64::total_cmp);
+            assert_eq!(lines, all);
+        }
+    }
+
+    /// On exact responses of first-order pairs (|E| rising to W's top, a different pair per
+    /// axis), the joint flights stay flyable with every line on one axis, and every axis stops
+    /// within a few flights.
+    #[test]
+    fn joint_flights_converge_on_exact_responses() {
+        let first_order = |tau: f64| TransferFunction::new(&[1.0], &[tau, 1.0], 0.0).unwrap();
+        let robots: [(TransferFunction, Vec<TransferFunction>); 3] = std::array::from_fn(|a| {
+            let tau = 0.2 + 0.1 * a as f64;
+            (
+                first_order(tau),
+                vec![first_order(1.5 * tau), first_order(0.6 * tau)],
+            )
+        });
+        let sample = |g: &TransferFunction, omega: f64| FrequencyResponseSample {
+            omega_rad_s: omega,
+            response: {
+                let r = g.frequency_response(omega);
+                [r.re, r.im]
+            },
+            standard_error: 1e-4,
+            harmonic_ratio: 0.0,
+            fitted_samples: 1000,
+        };
+        let mut estimators = estimators();
+        let mut flights = 0;
+        while let Some(joint) = plan_joint_flight(&estimators, flights) {
+            lines_of(&joint);
+            for (a, (target, sources)) in robots.iter().enumerate() {
+                let Some(plan) = joint.axes[a].clone() else {
+                    continue;
+                };
+                let at = |g: &TransferFunction| -> Vec<FrequencyResponseSample> {
+                    plan.frequencies_rad_s()
+                        .iter()
+                        .map(|&w| sample(g, w))
+                        .collect()
+                };
+                estimators[a]
+                    .observe_flight(FlightObservation {
+                        target: at(target),
+                        sources: sources.iter().map(at).collect(),
+                        plan,
+                    })
+                    .unwrap();
+            }
+            flights += 1;
+            assert!(flights <= 8, "{flights} flights");
+        }
+        assert!(estimators.iter().all(Estimator::converged));
     }
 }

@@ -121,7 +121,7 @@ fn estimator_config(spec: &CertifySpec, path: &str) -> CliResult<EstimatorConfig
         fit: defaults.fit,
         grid_points: spec.grid_points.unwrap_or(defaults.grid_points),
         seed: spec.seed,
-        design: spec.design.unwrap_or(defaults.design),
+        design: spec.design.unwrap_or(Design::Multisine),
         flight: FlightOptions {
             settle_s: duration.min_settle_s,
             ..defaults.flight

@@ -15,20 +15,30 @@
 //! Against arbitrary frequencies 1.5Δ apart, measured in BENCHMARKS.md (issue 13): fewer target
 //! seconds at the same or better Ê*/truth.
 //!
-//! **The first flight** is on the shortest window with at least `max_frequencies` lines, the
-//! lines nearest `max_frequencies` targets log-uniform over them. **Every later flight** is chosen
-//! after the refit: for each window, lines are picked greedily by α(ω) = maxₙ EIₙ(ω) with each
-//! pick's value believed (the GPs conditioned on μₙ at the picks, so EI falls around them:
-//! sequential conditioning on the posterior mean), while α stays above [`PICK_FRACTION`] of the
-//! first pick's; the window with the largest Σα / (settle + T), the acquired improvement per
-//! target second, is flown.
+//! **The first flight** is on the shortest window with at least `max_frequencies` lines
+//! ([`Estimator::first_window`]), the lines nearest `max_frequencies` targets log-uniform over
+//! them. **Every later flight** is planned on its believed outcome: a candidate flight's lines
+//! are "measured" at the posterior mean with the noise their exposure predicts (a fitted
+//! response's standard error scales as 1/(a√T) for a line of amplitude a on a window of T s,
+//! from the nearest measured sample), so the mean stays and σ falls where it flies. On each
+//! window two pick lists are weighed, EI's greedy picks (α(ω) = maxₙ EIₙ(ω), each pick believed
+//! so that EI falls around it) and the lines nearest the maximisers followed by EI's, with every
+//! prefix of each: the cheapest candidate after which the stopping rule is believed to hold is
+//! flown (on its window the one with the most lines); failing one, the candidate that closes most
+//! of the rule's gap per target second (settle + T), the gap being each source's relative
+//! excesses over the rule's bounds plus [`MISSING_GAP`] per distinct frequency it still lacks.
+//! Against the first version's Σα-per-second choice with refinement flights on doubling windows
+//! (BENCHMARKS.md, issue 13): fewer target seconds on all three LTI fleets at the same Ê*/truth.
 //!
-//! **Stop:** after at least two flights, when for every source sup_W (μₙ + 3σₙ) ≤
+//! **Stop:** after at least two flights, when every source has samples at
+//! [`Estimator::required_frequencies`] distinct frequencies, sup_W (μₙ + 3σₙ) ≤
 //! (1 + `stop_tolerance`)·Ê*ₙ (no frequency of W can then raise an Ê* by more than the tolerance)
-//! and 3σₙ(ω*) ≤ [`SIGMA_STOP_FACTOR`]·`stop_tolerance`·μₙ(ω*) (Ê* close to the mean). Once
-//! the first holds for every source, a source failing the second gets **refinement flights**: the
-//! line nearest its maximiser alone (with the others'), the whole amplitude budget on it, the
-//! window doubled from the shortest at each consecutive one.
+//! and 3σₙ(ω*) ≤ [`SIGMA_STOP_FACTOR`]·`stop_tolerance`·μₙ(ω*) (Ê* close to the mean). The
+//! posterior's σ carries the uncertainty of its mean level
+//! (`GaussianProcess::with_mean_uncertainty`): a fit that calls the data's variation noise then
+//! keeps a σ of the data's weighted mean, not of its tiny amplitude, and cannot stop on a flat
+//! posterior below its samples (measured: Ê*/truth 0.805 with a 2 s settle on the quadrotor
+//! fleet before, 0.994 after).
 
 use serde::{Deserialize, Serialize};
 use shareguard_gp::{expected_improvement, GaussianProcess};
@@ -37,8 +47,15 @@ use super::{Estimator, EstimatorError};
 use crate::experiment::FrequencyResponseSample;
 use crate::multisine::{AxisExcitation, MultisinePlan};
 
-/// The stop also needs 3σ(ω*) ≤ this × `stop_tolerance` × μ(ω*).
-pub const SIGMA_STOP_FACTOR: f64 = 2.5;
+/// The stop also needs 3σ(ω*) ≤ this × `stop_tolerance` × μ(ω*): with the default tolerance
+/// 2 %, Ê* within 7 % of the mean, which leaves of the +10 % that Ê* may exceed sup |E| by
+/// (issue 13) the tolerance's 2 % for the rest of W and 1 % for the mean's own error. Measured
+/// (BENCHMARKS.md): 2.5 needs a fourth flight on the quadrotor fleet (62.3 s).
+pub const SIGMA_STOP_FACTOR: f64 = 3.5;
+
+/// The stopping gap of each distinct frequency a source still lacks: more than any relative
+/// excess of its posterior, which it cannot yet judge.
+pub const MISSING_GAP: f64 = 100.0;
 
 /// A pick of a later flight counts while its α is at least this fraction of the first pick's.
 pub const PICK_FRACTION: f64 = 0.1;
@@ -95,7 +112,8 @@ pub struct FlightPlan {
     pub settle_s: f64,
     pub window_s: f64,
     pub sample_period_s: f64,
-    /// A refinement flight at the maximisers (see the module's doc).
+    /// Planned while only σ(ω*) kept the estimate from stopping (its lines start at the
+    /// maximisers, see the module's doc).
     #[serde(default)]
     pub refinement: bool,
 }
@@ -180,6 +198,38 @@ enum StopState {
     Stop,
 }
 
+/// The believed outcome of a flight (see [`Estimator::assess_flight`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FlightAssessment {
+    /// How much of the stopping rule's gap it closes (summed relative excesses).
+    pub gap_closed: f64,
+    /// Whether the stopping rule is believed to hold after it.
+    pub stops: bool,
+}
+
+/// One source's posterior against the stopping rule; the rule holds when all three are ≤ 0.
+struct Margins {
+    /// sup_W(μ + 3σ) / ((1 + tol)·Ê*) − 1: how far some frequency of W could still raise Ê*.
+    explored: f64,
+    /// 3σ(ω*) / (F·tol·μ(ω*)) − 1, F = [`SIGMA_STOP_FACTOR`]: how far Ê* is from the mean.
+    narrow: f64,
+    /// Distinct frequencies still to be measured ([`Estimator::required_frequencies`]).
+    missing: usize,
+}
+
+/// Whether a margin of [`Margins`] is met (≤ 0; a NaN is not).
+fn met(margin: f64) -> bool {
+    margin <= 0.0
+}
+
+/// What one window offers the planner (see [`Estimator::window_choice`]).
+struct WindowChoice {
+    /// The candidate predicted to meet the stopping rule with the most lines.
+    stopping: Option<FlightPlan>,
+    /// The candidate closing most of the stopping rule's gap, with the gap it closes.
+    closing: Option<(f64, FlightPlan)>,
+}
+
 /// A window and the frequencies it would carry, with their summed acquisition.
 struct Candidate {
     window_s: f64,
@@ -192,7 +242,7 @@ impl Estimator {
     /// fewest whole periods of ω_max filling `min_window_s`, up to `max_window_s` (at least one).
     /// Every frequency of a flight is a harmonic mΔ of Δ = ω_max/M = 2π/T_M, so the window holds
     /// whole periods of each and their sines and cosines are orthogonal over it.
-    pub(super) fn windows(&self) -> Vec<f64> {
+    pub fn windows(&self) -> Vec<f64> {
         let options = &self.config.flight;
         let high = self.config.band.1;
         let dt = self.config.duration.sample_period_s;
@@ -211,7 +261,7 @@ impl Estimator {
     }
 
     /// The harmonics mΔ (Δ = 2π/`window_s`) inside W and at least `periods`·Δ, lowest first.
-    pub(super) fn lines(&self, window_s: f64) -> Vec<f64> {
+    pub fn lines(&self, window_s: f64) -> Vec<f64> {
         let (low, high) = self.config.band;
         let delta = std::f64::consts::TAU / window_s;
         let first = (low / delta - 1e-9)
@@ -245,18 +295,12 @@ impl Estimator {
         chosen.iter().map(|&w| t.forward(w)).collect()
     }
 
-    /// The first flight: on the shortest window whose harmonics inside W number at least
-    /// `max_frequencies` (else the longest), `max_frequencies` of them spread log-uniformly over
-    /// them (each target's nearest free harmonic that flies with the others).
+    /// The first flight: on [`Estimator::first_window`], `max_frequencies` of its harmonics
+    /// inside W spread log-uniformly over them (each target's nearest free harmonic that flies
+    /// with the others).
     pub(super) fn first_flight(&self) -> FlightPlan {
-        let options = &self.config.flight;
-        let k = options.max_frequencies.max(1);
-        let windows = self.windows();
-        let window = windows
-            .iter()
-            .copied()
-            .find(|&w| self.lines(w).len() >= k)
-            .unwrap_or(windows[windows.len() - 1]);
+        let window = self.first_window();
+        let k = self.config.flight.max_frequencies.max(1);
         let lines = self.lines(window);
         let (Some(&lowest), Some(&highest)) = (lines.first(), lines.last()) else {
             return self.flight_of(vec![self.config.band.1], window);
@@ -282,12 +326,137 @@ impl Estimator {
         self.flight_of(picks, window)
     }
 
-    /// The next flight after a refit (see the module's doc).
-    pub(super) fn next_flight(&self) -> FlightPlan {
+    /// The first flight's window (s): the shortest whose harmonics inside W number at least
+    /// `max_frequencies`, else the longest.
+    pub fn first_window(&self) -> f64 {
+        let lines = self.config.flight.max_frequencies.max(1);
+        let windows = self.windows();
+        windows
+            .iter()
+            .copied()
+            .find(|&w| self.lines(w).len() >= lines)
+            .unwrap_or(windows[windows.len() - 1])
+    }
+
+    /// The next flight after a refit in `state` (see the module's doc): the cheapest candidate
+    /// ([`Estimator::window_choice`]) predicted to meet the stopping rule, failing one the
+    /// candidate that closes most of the stopping rule's gap per target second.
+    fn plan_next(&self, state: &StopState, grid: &[f64]) -> FlightPlan {
+        let options = &self.config.flight;
+        let mut best: Option<(f64, FlightPlan)> = None;
+        // Windows come shortest first, so the first window with a candidate predicted to stop
+        // holds the cheapest.
+        for window in self.windows() {
+            let choice = self.window_choice(window, state, grid);
+            if let Some(plan) = choice.stopping {
+                return plan;
+            }
+            if let Some((closed, plan)) = choice.closing {
+                let score = closed / (options.settle_s + window);
+                if best.as_ref().is_none_or(|(s, _)| score > *s) {
+                    best = Some((score, plan));
+                }
+            }
+        }
+        match best {
+            Some((_, plan)) => plan,
+            None => self.best_value_flight(),
+        }
+    }
+
+    /// The candidate flights of one window, judged by their believed outcomes: two pick lists,
+    /// EI's greedy picks and the lines nearest the maximisers ω* (those still too wide in
+    /// `Refine`, else every source's) followed by EI's, and each prefix of each. Returns the one
+    /// predicted to meet the stopping rule with the most lines (the same seconds, more of W
+    /// seen), and the one closing most of the stopping rule's gap ([`Estimator::stop_gap`]).
+    fn window_choice(&self, window_s: f64, state: &StopState, grid: &[f64]) -> WindowChoice {
+        let refinement = matches!(state, StopState::Refine(_));
+        let maximisers: Vec<f64> = match state {
+            StopState::Refine(omegas) => omegas.clone(),
+            _ => self
+                .estimates()
+                .iter()
+                .flatten()
+                .map(|e| e.omega_star_rad_s)
+                .collect(),
+        };
+        let gap_now = self.stop_gap(&self.gps, grid);
+        let at_maximisers = self.maximiser_lines(&maximisers, window_s);
+        let lists = [
+            self.candidate(window_s, &[], 0.0).frequencies,
+            self.candidate(window_s, &at_maximisers, 0.0).frequencies,
+        ];
+        let mut choice = WindowChoice {
+            stopping: None,
+            closing: None,
+        };
+        for picks in &lists {
+            for k in 1..=picks.len() {
+                let plan = FlightPlan {
+                    refinement,
+                    ..self.flight_of(picks[..k].to_vec(), window_s)
+                };
+                let believed = self.believed_after(&plan);
+                let after = self.flights.len() + 1;
+                if self.stop_state_of(&believed, grid, after) == StopState::Stop
+                    && choice
+                        .stopping
+                        .as_ref()
+                        .is_none_or(|s| s.frequencies_rad_s().len() < k)
+                {
+                    choice.stopping = Some(plan.clone());
+                }
+                let closed = gap_now - self.stop_gap(&believed, grid);
+                if closed > 0.0 && choice.closing.as_ref().is_none_or(|(c, _)| closed > *c) {
+                    choice.closing = Some((closed, plan));
+                }
+            }
+        }
+        choice
+    }
+
+    /// The lines of a window of `window_s` a planner weighs (rad/s): its harmonics inside W, or
+    /// where they outnumber `grid_points`, the one nearest each point of the posterior's grid.
+    pub fn planning_lines(&self, window_s: f64) -> Vec<f64> {
+        let t = self.config.transform;
+        self.candidate_lines(window_s)
+            .into_iter()
+            .map(|u| t.inverse(u))
+            .collect()
+    }
+
+    /// Whether `frequencies` fly together on one axis in a window of `window_s`
+    /// ([`MultisinePlan::validate`]).
+    pub fn can_fly(&self, frequencies: &[f64], window_s: f64) -> bool {
+        self.plan_of(frequencies.to_vec(), window_s)
+            .multisine()
+            .validate()
+            .is_ok()
+    }
+
+    /// What flying `plan` now is believed to give (its lines measured at the posterior mean,
+    /// with the noise their exposure predicts): the share of the stopping rule's gap it closes
+    /// ([`Estimator::stop_gap`]) and whether the rule would then hold. `None` before the first
+    /// refit.
+    pub fn assess_flight(&self, plan: &FlightPlan) -> Option<FlightAssessment> {
+        if self.gps.iter().any(Option::is_none) {
+            return None;
+        }
+        let grid = self.grid();
+        let believed = self.believed_after(plan);
+        Some(FlightAssessment {
+            gap_closed: self.stop_gap(&self.gps, &grid) - self.stop_gap(&believed, &grid),
+            stops: self.stop_state_of(&believed, &grid, self.flights.len() + 1) == StopState::Stop,
+        })
+    }
+
+    /// The window with the largest Σα / (settle + T), the acquired improvement per target second,
+    /// with its greedy picks.
+    fn best_value_flight(&self) -> FlightPlan {
         let options = &self.config.flight;
         let mut best: Option<(f64, Candidate)> = None;
         for window in self.windows() {
-            let candidate = self.candidate(window);
+            let candidate = self.candidate(window, &[], PICK_FRACTION);
             let score = candidate.value / (options.settle_s + window);
             if !candidate.frequencies.is_empty() && best.as_ref().is_none_or(|(s, _)| score > *s) {
                 best = Some((score, candidate));
@@ -299,17 +468,25 @@ impl Estimator {
         }
     }
 
-    /// The greedy picks of one window.
-    fn candidate(&self, window_s: f64) -> Candidate {
+    /// The greedy picks of one window, after `initial` (lines of it, kept as they are).
+    fn candidate(&self, window_s: f64, initial: &[f64], fraction: f64) -> Candidate {
         let options = &self.config.flight;
         let t = self.config.transform;
         let spacing = options.spacing_resolutions * std::f64::consts::TAU / window_s;
         let lines = self.candidate_lines(window_s);
-        let mut picks: Vec<f64> = Vec::new();
+        let mut picks: Vec<f64> = initial.to_vec();
         let mut value = 0.0;
         let mut first = f64::NAN;
         let mut believed: Vec<Option<GaussianProcess>> = self.gps.clone();
-        for _ in 0..options.max_frequencies.max(1) {
+        for &w in initial {
+            let u = t.forward(w);
+            for (n, gp) in believed.iter_mut().enumerate() {
+                if let Some(g) = gp.as_ref() {
+                    *gp = believe(g, u, self.noise_floor(n)).or_else(|| gp.take());
+                }
+            }
+        }
+        for _ in initial.len()..options.max_frequencies.max(1) {
             let alpha = |u: f64| {
                 (0..self.source_count)
                     .filter_map(|n| {
@@ -338,7 +515,7 @@ impl Estimator {
             let Some((u, a)) = pick else { break };
             if first.is_nan() {
                 first = a;
-            } else if a < PICK_FRACTION * first {
+            } else if a < fraction * first {
                 break;
             }
             picks.push(t.inverse(u));
@@ -369,7 +546,7 @@ impl Estimator {
     }
 
     /// The flight of `frequencies` on a window of `window_s`, within one sinusoid's envelope.
-    fn flight_of(&self, frequencies: Vec<f64>, window_s: f64) -> FlightPlan {
+    pub fn flight_of(&self, frequencies: Vec<f64>, window_s: f64) -> FlightPlan {
         self.plan_of(frequencies, window_s)
             .within_one_sinusoid(self.config.amplitude)
     }
@@ -403,50 +580,83 @@ impl Estimator {
             .max(1e-18)
     }
 
-    /// The multi-frequency stopping rule (see the module's doc): `Stop` when every source meets
-    /// both conditions, `Refine(ω*)` the maximisers of the sources whose W is explored (the first
-    /// condition holds for every source) but whose σ(ω*) is still too wide, else `Explore`.
-    fn stop_state(&self, grid: &[f64]) -> StopState {
-        let estimates = self.estimates();
-        let tolerance = self.config.flight.stop_tolerance;
+    /// The multi-frequency stopping rule (see the module's doc) on the posteriors `gps` after
+    /// `flights` flights, each source's Ê* taken at its posterior mean's maximiser (which a
+    /// believed observation leaves where it is): `Stop` when every source meets every condition,
+    /// `Refine(ω*)` the maximisers of the sources whose W is explored (the other conditions hold
+    /// for every source) but whose σ(ω*) is still too wide, else `Explore`.
+    fn stop_state_of(
+        &self,
+        gps: &[Option<GaussianProcess>],
+        grid: &[f64],
+        flights: usize,
+    ) -> StopState {
         let mut refine = Vec::new();
-        for (gp, estimate) in self.gps.iter().zip(&estimates) {
-            let (Some(gp), Some(estimate)) = (gp.as_ref(), estimate) else {
+        for (gp, &(u_star, _)) in gps.iter().zip(&self.maxima) {
+            let Some(margins) = gp.as_ref().map(|gp| self.margins(gp, u_star, grid)) else {
                 return StopState::Explore;
             };
-            let highest = gp
-                .predict_many(grid)
-                .iter()
-                .map(|&(m, v)| m + 3.0 * v.max(0.0).sqrt())
-                .fold(f64::NEG_INFINITY, f64::max);
-            if highest > (1.0 + tolerance) * estimate.e_hat {
+            if margins.missing > 0 || !met(margins.explored) {
                 return StopState::Explore;
             }
-            if 3.0 * estimate.sigma > SIGMA_STOP_FACTOR * tolerance * estimate.mean.abs() {
-                refine.push(estimate.omega_star_rad_s);
+            if !met(margins.narrow) {
+                refine.push(self.config.transform.inverse(u_star));
             }
         }
-        match (refine.is_empty(), self.flights.len() >= 2) {
+        match (refine.is_empty(), flights >= 2) {
             (true, true) => StopState::Stop,
             (true, false) => StopState::Explore,
             (false, _) => StopState::Refine(refine),
         }
     }
 
-    /// A flight at the maximisers `omegas` only (as many as fly together), with the whole
-    /// amplitude budget on them and a window twice the last flight's (capped): the fastest way to
-    /// narrow σ(ω*).
-    fn refinement_flight(&self, omegas: &[f64]) -> FlightPlan {
-        // Consecutive refinements double the window from the shortest.
-        let refinements = self
-            .flights
+    /// How far the posteriors `gps` are from the stopping rule, summed over sources:
+    /// explored⁺ + narrow⁺ + missing of [`Margins`]; zero when every source meets it.
+    fn stop_gap(&self, gps: &[Option<GaussianProcess>], grid: &[f64]) -> f64 {
+        gps.iter()
+            .zip(&self.maxima)
+            .filter_map(|(gp, &(u_star, _))| {
+                let m = self.margins(gp.as_ref()?, u_star, grid);
+                let gap = m.explored.max(0.0) + m.narrow.max(0.0) + MISSING_GAP * m.missing as f64;
+                gap.is_finite().then_some(gap)
+            })
+            .sum()
+    }
+
+    /// One source's posterior against the stopping rule (see [`Margins`]), Ê* at u*.
+    fn margins(&self, gp: &GaussianProcess, u_star: f64, grid: &[f64]) -> Margins {
+        let tolerance = self.config.flight.stop_tolerance;
+        let (mean, variance) = gp.predict(u_star);
+        let sigma = variance.max(0.0).sqrt();
+        let e_hat = mean + 3.0 * sigma;
+        let highest = gp
+            .predict_many(grid)
             .iter()
-            .rev()
-            .take_while(|f| f.plan.refinement)
-            .count();
+            .map(|&(m, v)| m + 3.0 * v.max(0.0).sqrt())
+            .fold(f64::NEG_INFINITY, f64::max);
+        let mut inputs = gp.inputs().to_vec();
+        inputs.sort_by(f64::total_cmp);
+        inputs.dedup_by(|a, b| (*a - *b).abs() <= 1e-9 * b.abs().max(1e-300));
+        Margins {
+            explored: highest / ((1.0 + tolerance) * e_hat) - 1.0,
+            narrow: 3.0 * sigma / (SIGMA_STOP_FACTOR * tolerance * mean.abs()) - 1.0,
+            missing: self.required_frequencies().saturating_sub(inputs.len()),
+        }
+    }
+
+    /// The distinct frequencies a source's samples must hold before the estimate may stop: as
+    /// many as one flight carries (`max_frequencies`), at least three (a GP's amplitude, length
+    /// scale and noise are fitted to them), at most the lines of the longest window.
+    fn required_frequencies(&self) -> usize {
         let windows = self.windows();
-        let window = windows[refinements.min(windows.len() - 1)];
-        let lines = self.lines(window);
+        let available = windows.last().map_or(1, |&w| self.lines(w).len().max(1));
+        self.config.flight.max_frequencies.max(3).min(available)
+    }
+
+    /// The lines of a window of `window_s` nearest the maximisers `omegas`, as many as fly
+    /// together (at least the first's).
+    fn maximiser_lines(&self, omegas: &[f64], window_s: f64) -> Vec<f64> {
+        let lines = self.lines(window_s);
         let nearest = |omega: f64| {
             lines
                 .iter()
@@ -457,17 +667,55 @@ impl Estimator {
         let mut picks: Vec<f64> = Vec::new();
         for &omega in omegas {
             let line = nearest(omega);
-            if !picks.contains(&line) && self.flyable(&picks, line, window) {
+            if !picks.contains(&line) && self.flyable(&picks, line, window_s) {
                 picks.push(line);
             }
         }
         if picks.is_empty() {
-            picks.push(nearest(omegas[0]));
+            if let Some(&omega) = omegas.first() {
+                picks.push(nearest(omega));
+            }
         }
-        FlightPlan {
-            refinement: true,
-            ..self.flight_of(picks, window)
+        picks
+    }
+
+    /// The noise weight s² a line at u flown with energy `exposure` = a²T would have for source
+    /// n: that of its nearest sample in u scaled by the exposures' ratio (a fitted response's
+    /// standard error, and with it f's, scales as 1/(a√T)).
+    fn predicted_noise_weight(&self, n: usize, u: f64, exposure: f64) -> f64 {
+        let nearest = self.samples[n]
+            .iter()
+            .zip(&self.exposures)
+            .min_by(|a, b| (a.0 .0 - u).abs().total_cmp(&(b.0 .0 - u).abs()));
+        match nearest {
+            Some((&(_, _, s), &measured)) if exposure > 0.0 => {
+                (s * s * measured / exposure).max(1e-18)
+            }
+            _ => self.noise_floor(n),
         }
+    }
+
+    /// Every source's GP conditioned on the lines of `plan` at its posterior mean, each with the
+    /// noise it would be measured with: the posterior the flight leaves if it measures what is
+    /// believed (the mean stays, σ falls where it flies).
+    fn believed_after(&self, plan: &FlightPlan) -> Vec<Option<GaussianProcess>> {
+        let t = self.config.transform;
+        let excitation = &plan.excitation;
+        (0..self.source_count)
+            .map(|n| {
+                let mut gp = self.gps[n].clone()?;
+                for (&omega, &amplitude) in excitation
+                    .frequencies_rad_s
+                    .iter()
+                    .zip(&excitation.amplitudes)
+                {
+                    let u = t.forward(omega);
+                    let exposure = amplitude * amplitude * plan.window_s;
+                    gp = believe(&gp, u, self.predicted_noise_weight(n, u, exposure))?;
+                }
+                Some(gp)
+            })
+            .collect()
     }
 
     /// The next flight, or `None` when the estimate has stopped or is out of flights.
@@ -519,14 +767,18 @@ impl Estimator {
         for (samples, new) in self.samples.iter_mut().zip(new_samples) {
             samples.extend(new);
         }
+        let excitation = &flight.plan.excitation;
+        self.exposures.extend(
+            excitation
+                .amplitudes
+                .iter()
+                .map(|a| a * a * flight.plan.window_s),
+        );
         let (grid, _) = self.refit_all()?;
         self.flights.push(flight);
-        let state = self.stop_state(&grid);
+        let state = self.stop_state_of(&self.gps, &grid, self.flights.len());
         self.stopped = state == StopState::Stop;
-        self.next_flight_plan = Some(match state {
-            StopState::Refine(omegas) => self.refinement_flight(&omegas),
-            _ => self.next_flight(),
-        });
+        self.next_flight_plan = Some(self.plan_next(&state, &grid));
         Ok(())
     }
 }
@@ -550,6 +802,7 @@ fn believe(gp: &GaussianProcess, u: f64, weight: f64) -> Option<GaussianProcess>
         &weights,
     )
     .ok()
+    .map(|g| g.with_mean_uncertainty(gp.mean_uncertainty()))
 }
 
 #[cfg(test)]

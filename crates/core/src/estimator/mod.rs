@@ -21,7 +21,9 @@ use shareguard_lti::hinf_norm::golden_section_maximum;
 use crate::experiment::{DurationPolicy, ExperimentPlan, FrequencyResponseSample};
 
 mod flight;
-pub use flight::{Design, FlightObservation, FlightOptions, FlightPlan, PICK_FRACTION};
+pub use flight::{
+    Design, FlightAssessment, FlightObservation, FlightOptions, FlightPlan, PICK_FRACTION,
+};
 
 /// Samples per source up to which every refit is a full hyperparameter search.
 const FULL_SEARCH_SAMPLES: usize = 6;
@@ -217,6 +219,10 @@ pub struct Estimator {
     observations: Vec<Observation>,
     /// Per source: samples (u, f, std of f).
     samples: Vec<Vec<(f64, f64, f64)>>,
+    /// Per sample (the same for every source): the excitation's energy on its line, a²·T (m²·s,
+    /// amplitude a of the line's sinusoid, T the fitted seconds). A fitted response's standard
+    /// error scales as 1/(a√T), which is how a flight not yet flown is weighed.
+    exposures: Vec<f64>,
     gps: Vec<Option<GaussianProcess>>,
     /// Per source: (u*, μ(u*)), the maximum of the posterior mean over W.
     maxima: Vec<(f64, f64)>,
@@ -250,6 +256,7 @@ impl Estimator {
             source_count,
             observations: Vec::new(),
             samples: vec![Vec::new(); source_count],
+            exposures: Vec::new(),
             gps: vec![None; source_count],
             maxima: vec![(f64::NAN, f64::NAN); source_count],
             alternatives: vec![None; source_count],
@@ -345,6 +352,9 @@ impl Estimator {
         for (samples, sample) in self.samples.iter_mut().zip(new_samples) {
             samples.push(sample);
         }
+        let plan = &observation.plan;
+        self.exposures
+            .push(plan.amplitude * plan.amplitude * (plan.duration_s() - plan.settle_s));
         let (grid, acquisition) = self.refit_all()?;
         self.observations.push(observation);
         self.next_omega = self
@@ -505,6 +515,9 @@ impl Estimator {
             &bounds,
             &options,
         )?;
+        // The multi-frequency design stops on the posterior's own σ, so σ must carry the
+        // uncertainty of the mean level too (see `GaussianProcess::with_mean_uncertainty`); the
+        // paper's design keeps eq. (4) as it is.
         let gp = GaussianProcess::with_noise_weights(
             self.config.kernel,
             fit.hyperparameters,
@@ -512,7 +525,8 @@ impl Estimator {
             &inputs,
             &outputs,
             &weights,
-        )?;
+        )?
+        .with_mean_uncertainty(self.config.design == Design::Multisine);
         Ok(SourceFit {
             gp,
             alternative: fit.alternative,

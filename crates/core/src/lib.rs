@@ -11,6 +11,7 @@ pub mod estimator;
 pub mod example1;
 pub mod experiment;
 pub mod identification;
+pub mod joint;
 pub mod limits;
 pub mod low_frequency;
 pub mod multisine;

@@ -924,9 +924,7 @@ fn local_residual_content(plan: &MultisinePlan, design: &Design, residual: &[f64
         .iter()
         .map(|&omega| {
             let centre = (omega / delta).round() as i64;
-            let mut free: Vec<i64> = (1..=last).filter(|&j| !excited(j as f64 * delta)).collect();
-            free.sort_by_key(|&j| ((j - centre).abs(), j));
-            let chosen = &free[..free.len().min(LOCAL_LINES)];
+            let chosen = nearest_free_lines(centre, last, &|j| excited(j as f64 * delta));
             if chosen.is_empty() {
                 return 0.0;
             }
@@ -937,6 +935,25 @@ fn local_residual_content(plan: &MultisinePlan, design: &Design, residual: &[f64
                 / chosen.len() as f64
         })
         .collect()
+}
+
+/// The [`LOCAL_LINES`] indices j ∈ [1, last] nearest `centre` with `excited(j)` false, the lower
+/// first at equal distance; the search goes outward from `centre`, so it looks at no more than
+/// those lines and the excited ones among them, however many lines the window has.
+fn nearest_free_lines(centre: i64, last: i64, excited: &dyn Fn(i64) -> bool) -> Vec<i64> {
+    let mut chosen = Vec::with_capacity(LOCAL_LINES);
+    let reach = (centre - 1).max(last - centre).max(0);
+    for distance in 1..=reach {
+        for j in [centre - distance, centre + distance] {
+            if chosen.len() < LOCAL_LINES && (1..=last).contains(&j) && !excited(j) {
+                chosen.push(j);
+            }
+        }
+        if chosen.len() == LOCAL_LINES {
+            break;
+        }
+    }
+    chosen
 }
 
 /// The largest content at 2ω and 3ω of a frequency (against its fundamental), at the sums and
@@ -1013,5 +1030,30 @@ fn ratio(part: f64, whole: f64) -> f64 {
         (part / whole).sqrt()
     } else {
         f64::INFINITY
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The nearest unexcited lines, lower first at equal distance, within [1, last]; on a window
+    /// of 10⁹ lines the search still looks at a handful.
+    #[test]
+    fn the_nearest_free_lines_go_outward_from_the_line() {
+        let excited = |j: i64| (3..=5).contains(&j);
+        assert_eq!(nearest_free_lines(4, 10, &excited), vec![2, 6, 1, 7]);
+        assert_eq!(nearest_free_lines(5, 6, &excited), vec![6, 2, 1]);
+        assert_eq!(nearest_free_lines(1, 1, &|_| false), Vec::<i64>::new());
+        let looked = std::cell::Cell::new(0);
+        let counting = |j: i64| {
+            looked.set(looked.get() + 1);
+            j == 500_000_000
+        };
+        assert_eq!(
+            nearest_free_lines(500_000_000, 1_000_000_000, &counting),
+            vec![499_999_999, 500_000_001, 499_999_998, 500_000_002]
+        );
+        assert!(looked.get() <= 4, "{}", looked.get());
     }
 }

@@ -338,7 +338,7 @@ fn bad_study_input_exits_with_2_and_names_it() {
         "--json",
     ]);
     assert_eq!(created["sources"][0], "s1");
-    assert_eq!(created["schema_version"], 2);
+    assert_eq!(created["schema_version"], 3);
     let next = json_of(&["study", "next", db_arg, "--json"]);
     let plan = next["experiments"][0]["plan_id"]
         .as_str()
@@ -461,4 +461,194 @@ fn killed_ingests_lose_nothing_and_the_study_resumes_to_the_same_result() {
     let killed = run_study("study-killed", true);
     assert_eq!(clean["axes"], killed["axes"]);
     assert_eq!(clean["samples"], killed["samples"]);
+}
+
+/// A three-axis study of the multi-frequency design (`design = "multisine"`), t against s1,
+/// driven through `study next` / `fly` / `study ingest`: every iteration is one flight per robot
+/// carrying all three axes, and the study reaches the estimates of the same flights planned,
+/// flown and fitted in-process (`shareguard::joint`).
+#[test]
+fn a_multisine_study_flies_each_robot_once_per_iteration_and_matches_the_in_process_run() {
+    use shareguard::estimator::{Design, FlightOptions};
+    use shareguard::joint::{fit_joint, observe_joint, plan_joint_flight};
+    let mut config = String::from(
+        "target = \"t\"\nsources = [\"s1\"]\naxes = [\"x\", \"y\", \"z\"]\nband = [0.3, 2.5]\n\
+         amplitude = 0.25\nmin_amplitude = 0.02\nseed = 5\ndesign = \"multisine\"\n\n\
+         [duration]\nmin_settle_s = 3.0\nsettle_periods = 0.5\nperiods = 1.0\n\
+         min_window_s = 4.0\nsample_period_s = 0.01\n",
+    );
+    for robot in ["t", "s1"] {
+        for axis in ["x", "y", "z"] {
+            config.push_str(&format!(
+                "\n[envelope.{robot}.{axis}]\nmax_amplitude = 1.0\nmax_velocity = 2.0\n\
+                 max_acceleration = 8.0\nmax_duration_s = 120.0\n"
+            ));
+        }
+    }
+    let (dir, db) = new_study("multisine", &config);
+    let db_arg = db.to_str().unwrap();
+    let mut estimators: Vec<Estimator> = (0..3u64)
+        .map(|a| {
+            Estimator::new(
+                EstimatorConfig {
+                    band: (0.3, 2.5),
+                    amplitude: 0.25,
+                    seed: 5 + a,
+                    design: Design::Multisine,
+                    duration: shareguard::experiment::DurationPolicy {
+                        min_settle_s: 3.0,
+                        settle_periods: 0.5,
+                        periods: 1.0,
+                        min_window_s: 4.0,
+                        sample_period_s: 0.01,
+                    },
+                    flight: FlightOptions {
+                        settle_s: 3.0,
+                        ..FlightOptions::default()
+                    },
+                    ..EstimatorConfig::default()
+                },
+                1,
+            )
+            .unwrap()
+        })
+        .collect();
+    let (mut flights, mut target_seconds) = (0, 0.0);
+    loop {
+        let next = json_of(&["study", "next", db_arg, "--json"]);
+        let experiments = next["experiments"].as_array().unwrap().clone();
+        let planned = plan_joint_flight(&estimators, flights);
+        if experiments.is_empty() {
+            assert_eq!(next["done"], true);
+            assert!(planned.is_none(), "the in-process run goes on");
+            break;
+        }
+        let joint = planned.expect("the in-process run plans the same flight");
+        // One flight per robot, carrying every axis the in-process plan carries.
+        let robots: Vec<&str> = experiments
+            .iter()
+            .map(|e| e["robot"].as_str().unwrap())
+            .collect();
+        assert_eq!(robots, vec!["t", "s1"]);
+        let mut samples = Vec::new();
+        for e in &experiments {
+            assert_eq!(e["flight"].as_u64().unwrap() as usize, flights);
+            for (a, axis) in e["axes"].as_array().unwrap().iter().enumerate() {
+                let frequencies: Vec<f64> = axis["frequencies_rad_s"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|w| w.as_f64().unwrap())
+                    .collect();
+                assert_eq!(frequencies, joint.plan.axes[a].frequencies_rad_s);
+            }
+            let robot = e["robot"].as_str().unwrap();
+            let seed = common::seed_of(flights as u64, robot);
+            let log = dir.join(format!("{}.csv", e["plan_id"].as_str().unwrap()));
+            let duration = e["duration_s"].as_f64().unwrap() + 0.02;
+            shareguard()
+                .args([
+                    "fly",
+                    robot,
+                    "--trajectory",
+                    e["trajectory"].as_str().unwrap(),
+                ])
+                .args(["--duration", &duration.to_string(), "--hold", "0"])
+                .args(["--ramp", &e["fade_s"].as_f64().unwrap().to_string()])
+                .args(["--seed", &seed.to_string(), "--out", log.to_str().unwrap()])
+                .assert()
+                .success();
+            let plan_id = e["plan_id"].as_str().unwrap();
+            if flights == 0 {
+                // Refused with exit 2 and nothing stored: columns that cannot name every axis,
+                // and a log cut short.
+                common::refused(
+                    shareguard()
+                        .args([
+                            "study", "ingest", db_arg, "--robot", robot, "--plan", plan_id,
+                        ])
+                        .args([log.to_str().unwrap(), "--reference-column", "reference"]),
+                    &["--reference-column `reference`", "{axis}"],
+                );
+                let text = std::fs::read_to_string(&log).unwrap();
+                let short: String = text.lines().take(500).map(|l| format!("{l}\n")).collect();
+                let cut = dir.join("short.csv");
+                std::fs::write(&cut, short).unwrap();
+                common::refused(
+                    shareguard()
+                        .args([
+                            "study", "ingest", db_arg, "--robot", robot, "--plan", plan_id,
+                        ])
+                        .arg(&cut),
+                    &["short.csv", "fly the whole plan"],
+                );
+            }
+            let ingest = json_of(&[
+                "study",
+                "ingest",
+                db_arg,
+                "--robot",
+                robot,
+                "--plan",
+                plan_id,
+                log.to_str().unwrap(),
+                "--json",
+            ]);
+            assert_eq!(ingest["stored"], true);
+            // In-process: the same reference on the same robot and seed, fitted exactly.
+            let references: Vec<Vec<f64>> = (0..3)
+                .map(|a| {
+                    if joint.plan.axes[a].frequencies_rad_s.is_empty() {
+                        return vec![0.0; joint.plan.sample_count().unwrap()];
+                    }
+                    shareguard::multisine::MultisinePlan {
+                        axes: vec![joint.plan.axes[a].clone()],
+                        ..joint.plan.clone()
+                    }
+                    .faded_reference(0, 0.5 * joint.plan.settle_s)
+                    .unwrap()
+                })
+                .collect();
+            let reference = Reference3 {
+                sample_period_s: 0.01,
+                axes: [
+                    references[0].clone(),
+                    references[1].clone(),
+                    references[2].clone(),
+                ],
+            };
+            let flown = Quadrotor::new(fleet::robot(robot).unwrap(), seed)
+                .unwrap()
+                .fly(&reference)
+                .unwrap();
+            samples.push(fit_joint(&joint, flown.output.as_ref()).unwrap());
+        }
+        observe_joint(&mut estimators, &joint, &samples[0], &samples[1..]).unwrap();
+        target_seconds += joint.plan.duration_s();
+        flights += 1;
+        assert!(flights <= 10, "{flights} flights");
+    }
+    let status = json_of(&["study", "status", db_arg, "--json"]);
+    for (a, estimator) in estimators.iter().enumerate() {
+        let axis = &status["axes"][a];
+        assert_eq!(axis["converged"].as_bool().unwrap(), estimator.converged());
+        let expected = estimator.estimates()[0].unwrap();
+        let got = axis["sources"][0]["estimate"]["e_hat"].as_f64().unwrap();
+        // `fly` logs positions to 1 µm: the study fits rounded outputs.
+        assert!(
+            (got - expected.e_hat).abs() <= 1e-3 * expected.e_hat,
+            "axis {a}: {got} vs {}",
+            expected.e_hat
+        );
+    }
+    // Robot seconds count every second of every flight, settle included.
+    let seconds = status["robot_seconds"]["t"].as_f64().unwrap();
+    assert!(
+        (seconds - target_seconds).abs() < 1e-9,
+        "{seconds} vs {target_seconds}"
+    );
+    assert!(
+        flights >= 2 && seconds <= 60.0,
+        "{flights} flights, {seconds} s"
+    );
 }

@@ -253,6 +253,10 @@ fn stores_made_before_the_application_id_still_open() {
     let db = dir.join("study.db");
     for version in [2, 1] {
         let connection = Connection::open(&db).unwrap();
+        // The tables of the later migrations go: a store as that version made it.
+        connection
+            .execute_batch("DROP TABLE flight_samples; DROP TABLE flight_logs; DROP TABLE flights;")
+            .unwrap();
         if version == 1 {
             connection.execute_batch("DROP TABLE imports").unwrap();
         }
@@ -277,7 +281,7 @@ fn stores_made_before_the_application_id_still_open() {
             shareguard_study::APPLICATION_ID
         );
         assert_eq!(header[18], 1, "still in WAL mode");
-        assert_eq!(i32::from_be_bytes(header[60..64].try_into().unwrap()), 2);
+        assert_eq!(i32::from_be_bytes(header[60..64].try_into().unwrap()), 3);
     }
 }
 

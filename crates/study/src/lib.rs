@@ -5,15 +5,19 @@
 
 pub mod envelope;
 pub mod flight_log;
+pub mod flights;
 pub mod store;
 pub mod study;
 pub use shareguard::text;
 
 pub use envelope::{Envelope, EnvelopeError};
 pub use flight_log::{tracking_errors, Columns, FlightLog, LogError};
+pub use flights::{AxisLines, NextFlight, RobotFlight};
 /// The SQLite binding the store uses, for tools and tests that inspect a study file.
 pub use rusqlite;
-pub use store::{Ingested, Store, StoreError, StoredPlan, APPLICATION_ID};
+pub use store::{
+    FlightSamples, Ingested, Store, StoreError, StoredFlight, StoredPlan, APPLICATION_ID,
+};
 pub use study::{
     AxisBound, AxisStatus, NextExperiment, SourceResidual, Status, Study, StudyCertificate,
     StudyConfig, StudyError,

@@ -56,7 +56,53 @@ const MIGRATIONS: &[&str] = &[
         UNIQUE (robot, axis, iteration)
     );
 ",
+    "
+    CREATE TABLE flights (
+        id TEXT PRIMARY KEY,
+        flight INTEGER NOT NULL,
+        robot TEXT NOT NULL,
+        plan TEXT NOT NULL,
+        UNIQUE (flight, robot)
+    );
+    CREATE TABLE flight_logs (
+        id INTEGER PRIMARY KEY,
+        flight_id TEXT NOT NULL REFERENCES flights (id),
+        hash TEXT NOT NULL,
+        content BLOB NOT NULL,
+        UNIQUE (flight_id, hash)
+    );
+    CREATE TABLE flight_samples (
+        flight_id TEXT PRIMARY KEY REFERENCES flights (id),
+        log_id INTEGER NOT NULL REFERENCES flight_logs (id),
+        samples TEXT NOT NULL
+    );
+",
 ];
+
+/// Where one kind of experiment keeps its logs and fitted samples: single sinusoids (`plans`)
+/// or the multi-frequency design's flights (`flights`).
+struct Records {
+    logs: &'static str,
+    samples: &'static str,
+    /// The column naming the experiment in both.
+    key: &'static str,
+    /// The column of the fitted sample(s).
+    fitted: &'static str,
+}
+
+const SINUSOID_RECORDS: Records = Records {
+    logs: "logs",
+    samples: "samples",
+    key: "plan_id",
+    fitted: "sample",
+};
+
+const FLIGHT_RECORDS: Records = Records {
+    logs: "flight_logs",
+    samples: "flight_samples",
+    key: "flight_id",
+    fitted: "samples",
+};
 
 /// `PRAGMA application_id` of a shareguard study: "SGst".
 pub const APPLICATION_ID: i32 = 0x5347_7374;
@@ -72,6 +118,11 @@ fn schema(version: usize) -> Vec<(&'static str, &'static [&'static str])> {
         ("samples", &["plan_id", "log_id", "sample"]),
         ("study", &["key", "value"]),
     ];
+    if version >= 3 {
+        tables.push(("flights", &["id", "flight", "robot", "plan"]));
+        tables.push(("flight_logs", &["id", "flight_id", "hash", "content"]));
+        tables.push(("flight_samples", &["flight_id", "log_id", "samples"]));
+    }
     if version >= 2 {
         tables.push((
             "imports",
@@ -143,6 +194,19 @@ pub struct StoredPlan {
     pub iteration: usize,
     pub robot: String,
     pub plan: ExperimentPlan,
+}
+
+/// One robot's samples of a flight: per axis of the study, its lines' fitted responses.
+pub type FlightSamples = Vec<Vec<FrequencyResponseSample>>;
+
+/// One robot's share of a flight of the multi-frequency design, as stored: the plan is the
+/// study's JSON of it (the store keeps it as it is and hands it back).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StoredFlight {
+    pub id: String,
+    pub flight: usize,
+    pub robot: String,
+    pub plan: String,
 }
 
 /// What an ingest did.
@@ -710,15 +774,45 @@ impl Store {
         content: &[u8],
         sample: &FrequencyResponseSample,
     ) -> Result<Ingested, StoreError> {
-        let hash = content_hash(content);
         let text = serde_json::to_string(sample).map_err(|e| self.corrupt(plan_id, e))?;
+        self.ingest_record(&SINUSOID_RECORDS, plan_id, content, &text)
+    }
+
+    /// [`Store::ingest`] for a flight of the multi-frequency design: its raw log and every axis'
+    /// fitted samples (per axis of the study, in its order), under the same rules.
+    pub fn ingest_flight(
+        &mut self,
+        flight_id: &str,
+        content: &[u8],
+        samples: &[Vec<FrequencyResponseSample>],
+    ) -> Result<Ingested, StoreError> {
+        let text = serde_json::to_string(samples).map_err(|e| self.corrupt(flight_id, e))?;
+        self.ingest_record(&FLIGHT_RECORDS, flight_id, content, &text)
+    }
+
+    fn ingest_record(
+        &mut self,
+        records: &Records,
+        plan_id: &str,
+        content: &[u8],
+        text: &str,
+    ) -> Result<Ingested, StoreError> {
+        let hash = content_hash(content);
         let path = self.path.display().to_string();
         let quoted = crate::text::quote(plan_id);
+        let Records {
+            logs,
+            samples,
+            key,
+            fitted,
+        } = records;
         let (transaction, sqlite) = self.begin()?;
         let existing: Option<(String, Vec<u8>)> = transaction
             .query_row(
-                "SELECT logs.hash, logs.content FROM samples JOIN logs ON logs.id = samples.log_id
-                 WHERE samples.plan_id = ?1",
+                &format!(
+                    "SELECT {logs}.hash, {logs}.content FROM {samples} JOIN {logs} ON {logs}.id = {samples}.log_id
+                     WHERE {samples}.{key} = ?1"
+                ),
                 params![plan_id],
                 |row| Ok((row.get(0)?, row.get(1)?)),
             )
@@ -739,7 +833,9 @@ impl Store {
         }
         let elsewhere: Option<String> = {
             let mut statement = transaction
-                .prepare("SELECT plan_id, content FROM logs WHERE hash = ?1 AND plan_id != ?2")
+                .prepare(&format!(
+                    "SELECT {key}, content FROM {logs} WHERE hash = ?1 AND {key} != ?2"
+                ))
                 .map_err(sqlite)?;
             let mut rows = statement.query(params![hash, plan_id]).map_err(sqlite)?;
             let mut found = None;
@@ -763,19 +859,110 @@ impl Store {
         }
         transaction
             .execute(
-                "INSERT INTO logs (plan_id, hash, content) VALUES (?1, ?2, ?3)",
+                &format!("INSERT INTO {logs} ({key}, hash, content) VALUES (?1, ?2, ?3)"),
                 params![plan_id, hash, content],
             )
             .map_err(sqlite)?;
         let log_id = transaction.last_insert_rowid();
         transaction
             .execute(
-                "INSERT INTO samples (plan_id, log_id, sample) VALUES (?1, ?2, ?3)",
+                &format!("INSERT INTO {samples} ({key}, log_id, {fitted}) VALUES (?1, ?2, ?3)"),
                 params![plan_id, log_id, text],
             )
             .map_err(sqlite)?;
         transaction.commit().map_err(sqlite)?;
         Ok(Ingested::Stored)
+    }
+
+    /// Stores every robot's share of one flight (id, flight number, robot, plan as JSON) under its
+    /// id, or checks that the stored one is the same, in one transaction.
+    pub fn ensure_flights(&self, flights: &[StoredFlight]) -> Result<(), StoreError> {
+        let sqlite = sqlite_at(&self.path);
+        let transaction = self.connection.unchecked_transaction().map_err(sqlite)?;
+        for flight in flights {
+            transaction
+                .execute(
+                    "INSERT OR IGNORE INTO flights (id, flight, robot, plan) VALUES (?1, ?2, ?3, ?4)",
+                    params![flight.id, flight.flight as i64, flight.robot, flight.plan],
+                )
+                .map_err(sqlite)?;
+            match self.flight(&flight.id)? {
+                Some(stored) if stored == *flight => {}
+                _ => {
+                    return Err(self.corrupt(
+                        &flight.id,
+                        "a different flight is stored under this id (was the study's configuration edited?)",
+                    ))
+                }
+            }
+        }
+        transaction.commit().map_err(sqlite)
+    }
+
+    /// The flight stored under `id`, if any.
+    pub fn flight(&self, id: &str) -> Result<Option<StoredFlight>, StoreError> {
+        if self.version < 3 {
+            return Ok(None);
+        }
+        let row = self
+            .connection
+            .query_row(
+                "SELECT flight, robot, plan FROM flights WHERE id = ?1",
+                params![id],
+                |row| {
+                    Ok((
+                        row.get::<_, i64>(0)?,
+                        row.get::<_, String>(1)?,
+                        row.get::<_, String>(2)?,
+                    ))
+                },
+            )
+            .optional()
+            .map_err(|e| self.sqlite(e))?;
+        row.map(|(flight, robot, plan)| {
+            let flight = usize::try_from(flight)
+                .ok()
+                .filter(|k| *k <= MAX_ITERATIONS)
+                .ok_or_else(|| self.corrupt(id, format!("flight {flight}")))?;
+            Ok(StoredFlight {
+                id: id.into(),
+                flight,
+                robot,
+                plan,
+            })
+        })
+        .transpose()
+    }
+
+    /// Every stored flight's samples: (flight id, per axis the samples), in id order.
+    pub fn flight_samples(&self) -> Result<Vec<(String, FlightSamples)>, StoreError> {
+        if self.version < 3 {
+            return Ok(Vec::new());
+        }
+        let mut statement = self
+            .connection
+            .prepare("SELECT flight_id, samples FROM flight_samples ORDER BY flight_id")
+            .map_err(|e| self.sqlite(e))?;
+        let rows: Vec<(String, String)> = statement
+            .query_map([], |row| Ok((row.get(0)?, row.get(1)?)))
+            .map_err(|e| self.sqlite(e))?
+            .collect::<Result<_, _>>()
+            .map_err(|e| self.sqlite(e))?;
+        rows.into_iter()
+            .map(|(id, text)| {
+                let axes: Vec<Vec<serde_json::Value>> =
+                    serde_json::from_str(&text).map_err(|e| self.corrupt(&id, e))?;
+                let samples = axes
+                    .iter()
+                    .map(|axis| {
+                        axis.iter()
+                            .map(|value| self.read_sample(&id, &value.to_string()))
+                            .collect::<Result<Vec<_>, _>>()
+                    })
+                    .collect::<Result<Vec<_>, _>>()?;
+                Ok((id, samples))
+            })
+            .collect()
     }
 
     /// A stored sample, checked to be one a fit could have given.
@@ -1004,6 +1191,10 @@ mod tests {
         let legacy = temporary("legacy");
         drop(Store::create(&legacy, "config = 1").unwrap());
         let connection = Connection::open(&legacy).unwrap();
+        connection
+            .execute_batch("DROP TABLE flight_samples; DROP TABLE flight_logs; DROP TABLE flights;")
+            .unwrap();
+        connection.pragma_update(None, "user_version", 2).unwrap();
         connection.pragma_update(None, "application_id", 0).unwrap();
         connection
             .pragma_update(None, "journal_mode", "WAL")

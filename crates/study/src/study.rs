@@ -11,7 +11,8 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use shareguard::bound::{residual_bound, Verdict};
 use shareguard::estimator::{
-    ConvergenceOptions, Estimator, EstimatorConfig, EstimatorError, Observation, SourceEstimate,
+    ConvergenceOptions, Design, Estimator, EstimatorConfig, EstimatorError, FlightOptions,
+    Observation, SourceEstimate,
 };
 use shareguard::experiment::{DurationPolicy, ExperimentPlan, FrequencyResponseSample};
 use shareguard::soundness::{
@@ -51,6 +52,11 @@ pub struct StudyConfig {
     pub duration: Option<DurationPolicy>,
     /// Per robot, per axis.
     pub envelope: BTreeMap<String, BTreeMap<String, Envelope>>,
+    /// How Algorithm 1 experiments: "paper" (default here: one sinusoid per axis and robot per
+    /// iteration) or "multisine" (one flight per robot per iteration carrying every axis at its
+    /// own frequencies, `crate::flights`).
+    #[serde(default)]
+    pub design: Design,
 }
 
 /// `[convergence]` as written: every field of [`ConvergenceOptions`], and no other key.
@@ -278,14 +284,21 @@ impl StudyConfig {
             .collect()
     }
 
-    fn estimator_config(&self, axis_index: usize) -> EstimatorConfig {
+    pub(crate) fn estimator_config(&self, axis_index: usize) -> EstimatorConfig {
         let defaults = EstimatorConfig::default();
+        let duration = self.duration.unwrap_or(defaults.duration);
         EstimatorConfig {
             band: self.band,
             amplitude: self.amplitude,
             convergence: self.convergence.unwrap_or(defaults.convergence),
-            duration: self.duration.unwrap_or(defaults.duration),
+            duration,
             seed: self.seed.wrapping_add(axis_index as u64),
+            design: self.design,
+            // A flight settles as long as a sinusoid's experiment at least does.
+            flight: FlightOptions {
+                settle_s: duration.min_settle_s,
+                ..defaults.flight
+            },
             ..defaults
         }
     }
@@ -506,6 +519,15 @@ impl Study {
 
     pub fn store(&self) -> &Store {
         &self.store
+    }
+
+    pub(crate) fn store_mut(&mut self) -> &mut Store {
+        &mut self.store
+    }
+
+    /// The study file as named in messages.
+    pub(crate) fn file_name(&self) -> &str {
+        &self.file
     }
 
     fn plan_id(axis: &str, iteration: usize, robot: &str) -> String {
@@ -755,6 +777,9 @@ impl Study {
         &self,
         samples: &BTreeMap<String, FrequencyResponseSample>,
     ) -> Result<Vec<Estimator>, StudyError> {
+        if self.config.design == Design::Multisine {
+            return Ok(self.replay_flights()?.0);
+        }
         (0..self.config.axes.len())
             .map(|a| self.replay(a, samples).map(|(estimator, _, _)| estimator))
             .collect()
@@ -762,7 +787,13 @@ impl Study {
 
     pub fn status(&self) -> Result<Status, StudyError> {
         let samples = self.stored_samples()?;
-        self.status_of(&self.estimators(&samples)?, samples.len())
+        let lines: usize = self
+            .store
+            .flight_samples()?
+            .iter()
+            .map(|(_, axes)| axes.iter().map(Vec::len).sum::<usize>())
+            .sum();
+        self.status_of(&self.estimators(&samples)?, samples.len() + lines)
     }
 
     /// The status from the axes' rebuilt estimators and the count of stored samples.
@@ -789,6 +820,9 @@ impl Study {
         for (plan, _) in self.store.samples()? {
             *robot_seconds.entry(plan.robot).or_default() +=
                 plan.plan.sample_count() as f64 * plan.plan.sample_period_s;
+        }
+        for (robot, seconds) in self.flight_seconds()? {
+            *robot_seconds.entry(robot).or_default() += seconds;
         }
         Ok(Status {
             axes,

@@ -7,10 +7,12 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use serde_json::json;
+use shareguard::estimator::Design;
 use shareguard::limits::{checked_sample_count, MAX_SIGNAL_SAMPLES, MIN_SAMPLE_PERIOD_S};
 use shareguard::settings::MIN_SAMPLES_PER_PERIOD;
 use shareguard::soundness::{check_logged_trajectory, resample, BoundKind, Verdict};
 use shareguard_study::flight_log::tracking_log;
+use shareguard_study::flights::references;
 use shareguard_study::study::{baseline_without_noise, DesiredAxis};
 use shareguard_study::text::quote;
 use shareguard_study::{Columns, Ingested, NextExperiment, SourceResidual, Study, StudyError};
@@ -58,12 +60,14 @@ pub enum StudyCommand {
         /// Column of the time, s.
         #[arg(long, default_value = "t")]
         time_column: String,
-        /// Column of the reference flown.
-        #[arg(long, default_value = "reference")]
-        reference_column: String,
-        /// Column of the measured output.
-        #[arg(long, default_value = "output")]
-        output_column: String,
+        /// Column of the reference flown (default `reference`); for a flight of the multisine
+        /// design a name with `{axis}` in it, one column per axis (default `{axis}_r`, as
+        /// `shareguard fly --out` writes).
+        #[arg(long)]
+        reference_column: Option<String>,
+        /// Column of the measured output (default `output`; for a flight `{axis}_a`).
+        #[arg(long)]
+        output_column: Option<String>,
         #[arg(long)]
         json: bool,
     },
@@ -204,19 +208,40 @@ pub fn run(args: &StudyArgs) -> CliResult<()> {
             output_column,
             json,
         } => {
-            let columns = Columns {
-                time: time_column.clone(),
-                reference: reference_column.clone(),
-                output: output_column.clone(),
-            };
-            columns
-                .check()
-                .map_err(|e| CliError::Input(e.to_string()))?;
             let content = read(log)?;
             let mut opened = Study::open(study).map_err(study_error)?;
-            let outcome = opened
-                .ingest(robot, plan, &log.display().to_string(), &content, &columns)
-                .map_err(study_error)?;
+            let log_name = log.display().to_string();
+            let outcome = if opened.config.design == Design::Multisine {
+                let templates = (
+                    reference_column.as_deref().unwrap_or("{axis}_r"),
+                    output_column.as_deref().unwrap_or("{axis}_a"),
+                );
+                for (flag, template) in [("--reference-column", templates.0), ("--output-column", templates.1)] {
+                    if !template.contains("{axis}") {
+                        return Err(CliError::Input(format!(
+                            "{flag} `{template}`: a flight carries every axis; name the columns with `{{axis}}` in them, e.g. `{{axis}}_r`"
+                        )));
+                    }
+                }
+                let columns = |axis: &str| {
+                    (
+                        templates.0.replace("{axis}", axis),
+                        templates.1.replace("{axis}", axis),
+                    )
+                };
+                opened.ingest_flight(robot, plan, &log_name, &content, time_column, &columns)
+            } else {
+                let columns = Columns {
+                    time: time_column.clone(),
+                    reference: reference_column.clone().unwrap_or_else(|| "reference".into()),
+                    output: output_column.clone().unwrap_or_else(|| "output".into()),
+                };
+                columns
+                    .check()
+                    .map_err(|e| CliError::Input(e.to_string()))?;
+                opened.ingest(robot, plan, &log_name, &content, &columns)
+            }
+            .map_err(study_error)?;
             let stored = matches!(outcome, Ingested::Stored);
             if *json {
                 println!(
@@ -282,6 +307,9 @@ fn next(study: &Path, out: Option<&PathBuf>, rate: Option<f64>, json: bool) -> C
         }
     }
     let opened = Study::open(study).map_err(study_error)?;
+    if opened.config.design == Design::Multisine {
+        return next_flights(study, &opened, out, rate, json);
+    }
     // Checked before the plans are stored or a file written: a refused `--rate` changes nothing.
     let experiments = opened.planned().map_err(study_error)?;
     check_rate(rate, &experiments)?;
@@ -352,6 +380,102 @@ fn next(study: &Path, out: Option<&PathBuf>, rate: Option<f64>, json: bool) -> C
             rate.map_or(experiments[0].sample_period_s, |r| 1.0 / r),
             6
         ),
+        if out.is_some() { ", written as PLAN_ID.csv" } else { "" }
+    );
+    Ok(())
+}
+
+/// `study next` of a multisine study: one flight per robot carrying every axis; `--out DIR`
+/// writes each as `PLAN_ID.csv` with `t` and one column per axis (the faded references).
+fn next_flights(
+    study: &Path,
+    opened: &Study,
+    out: Option<&PathBuf>,
+    rate: Option<f64>,
+    json: bool,
+) -> CliResult<()> {
+    if rate.is_some() {
+        return Err(CliError::Input(
+            "--rate: a flight of the multisine design is written at its own sample period; leave --rate out".into(),
+        ));
+    }
+    let flights = opened.next_flights().map_err(study_error)?;
+    let mut files = Vec::new();
+    if let Some(dir) = out {
+        files::create_folder(dir)?;
+        for f in &flights {
+            let share = opened.robot_flight_of(&f.plan_id).map_err(study_error)?;
+            let references = references(&share).map_err(study_error)?;
+            let mut csv = String::with_capacity(references[0].len() * 48);
+            csv.push('t');
+            for axis in &opened.config.axes {
+                let _ = write!(csv, ",{axis}");
+            }
+            csv.push('\n');
+            for k in 0..references[0].len() {
+                let _ = write!(csv, "{}", k as f64 * f.sample_period_s);
+                for axis in &references {
+                    let _ = write!(csv, ",{}", axis[k]);
+                }
+                csv.push('\n');
+            }
+            let path = dir.join(format!("{}.csv", f.plan_id));
+            files::write_atomic(&path, csv.as_bytes())?;
+            files.push(path.display().to_string());
+        }
+    }
+    if json {
+        let list: Vec<serde_json::Value> = flights
+            .iter()
+            .enumerate()
+            .map(|(i, f)| {
+                let mut v = serde_json::to_value(f).expect("serialisable");
+                if let Some(file) = files.get(i) {
+                    v["reference_csv"] = json!(file);
+                }
+                v
+            })
+            .collect();
+        println!(
+            "{}",
+            json!({ "experiments": list, "done": flights.is_empty() })
+        );
+        return Ok(());
+    }
+    if flights.is_empty() {
+        println!(
+            "{}: nothing to fly: every axis has finished (see `shareguard study status`)",
+            study.display()
+        );
+        return Ok(());
+    }
+    println!("plan id          robot  flight  duration [s]  axes (frequencies, rad/s)");
+    for f in &flights {
+        let axes: Vec<String> = f
+            .axes
+            .iter()
+            .filter(|a| !a.frequencies_rad_s.is_empty())
+            .map(|a| {
+                let w: Vec<String> = a
+                    .frequencies_rad_s
+                    .iter()
+                    .map(|w| significant(*w, 4))
+                    .collect();
+                format!("{}: {}", a.axis, w.join(" "))
+            })
+            .collect();
+        println!(
+            "{:<16} {:<6} {:<7} {:<13} {}",
+            f.plan_id,
+            f.robot,
+            f.flight,
+            significant(f.duration_s, 4),
+            axes.join("; ")
+        );
+    }
+    println!(
+        "fly each robot's flight from t = 0 (every axis at once, sampled every {} s{}; or `shareguard fly ROBOT --trajectory` with the JSON's `trajectory` and `--hold 0 --ramp` its `fade_s`), then `shareguard study ingest` its log with every axis' reference and output",
+        significant(flights[0].sample_period_s, 6),
         if out.is_some() { ", written as PLAN_ID.csv" } else { "" }
     );
     Ok(())

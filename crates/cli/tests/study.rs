@@ -643,6 +643,7 @@ fn a_multisine_study_flies_each_robot_once_per_iteration_and_matches_the_in_proc
     }
     // Robot seconds count every second of every flight, settle included.
     let seconds = status["robot_seconds"]["t"].as_f64().unwrap();
+    println!("multisine study: {flights} flights per robot, {seconds} s of target flight");
     assert!(
         (seconds - target_seconds).abs() < 1e-9,
         "{seconds} vs {target_seconds}"

@@ -212,15 +212,20 @@ impl Study {
         format!("flight-{flight}-{robot}")
     }
 
-    /// The stored share under flight id `plan_id`.
-    pub fn robot_flight_of(&self, plan_id: &str) -> Result<RobotFlight, StudyError> {
-        let stored = self.store().flight(plan_id)?.ok_or_else(|| {
+    /// The flight stored under `plan_id`, or the error that names it.
+    fn stored_flight(&self, plan_id: &str) -> Result<StoredFlight, StudyError> {
+        self.store().flight(plan_id)?.ok_or_else(|| {
             StudyError::Usage(format!(
-                "{}: no flight `{}`",
+                "{}: no flight `{}`; `shareguard study next` lists the planned flights",
                 self.file_name(),
                 quote(plan_id)
             ))
-        })?;
+        })
+    }
+
+    /// The stored share under flight id `plan_id`.
+    pub fn robot_flight_of(&self, plan_id: &str) -> Result<RobotFlight, StudyError> {
+        let stored = self.stored_flight(plan_id)?;
         self.robot_flight(stored.flight, &stored.robot)?
             .ok_or_else(|| plan_error("the flight's plan is missing"))
     }
@@ -375,13 +380,7 @@ impl Study {
         time: &str,
         columns: &dyn Fn(&str) -> (String, String),
     ) -> Result<Ingested, StudyError> {
-        let stored = self.store().flight(plan_id)?.ok_or_else(|| {
-            StudyError::Usage(format!(
-                "{}: no flight `{}`; `shareguard study next` lists the planned flights",
-                self.file_name(),
-                quote(plan_id)
-            ))
-        })?;
+        let stored = self.stored_flight(plan_id)?;
         if stored.robot != robot {
             return Err(StudyError::Usage(format!(
                 "{}: flight `{plan_id}` is for robot `{}`, not `{}`",

@@ -703,24 +703,39 @@ impl Store {
     /// Stores every plan under its id, or checks that the stored one is the same, in one
     /// transaction: all are stored or none.
     pub fn ensure_plans(&self, plans: &[StoredPlan]) -> Result<(), StoreError> {
-        let sqlite = sqlite_at(&self.path);
-        let transaction = self.connection.unchecked_transaction().map_err(sqlite)?;
-        for plan in plans {
-            let text = serde_json::to_string(&plan.plan).map_err(|e| self.corrupt(&plan.id, e))?;
-            transaction
-                .execute(
+        self.ensure_records(
+            plans,
+            |plan| &plan.id,
+            |transaction, plan| {
+                let text =
+                    serde_json::to_string(&plan.plan).map_err(|e| self.corrupt(&plan.id, e))?;
+                transaction.execute(
                     "INSERT OR IGNORE INTO plans (id, axis, iteration, robot, plan) VALUES (?1, ?2, ?3, ?4, ?5)",
                     params![plan.id, plan.axis, plan.iteration as i64, plan.robot, text],
-                )
-                .map_err(sqlite)?;
-            match self.plan(&plan.id)? {
-                Some(stored) if stored == *plan => {}
-                _ => {
-                    return Err(self.corrupt(
-                        &plan.id,
-                        "a different experiment is stored under this plan id (was the study's configuration edited?)",
-                    ))
-                }
+                ).map_err(|e| self.sqlite(e))?;
+                Ok(())
+            },
+            |plan| self.plan(&plan.id),
+            "a different experiment is stored under this plan id (was the study's configuration edited?)",
+        )
+    }
+
+    /// Inserts every record that is new and checks that each stored one equals its record, in
+    /// one transaction: all are stored or none (`differs` the message for a record that is not).
+    fn ensure_records<T: PartialEq>(
+        &self,
+        records: &[T],
+        id: impl Fn(&T) -> &str,
+        insert: impl Fn(&rusqlite::Transaction<'_>, &T) -> Result<(), StoreError>,
+        stored: impl Fn(&T) -> Result<Option<T>, StoreError>,
+        differs: &str,
+    ) -> Result<(), StoreError> {
+        let sqlite = sqlite_at(&self.path);
+        let transaction = self.connection.unchecked_transaction().map_err(sqlite)?;
+        for record in records {
+            insert(&transaction, record)?;
+            if stored(record)?.as_ref() != Some(record) {
+                return Err(self.corrupt(id(record), differs));
             }
         }
         transaction.commit().map_err(sqlite)
@@ -877,26 +892,19 @@ impl Store {
     /// Stores every robot's share of one flight (id, flight number, robot, plan as JSON) under its
     /// id, or checks that the stored one is the same, in one transaction.
     pub fn ensure_flights(&self, flights: &[StoredFlight]) -> Result<(), StoreError> {
-        let sqlite = sqlite_at(&self.path);
-        let transaction = self.connection.unchecked_transaction().map_err(sqlite)?;
-        for flight in flights {
-            transaction
-                .execute(
+        self.ensure_records(
+            flights,
+            |flight| &flight.id,
+            |transaction, flight| {
+                transaction.execute(
                     "INSERT OR IGNORE INTO flights (id, flight, robot, plan) VALUES (?1, ?2, ?3, ?4)",
                     params![flight.id, flight.flight as i64, flight.robot, flight.plan],
-                )
-                .map_err(sqlite)?;
-            match self.flight(&flight.id)? {
-                Some(stored) if stored == *flight => {}
-                _ => {
-                    return Err(self.corrupt(
-                        &flight.id,
-                        "a different flight is stored under this id (was the study's configuration edited?)",
-                    ))
-                }
-            }
-        }
-        transaction.commit().map_err(sqlite)
+                ).map_err(|e| self.sqlite(e))?;
+                Ok(())
+            },
+            |flight| self.flight(&flight.id),
+            "a different flight is stored under this id (was the study's configuration edited?)",
+        )
     }
 
     /// The flight stored under `id`, if any.

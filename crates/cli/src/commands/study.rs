@@ -333,29 +333,8 @@ fn next(study: &Path, out: Option<&PathBuf>, rate: Option<f64>, json: bool) -> C
             files.push(path.display().to_string());
         }
     }
-    if json {
-        let list: Vec<serde_json::Value> = experiments
-            .iter()
-            .enumerate()
-            .map(|(i, e)| {
-                let mut v = serde_json::to_value(e).expect("serialisable");
-                if let Some(file) = files.get(i) {
-                    v["reference_csv"] = json!(file);
-                }
-                v
-            })
-            .collect();
-        println!(
-            "{}",
-            json!({ "experiments": list, "done": experiments.is_empty() })
-        );
-        return Ok(());
-    }
-    if experiments.is_empty() {
-        println!(
-            "{}: nothing to fly: every axis has finished (see `shareguard study status`)",
-            study.display()
-        );
+    if json || experiments.is_empty() {
+        print_nothing_or_json(study, &experiments, &files, json);
         return Ok(());
     }
     println!(
@@ -383,6 +362,38 @@ fn next(study: &Path, out: Option<&PathBuf>, rate: Option<f64>, json: bool) -> C
         if out.is_some() { ", written as PLAN_ID.csv" } else { "" }
     );
     Ok(())
+}
+
+/// `study next`'s JSON (every planned item with the CSV written for it, and whether the study is
+/// done), or its line for a study with nothing left to fly.
+fn print_nothing_or_json<T: serde::Serialize>(
+    study: &Path,
+    planned: &[T],
+    files: &[String],
+    json: bool,
+) {
+    if !json {
+        println!(
+            "{}: nothing to fly: every axis has finished (see `shareguard study status`)",
+            study.display()
+        );
+        return;
+    }
+    let list: Vec<serde_json::Value> = planned
+        .iter()
+        .enumerate()
+        .map(|(i, item)| {
+            let mut v = serde_json::to_value(item).expect("serialisable");
+            if let Some(file) = files.get(i) {
+                v["reference_csv"] = json!(file);
+            }
+            v
+        })
+        .collect();
+    println!(
+        "{}",
+        json!({ "experiments": list, "done": planned.is_empty() })
+    );
 }
 
 /// `study next` of a multisine study: one flight per robot carrying every axis; `--out DIR`
@@ -424,29 +435,8 @@ fn next_flights(
             files.push(path.display().to_string());
         }
     }
-    if json {
-        let list: Vec<serde_json::Value> = flights
-            .iter()
-            .enumerate()
-            .map(|(i, f)| {
-                let mut v = serde_json::to_value(f).expect("serialisable");
-                if let Some(file) = files.get(i) {
-                    v["reference_csv"] = json!(file);
-                }
-                v
-            })
-            .collect();
-        println!(
-            "{}",
-            json!({ "experiments": list, "done": flights.is_empty() })
-        );
-        return Ok(());
-    }
-    if flights.is_empty() {
-        println!(
-            "{}: nothing to fly: every axis has finished (see `shareguard study status`)",
-            study.display()
-        );
+    if json || flights.is_empty() {
+        print_nothing_or_json(study, &flights, &files, json);
         return Ok(());
     }
     println!("plan id          robot  flight  duration [s]  axes (frequencies, rad/s)");

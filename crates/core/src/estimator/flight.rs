@@ -907,6 +907,28 @@ mod tests {
         }
     }
 
+    /// Flights that keep measuring the same line never stop the estimate, however often they
+    /// agree: the stop needs `max_frequencies` distinct frequencies per source.
+    #[test]
+    fn one_line_flown_again_and_again_never_stops() {
+        let target = TransferFunction::new(&[1.0], &[0.5, 1.0], 0.0).unwrap();
+        let source = TransferFunction::new(&[1.0], &[0.2, 1.0], 0.0).unwrap();
+        let mut estimator = Estimator::new(config((0.1, 20.0)), 1).unwrap();
+        let window = estimator.first_window();
+        let line = *estimator.lines(window).last().unwrap();
+        for _ in 0..6 {
+            let plan = estimator.flight_of(vec![line], window);
+            estimator
+                .observe_flight(FlightObservation {
+                    target: vec![sample(line, target.frequency_response(line))],
+                    sources: vec![vec![sample(line, source.frequency_response(line))]],
+                    plan,
+                })
+                .unwrap();
+            assert!(!estimator.converged());
+        }
+    }
+
     #[test]
     fn a_flight_with_missing_samples_is_refused_unchanged() {
         let mut estimator = Estimator::new(config((0.1, 20.0)), 1).unwrap();

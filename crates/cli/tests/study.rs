@@ -641,6 +641,11 @@ fn a_multisine_study_flies_each_robot_once_per_iteration_and_matches_the_in_proc
             expected.e_hat
         );
     }
+    // Imported single-sinusoid samples would serve nothing here: refused, exit 2.
+    common::refused(
+        shareguard().args(["study", "import", db_arg, "--from", db_arg, "--robot", "s1"]),
+        &["multisine design"],
+    );
     // Robot seconds count every second of every flight, settle included.
     let seconds = status["robot_seconds"]["t"].as_f64().unwrap();
     println!("multisine study: {flights} flights per robot, {seconds} s of target flight");

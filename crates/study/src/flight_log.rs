@@ -107,6 +107,13 @@ pub enum LogError {
         settle: f64,
         periods: f64,
     },
+    #[error("the log lasts {} s but the flight needs {} s (settle {} s plus a window of {} s); fly the whole plan", number(*.got), number(*.needed), number(*.settle), number(*.window))]
+    FlightTooShort {
+        got: f64,
+        needed: f64,
+        settle: f64,
+        window: f64,
+    },
     #[error("the logged reference is not the planned {} sin({} t): its fitted sinusoid is off by {} % (was the plan flown from t = 0?)", number(*.amplitude), number(*.omega), number(*.error))]
     WrongReference {
         omega: f64,

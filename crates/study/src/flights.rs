@@ -426,11 +426,11 @@ fn fit_flight_log(
     let needed = plan.duration_s();
     let got = times.last().copied().unwrap_or(0.0) - times.first().copied().unwrap_or(0.0);
     if times.len() < 2 || got + 0.5 * plan.sample_period_s < needed - plan.sample_period_s {
-        return Err(LogError::TooShort {
+        return Err(LogError::FlightTooShort {
             got,
             needed,
             settle: plan.settle_s,
-            periods: 1.0,
+            window: plan.window_s,
         });
     }
     let count = plan

@@ -621,6 +621,12 @@ impl Study {
     /// Imports every sample `robot` (a source of this study) has in the study at `other`, on this
     /// study's axes and within its band, with their plans and raw logs. Returns how many were new.
     pub fn import(&mut self, other: &Path, robot: &str) -> Result<usize, StudyError> {
+        if self.config.design == Design::Multisine {
+            return Err(StudyError::Usage(format!(
+                "{}: imported samples serve the paper design's iterations only; this study flies the multisine design (its flights carry every robot), so nothing would use them",
+                self.file
+            )));
+        }
         if !self.config.sources.iter().any(|s| s == robot) {
             return Err(StudyError::Usage(format!(
                 "{}: `{}` is not a source of this study (sources: {}); only sources' samples serve another target",

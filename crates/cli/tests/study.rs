@@ -570,6 +570,14 @@ fn a_multisine_study_flies_each_robot_once_per_iteration_and_matches_the_in_proc
                         .args([log.to_str().unwrap(), "--reference-column", "reference"]),
                     &["--reference-column `reference`", "{axis}"],
                 );
+                common::refused(
+                    shareguard()
+                        .args([
+                            "study", "ingest", db_arg, "--robot", robot, "--plan", plan_id,
+                        ])
+                        .args([log.to_str().unwrap(), "--reference-column", "{axis}_a"]),
+                    &["`x_a` is named as both the reference and the output column"],
+                );
                 let text = std::fs::read_to_string(&log).unwrap();
                 let short: String = text.lines().take(500).map(|l| format!("{l}\n")).collect();
                 let cut = dir.join("short.csv");

@@ -10,7 +10,7 @@
 //! every robot, fit each axis at its own frequencies ([`JointFlight::fitted`]) and tell each axis'
 //! estimator ([`observe_joint`]).
 
-use crate::estimator::{Estimator, EstimatorError, FlightObservation, FlightPlan};
+use crate::estimator::{Estimator, EstimatorError, FlightAssessor, FlightObservation, FlightPlan};
 use crate::experiment::FrequencyResponseSample;
 use crate::multisine::{
     fit_multisine, AxisExcitation, MultisineFitError, MultisinePlan, ResponseCheckError,
@@ -103,7 +103,7 @@ pub fn observe_joint(
 /// of W (with one axis the round is its first flight). **Every later flight** is planned for all
 /// axes at once: on each window, lines are assigned greedily to the axes that go on, each step the
 /// (axis, line) pair whose line closes most of that axis' stopping gap as believed
-/// (`Estimator::assess_flight`: measured at the posterior mean, with the noise its exposure
+/// (`Estimator::assessor`: measured at the posterior mean, with the noise its exposure
 /// predicts), every line to one axis and each axis' lines flyable together, until no pair closes
 /// more. The cheapest window after which every axis is believed to stop is flown; failing one, the
 /// window whose flight closes most of the axes' summed gaps per target second (settle included):
@@ -121,7 +121,7 @@ pub fn plan_joint_flight(estimators: &[Estimator], flown: usize) -> Option<Joint
         return None;
     }
     if flown < count {
-        // The first round: the first window's lines, top down, dealt to axis (j + flown) mod 3.
+        // The first round: the first window's lines, top down, dealt to axis (j + flown) mod N.
         let window_s = estimators[0].first_window();
         let mut lines = estimators[0].planning_lines(window_s);
         lines.reverse();
@@ -139,9 +139,11 @@ pub fn plan_joint_flight(estimators: &[Estimator], flown: usize) -> Option<Joint
             window_s,
         );
     }
+    let assessors: Vec<Option<FlightAssessor<'_>>> =
+        estimators.iter().map(Estimator::assessor).collect();
     let mut best: Option<(f64, JointFlight)> = None;
     for window_s in estimators[0].windows() {
-        let (assigned, closed) = assign_lines(estimators, &going, window_s);
+        let (assigned, closed) = assign_lines(estimators, &assessors, &going, window_s);
         let Some(joint) = place(
             &plans(estimators, &assigned, window_s),
             first,
@@ -153,8 +155,8 @@ pub fn plan_joint_flight(estimators: &[Estimator], flown: usize) -> Option<Joint
         let stops = going.iter().all(|&a| {
             joint.axes[a]
                 .as_ref()
-                .and_then(|plan| estimators[a].assess_flight(plan))
-                .is_some_and(|x| x.stops)
+                .zip(assessors[a].as_ref())
+                .is_some_and(|(plan, assessor)| assessor.assess(plan).stops)
         });
         if stops {
             return Some(joint);
@@ -183,16 +185,21 @@ fn plans(
 
 /// The greedy assignment of [`plan_joint_flight`] on one window: each axis' lines and the gap
 /// they are believed to close, summed over the axes.
-fn assign_lines(estimators: &[Estimator], going: &[usize], window_s: f64) -> (Vec<Vec<f64>>, f64) {
+fn assign_lines(
+    estimators: &[Estimator],
+    assessors: &[Option<FlightAssessor<'_>>],
+    going: &[usize],
+    window_s: f64,
+) -> (Vec<Vec<f64>>, f64) {
     let lines = estimators[0].planning_lines(window_s);
     let most = estimators[0].config().flight.max_frequencies.max(1);
     let mut assigned: Vec<Vec<f64>> = vec![Vec::new(); estimators.len()];
     let mut closed = vec![0.0f64; estimators.len()];
     let gap_closed = |a: usize, frequencies: &[f64]| {
         let plan = estimators[a].flight_of(frequencies.to_vec(), window_s);
-        estimators[a]
-            .assess_flight(&plan)
-            .map_or(frequencies.len() as f64, |x| x.gap_closed)
+        assessors[a]
+            .as_ref()
+            .map_or(frequencies.len() as f64, |x| x.assess(&plan).gap_closed)
     };
     loop {
         let mut step: Option<(f64, usize, f64, f64)> = None;

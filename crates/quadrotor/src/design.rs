@@ -55,10 +55,7 @@ fn measure(
     let output = quadrotor
         .fly(&reference)
         .map_err(|e| error(e.to_string()))?;
-    let outputs: Vec<Vec<f64>> = (0..flight.plan.axes.len())
-        .map(|a| output.output[a].clone())
-        .collect();
-    fit_joint(flight, &outputs).map_err(|e| error(e.to_string()))
+    fit_joint(flight, &output.output).map_err(|e| error(e.to_string()))
 }
 
 /// Flies one merged flight on `target` and every source and tells each axis' estimator what its

@@ -230,34 +230,48 @@ impl Study {
             .ok_or_else(|| plan_error("the flight's plan is missing"))
     }
 
-    /// Seconds flown per robot in the flights whose logs are in (settle included).
-    pub(crate) fn flight_seconds(&self) -> Result<Vec<(String, f64)>, StudyError> {
-        let mut seconds = Vec::new();
-        for (id, _) in self.store().flight_samples()? {
-            if let Some(stored) = self.store().flight(&id)? {
-                if let Some(share) = self.robot_flight(stored.flight, &stored.robot)? {
-                    seconds.push((stored.robot, share.duration_s()));
-                }
+    /// The fitted lines of the flights whose logs are in, and the seconds each robot flew in them
+    /// (settle included).
+    pub(crate) fn flight_totals(&self) -> Result<(usize, Vec<(String, f64)>), StudyError> {
+        let (mut lines, mut seconds) = (0, Vec::new());
+        for (id, samples) in self.store().flight_samples()? {
+            lines += samples.iter().map(Vec::len).sum::<usize>();
+            let stored = self.stored_flight(&id)?;
+            if let Some(share) = self.robot_flight(stored.flight, &stored.robot)? {
+                seconds.push((stored.robot, share.duration_s()));
             }
         }
-        Ok(seconds)
+        Ok((lines, seconds))
     }
 
-    /// The stored share of flight `flight` for `robot`, read back.
+    /// The stored share of flight `flight` for `robot`, read back and checked to be a flight
+    /// that could have been planned (one excitation per axis, a valid plan: its samples and fit
+    /// work bounded), so that a damaged record is refused, never flown or fitted.
     fn robot_flight(&self, flight: usize, robot: &str) -> Result<Option<RobotFlight>, StudyError> {
         let id = Self::flight_id(flight, robot);
-        self.store()
-            .flight(&id)?
-            .map(|stored| {
-                serde_json::from_str(&stored.plan).map_err(|e| {
-                    StudyError::from(StoreError::Corrupt {
-                        path: self.file_name().into(),
-                        record: id.clone(),
-                        message: e.to_string(),
-                    })
-                })
+        let corrupt = |message: String| {
+            StudyError::from(StoreError::Corrupt {
+                path: self.file_name().into(),
+                record: id.clone(),
+                message,
             })
-            .transpose()
+        };
+        let Some(stored) = self.store().flight(&id)? else {
+            return Ok(None);
+        };
+        let share: RobotFlight =
+            serde_json::from_str(&stored.plan).map_err(|e| corrupt(e.to_string()))?;
+        let axes = self.config.axes.len();
+        if share.plan.axes.len() != axes || share.axes.len() != axes {
+            return Err(corrupt(format!("a flight of {axes} axes expected")));
+        }
+        share
+            .joint()
+            .fitted()
+            .0
+            .validate()
+            .map_err(|e| corrupt(e.to_string()))?;
+        Ok(Some(share))
     }
 
     /// Every axis' estimator rebuilt from the complete flights in order, the number of them, and
@@ -420,6 +434,21 @@ fn fit_flight_log(
         wanted.push(reference);
         wanted.push(output);
     }
+    // Every role its own column: an output read from the reference's column would fit G = 1.
+    let role = |k: usize| match k {
+        0 => "time",
+        k if k % 2 == 1 => "reference",
+        _ => "output",
+    };
+    for (i, a) in wanted.iter().enumerate() {
+        if let Some(j) = wanted[i + 1..].iter().position(|b| b == a) {
+            return Err(LogError::SameColumn {
+                column: a.to_string(),
+                first: role(i),
+                second: role(i + 1 + j),
+            });
+        }
+    }
     let read = read_columns(content, &wanted)?;
     let times = &read[0];
     let plan = &flight.plan;
@@ -438,7 +467,8 @@ fn fit_flight_log(
         .map_err(|e| LogError::Fit(shorten_numbers(&e.to_string())))?;
     let resample =
         |values: &[f64]| soundness::resample(times, values, times[0], plan.sample_period_s, count);
-    let (fitted_plan, flown) = flight.joint().fitted();
+    let joint = flight.joint();
+    let (fitted_plan, flown) = joint.fitted();
     let references: Vec<Vec<f64>> = flown.iter().map(|&a| resample(&read[1 + 2 * a])).collect();
     let reference_fit = fit_multisine(&fitted_plan, &references)
         .map_err(|e| LogError::Fit(shorten_numbers(&e.to_string())))?;
@@ -459,5 +489,5 @@ fn fit_flight_log(
     let outputs: Vec<Vec<f64>> = (0..axes.len())
         .map(|a| resample(&read[2 + 2 * a]))
         .collect();
-    fit_joint(&flight.joint(), &outputs).map_err(|e| LogError::Fit(shorten_numbers(&e.to_string())))
+    fit_joint(&joint, &outputs).map_err(|e| LogError::Fit(shorten_numbers(&e.to_string())))
 }

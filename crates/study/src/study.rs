@@ -793,16 +793,11 @@ impl Study {
 
     pub fn status(&self) -> Result<Status, StudyError> {
         let samples = self.stored_samples()?;
-        let lines: usize = self
-            .store
-            .flight_samples()?
-            .iter()
-            .map(|(_, axes)| axes.iter().map(Vec::len).sum::<usize>())
-            .sum();
-        self.status_of(&self.estimators(&samples)?, samples.len() + lines)
+        self.status_of(&self.estimators(&samples)?, samples.len())
     }
 
-    /// The status from the axes' rebuilt estimators and the count of stored samples.
+    /// The status from the axes' rebuilt estimators and the count of stored single-sinusoid
+    /// samples (the flights' fitted lines are added to it).
     fn status_of(&self, estimators: &[Estimator], samples: usize) -> Result<Status, StudyError> {
         let axes = self
             .config
@@ -827,13 +822,14 @@ impl Study {
             *robot_seconds.entry(plan.robot).or_default() +=
                 plan.plan.sample_count() as f64 * plan.plan.sample_period_s;
         }
-        for (robot, seconds) in self.flight_seconds()? {
+        let (lines, flown) = self.flight_totals()?;
+        for (robot, seconds) in flown {
             *robot_seconds.entry(robot).or_default() += seconds;
         }
         Ok(Status {
             axes,
             robot_seconds,
-            samples,
+            samples: samples + lines,
         })
     }
 

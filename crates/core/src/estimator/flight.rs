@@ -198,7 +198,7 @@ enum StopState {
     Stop,
 }
 
-/// The believed outcome of a flight (see [`Estimator::assess_flight`]).
+/// The believed outcome of a flight (see [`FlightAssessor::assess`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FlightAssessment {
     /// How much of the stopping rule's gap it closes (summed relative excesses).
@@ -220,6 +220,28 @@ struct Margins {
 /// Whether a margin of [`Margins`] is met (≤ 0; a NaN is not).
 fn met(margin: f64) -> bool {
     margin <= 0.0
+}
+
+/// Judges flights against one estimator's posteriors as they are (its grid and current stopping
+/// gap computed once, for a planner that weighs many flights).
+pub struct FlightAssessor<'a> {
+    estimator: &'a Estimator,
+    grid: Vec<f64>,
+    gap_now: f64,
+}
+
+impl FlightAssessor<'_> {
+    /// What flying `plan` now is believed to give (its lines measured at the posterior mean,
+    /// with the noise their exposure predicts): the share of the stopping rule's gap it closes
+    /// (`Estimator::stop_gap`) and whether the rule would then hold.
+    pub fn assess(&self, plan: &FlightPlan) -> FlightAssessment {
+        let e = self.estimator;
+        let believed = e.believed_after(plan);
+        FlightAssessment {
+            gap_closed: self.gap_now - e.stop_gap(&believed, &self.grid),
+            stops: e.stop_state_of(&believed, &self.grid, e.flights.len() + 1) == StopState::Stop,
+        }
+    }
 }
 
 /// What one window offers the planner (see [`Estimator::window_choice`]).
@@ -249,7 +271,7 @@ impl Estimator {
         let period = std::f64::consts::TAU / high;
         // A whole number of samples (rounded up, so that MΔ ≤ ω_max), which the exact
         // orthogonality over the window also needs; doubling keeps both (and every harmonic a
-        // harmonic), as the joint flights' merge does.
+        // harmonic).
         let shortest = (options.min_window_s / period).ceil().max(1.0);
         let mut window = (shortest * period / dt - 1e-9).ceil() * dt;
         let mut windows = vec![window];
@@ -262,6 +284,21 @@ impl Estimator {
 
     /// The harmonics mΔ (Δ = 2π/`window_s`) inside W and at least `periods`·Δ, lowest first.
     pub fn lines(&self, window_s: f64) -> Vec<f64> {
+        let delta = std::f64::consts::TAU / window_s;
+        self.harmonic_range(window_s)
+            .map(|m| m as f64 * delta)
+            .collect()
+    }
+
+    /// How many [`Estimator::lines`] a window of `window_s` has, without listing them (a wide
+    /// band on a long window has tens of thousands).
+    fn line_count(&self, window_s: f64) -> usize {
+        let range = self.harmonic_range(window_s);
+        (range.end() + 1).saturating_sub(*range.start())
+    }
+
+    /// The harmonic numbers m of [`Estimator::lines`].
+    fn harmonic_range(&self, window_s: f64) -> std::ops::RangeInclusive<usize> {
         let (low, high) = self.config.band;
         let delta = std::f64::consts::TAU / window_s;
         let first = (low / delta - 1e-9)
@@ -269,7 +306,7 @@ impl Estimator {
             .max(self.config.flight.periods.ceil())
             .max(1.0) as usize;
         let last = (high / delta + 1e-9).floor() as usize;
-        (first..=last).map(|m| m as f64 * delta).collect()
+        first..=last
     }
 
     /// The lines of `window_s` the acquisition weighs, as GP inputs u: all of them, or, where they
@@ -334,7 +371,7 @@ impl Estimator {
         windows
             .iter()
             .copied()
-            .find(|&w| self.lines(w).len() >= lines)
+            .find(|&w| self.line_count(w) >= lines)
             .unwrap_or(windows[windows.len() - 1])
     }
 
@@ -344,10 +381,11 @@ impl Estimator {
     fn plan_next(&self, state: &StopState, grid: &[f64]) -> FlightPlan {
         let options = &self.config.flight;
         let mut best: Option<(f64, FlightPlan)> = None;
+        let gap_now = self.stop_gap(&self.gps, grid);
         // Windows come shortest first, so the first window with a candidate predicted to stop
         // holds the cheapest.
         for window in self.windows() {
-            let choice = self.window_choice(window, state, grid);
+            let choice = self.window_choice(window, state, grid, gap_now);
             if let Some(plan) = choice.stopping {
                 return plan;
             }
@@ -368,8 +406,15 @@ impl Estimator {
     /// EI's greedy picks and the lines nearest the maximisers ω* (those still too wide in
     /// `Refine`, else every source's) followed by EI's, and each prefix of each. Returns the one
     /// predicted to meet the stopping rule with the most lines (the same seconds, more of W
-    /// seen), and the one closing most of the stopping rule's gap ([`Estimator::stop_gap`]).
-    fn window_choice(&self, window_s: f64, state: &StopState, grid: &[f64]) -> WindowChoice {
+    /// seen), and the one closing most of the stopping rule's gap ([`Estimator::stop_gap`]) from
+    /// `gap_now`, the current posteriors' on `grid`.
+    fn window_choice(
+        &self,
+        window_s: f64,
+        state: &StopState,
+        grid: &[f64],
+        gap_now: f64,
+    ) -> WindowChoice {
         let refinement = matches!(state, StopState::Refine(_));
         let maximisers: Vec<f64> = match state {
             StopState::Refine(omegas) => omegas.clone(),
@@ -380,7 +425,6 @@ impl Estimator {
                 .map(|e| e.omega_star_rad_s)
                 .collect(),
         };
-        let gap_now = self.stop_gap(&self.gps, grid);
         let at_maximisers = self.maximiser_lines(&maximisers, window_s);
         let lists = [
             self.candidate(window_s, &[], 0.0).frequencies,
@@ -434,19 +478,18 @@ impl Estimator {
             .is_ok()
     }
 
-    /// What flying `plan` now is believed to give (its lines measured at the posterior mean,
-    /// with the noise their exposure predicts): the share of the stopping rule's gap it closes
-    /// ([`Estimator::stop_gap`]) and whether the rule would then hold. `None` before the first
-    /// refit.
-    pub fn assess_flight(&self, plan: &FlightPlan) -> Option<FlightAssessment> {
+    /// A judge of flights against the current posteriors (see [`FlightAssessor`]); `None` before
+    /// the first refit.
+    pub fn assessor(&self) -> Option<FlightAssessor<'_>> {
         if self.gps.iter().any(Option::is_none) {
             return None;
         }
         let grid = self.grid();
-        let believed = self.believed_after(plan);
-        Some(FlightAssessment {
-            gap_closed: self.stop_gap(&self.gps, &grid) - self.stop_gap(&believed, &grid),
-            stops: self.stop_state_of(&believed, &grid, self.flights.len() + 1) == StopState::Stop,
+        let gap_now = self.stop_gap(&self.gps, &grid);
+        Some(FlightAssessor {
+            estimator: self,
+            grid,
+            gap_now,
         })
     }
 
@@ -556,10 +599,7 @@ impl Estimator {
     fn flyable(&self, picks: &[f64], omega: f64, window_s: f64) -> bool {
         let mut frequencies = picks.to_vec();
         frequencies.push(omega);
-        self.plan_of(frequencies, window_s)
-            .multisine()
-            .validate()
-            .is_ok()
+        self.can_fly(&frequencies, window_s)
     }
 
     /// The largest measured f of source n (EI's incumbent).
@@ -649,7 +689,7 @@ impl Estimator {
     /// scale and noise are fitted to them), at most the lines of the longest window.
     fn required_frequencies(&self) -> usize {
         let windows = self.windows();
-        let available = windows.last().map_or(1, |&w| self.lines(w).len().max(1));
+        let available = windows.last().map_or(1, |&w| self.line_count(w).max(1));
         self.config.flight.max_frequencies.max(3).min(available)
     }
 

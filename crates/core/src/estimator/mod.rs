@@ -22,7 +22,8 @@ use crate::experiment::{DurationPolicy, ExperimentPlan, FrequencyResponseSample}
 
 mod flight;
 pub use flight::{
-    Design, FlightAssessment, FlightObservation, FlightOptions, FlightPlan, PICK_FRACTION,
+    Design, FlightAssessment, FlightAssessor, FlightObservation, FlightOptions, FlightPlan,
+    PICK_FRACTION,
 };
 
 /// Samples per source up to which every refit is a full hyperparameter search.

@@ -144,7 +144,7 @@ def read_reference(path):
     except OSError as error:
         raise UsageError("%s: cannot read the reference: %s" % (path, error.strerror or error))
     with handle:
-        reader = csv.reader(handle)
+        reader = csv.reader(handle, skipinitialspace=True)
         try:
             rows = []
             header = None

@@ -58,6 +58,7 @@ from collections import namedtuple
 
 AXES = ("x", "y", "z")
 LOG_RATE_HZ = 100
+HOLD_AFTER_S = 0.2  # the last setpoint is held this long after the reference ends
 MIN_RATE_HZ = 10.0
 MAX_RATE_HZ = 250.0
 DEFAULT_URI = "radio://0/80/2M/E7E7E7E7E7"
@@ -456,7 +457,7 @@ def fly(args, flight_env, times, values):
     ``args.height`` with the high-level commander, hovers ``args.hover_s`` seconds,
     takes the mean estimate over the last part of the hover as the origin, streams
     ``origin + reference`` with ``send_position_setpoint`` at the reference's own rate,
-    hands back to the high-level commander (``send_notify_setpoint_stop``) and lands.
+    holds the last setpoint for ``HOLD_AFTER_S`` (not logged as sent), hands back to the high-level commander (``send_notify_setpoint_stop``) and lands.
     Returns ``(times, setpoints, measured)`` for ``write_log``; raises ``RetryFlight``
     for a flight to fly again and ``UsageError`` when cflib is missing.
     """
@@ -623,6 +624,14 @@ def fly(args, flight_env, times, values):
             if first_sent is None:
                 first_sent = sent_at
             sent.append((sent_at - first_sent, {axis: offset[axis] for axis in axes}))
+
+        # hold the last setpoint a little, so the log past the end is not the landing
+        last = [origin[axis] + offset[axis] for axis in AXES]
+        hold_until = time.monotonic() + HOLD_AFTER_S
+        while time.monotonic() < hold_until:
+            time.sleep(min(0.02, max(0.0, hold_until - time.monotonic())))
+            check_link()
+            cf.commander.send_position_setpoint(last[0], last[1], last[2], 0.0)
 
         # hand back to the high-level commander and land where we are
         cf.commander.send_notify_setpoint_stop()

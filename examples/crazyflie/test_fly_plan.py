@@ -365,6 +365,331 @@ class Environment(TempDir):
         self.assertFalse(os.path.exists(self.path("flight.csv")))
 
 
+class Caller:
+    """Stand-in for cflib's Caller (add_callback / remove_callback / call)."""
+
+    def __init__(self):
+        self.callbacks = []
+
+    def add_callback(self, callback):
+        self.callbacks.append(callback)
+
+    def remove_callback(self, callback):
+        self.callbacks.remove(callback)
+
+    def call(self, *args):
+        for callback in list(self.callbacks):
+            callback(*args)
+
+
+class SimulatedCrazyflie:
+    """A simulated Crazyflie behind a fake cflib, on a virtual clock.
+
+    It is not cflib and not a flight model: it checks the script's use of the API
+    (order of calls, what is streamed, how the log is built), not how a Crazyflie flies.
+    The position follows the active target with a 30 ms first-order lag.
+    """
+
+    def __init__(self, start=(1.0, -0.5, 0.0), vbat=4.0):
+        self.now = 100.0
+        self.position = list(start)
+        self.target = list(start)
+        self.vbat = vbat
+        self.configs = []
+        self.calls = []
+        self.setpoints = []
+        self.connected = False
+        self.drop_after_setpoints = None  # link lost after this many setpoints
+        self.silent = None  # (from, to) in seconds after the first setpoint: no log data
+        self.fail_at_setpoint = None
+        self.first_setpoint_at = None
+        self.connection_lost = Caller()
+        self.lost = False
+
+    # virtual time
+    def monotonic(self):
+        return self.now
+
+    def sleep(self, seconds):
+        end = self.now + max(0.0, seconds)
+        while True:
+            tick = math.floor(self.now * 100 + 1e-9) / 100 + 0.01
+            if tick > end + 1e-12:
+                break
+            self.step(tick)
+        self.now = end
+
+    def step(self, tick):
+        dt = tick - self.now
+        self.now = tick
+        gain = 1 - math.exp(-dt / 0.03)
+        for axis in range(3):
+            self.position[axis] += (self.target[axis] - self.position[axis]) * gain
+        stamp = int(round(tick * 1000))
+        quiet = False
+        if self.silent and self.first_setpoint_at is not None:
+            since = tick - self.first_setpoint_at
+            quiet = self.silent[0] <= since < self.silent[1]
+        for config in self.configs:
+            if config.started and stamp % config.period_in_ms == 0 and not quiet:
+                config.data_received_cb.call(stamp, self.data(config), config)
+
+    def data(self, config):
+        values = {
+            "stateEstimate.x": self.position[0],
+            "stateEstimate.y": self.position[1],
+            "stateEstimate.z": self.position[2],
+            "pm.vbat": self.vbat,
+            "kalman.varPX": 1e-4,
+            "kalman.varPY": 1e-4,
+            "kalman.varPZ": 1e-4,
+        }
+        return {name: values[name] for name in config.variables}
+
+    def lose_link(self):
+        self.connected = False
+        if not self.lost:
+            self.lost = True
+            self.connection_lost.call("radio://sim", "Too many packets lost")
+
+    # the fake cflib modules
+    def modules(self):
+        sim = self
+        types = type(sys)
+        cflib = types("cflib")
+        crtp = types("cflib.crtp")
+        crtp.init_drivers = lambda *a, **k: sim.calls.append("init_drivers")
+        crazyflie = types("cflib.crazyflie")
+        log = types("cflib.crazyflie.log")
+        sync_cf = types("cflib.crazyflie.syncCrazyflie")
+        sync_logger = types("cflib.crazyflie.syncLogger")
+
+        class LogConfig:
+            def __init__(self, name, period_in_ms):
+                self.name, self.period_in_ms = name, period_in_ms
+                self.variables, self.started = [], False
+                self.data_received_cb = Caller()
+
+            def add_variable(self, name, fetch_as=None):
+                self.variables.append(name)
+
+            def start(self):
+                self.started = True
+
+            def stop(self):
+                self.started = False
+
+            def delete(self):
+                self.started = False
+
+        class Log:
+            def add_config(self, config):
+                sim.configs.append(config)
+
+        class Param:
+            def set_value(self, name, value):
+                sim.calls.append("param %s=%s" % (name, value))
+
+        class HighLevel:
+            def takeoff(self, height, duration, *a, **k):
+                sim.calls.append("takeoff")
+                sim.target[2] = height
+
+            def land(self, height, duration, *a, **k):
+                sim.calls.append("land")
+                sim.target[2] = height
+
+            def stop(self, *a, **k):
+                sim.calls.append("stop")
+
+        class Commander:
+            def send_position_setpoint(self, x, y, z, yaw):
+                if sim.fail_at_setpoint is not None and len(sim.setpoints) == sim.fail_at_setpoint:
+                    raise RuntimeError("simulated failure")
+                if sim.first_setpoint_at is None:
+                    sim.first_setpoint_at = sim.now
+                sim.setpoints.append((sim.now, x, y, z, yaw))
+                sim.target = [x, y, z]
+                if sim.drop_after_setpoints is not None and len(sim.setpoints) >= sim.drop_after_setpoints:
+                    sim.lose_link()
+
+            def send_notify_setpoint_stop(self, *a, **k):
+                sim.calls.append("notify_setpoint_stop")
+
+        class Platform:
+            def send_arming_request(self, armed):
+                sim.calls.append("arm")
+
+        class Crazyflie:
+            def __init__(self, rw_cache=None):
+                self.log, self.param = Log(), Param()
+                self.high_level_commander, self.commander = HighLevel(), Commander()
+                self.platform = Platform()
+                self.connection_lost = sim.connection_lost
+
+            def is_connected(self):
+                return sim.connected
+
+        class SyncCrazyflie:
+            def __init__(self, uri, cf=None):
+                self.cf = cf
+
+            def open_link(self):
+                sim.calls.append("open_link")
+                sim.connected = True
+
+            def close_link(self):
+                sim.calls.append("close_link")
+                sim.connected = False
+
+        class SyncLogger:
+            def __init__(self, scf, config):
+                self.config, self.queue = config, []
+
+            def __enter__(self):
+                sim.configs.append(self.config)
+                self.config.data_received_cb.add_callback(self.receive)
+                self.config.start()
+                return self
+
+            def __exit__(self, *exc):
+                self.config.stop()
+                self.config.data_received_cb.remove_callback(self.receive)
+
+            def receive(self, stamp, data, config):
+                self.queue.append((stamp, data, config))
+
+            def __iter__(self):
+                return self
+
+            def __next__(self):
+                for _ in range(1000):
+                    if self.queue:
+                        return self.queue.pop(0)
+                    sim.sleep(0.01)
+                raise StopIteration
+
+        crazyflie.Crazyflie = Crazyflie
+        log.LogConfig = LogConfig
+        sync_cf.SyncCrazyflie = SyncCrazyflie
+        sync_logger.SyncLogger = SyncLogger
+        cflib.crtp, cflib.crazyflie = crtp, crazyflie
+        crazyflie.log, crazyflie.syncCrazyflie, crazyflie.syncLogger = log, sync_cf, sync_logger
+        return {
+            "cflib": cflib,
+            "cflib.crtp": crtp,
+            "cflib.crazyflie": crazyflie,
+            "cflib.crazyflie.log": log,
+            "cflib.crazyflie.syncCrazyflie": sync_cf,
+            "cflib.crazyflie.syncLogger": sync_logger,
+        }
+
+
+class SimulatedFlight(TempDir):
+    """fly() against a fake cflib on a virtual clock (no radio, runs in milliseconds)."""
+
+    def fly(self, sim, argv=(), **env_overrides):
+        env = self.fake_env(**env_overrides)
+        saved_modules = {name: sys.modules.get(name) for name in sim.modules()}
+        sys.modules.update(sim.modules())
+        real_time = fly_plan.time
+        fly_plan.time = sim  # monotonic() and sleep() on the virtual clock
+        out, err = io.StringIO(), io.StringIO()
+        try:
+            with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+                code = fly_plan.main(["--hover-s", "1"] + list(argv), env)
+        finally:
+            fly_plan.time = real_time
+            for name, module in saved_modules.items():
+                if module is None:
+                    sys.modules.pop(name, None)
+                else:
+                    sys.modules[name] = module
+        return code, out.getvalue(), err.getvalue(), env
+
+    def read_log(self, path):
+        with open(path, newline="") as handle:
+            text = handle.read()
+        return text.splitlines()[0], list(csv.DictReader(io.StringIO(text)))
+
+    def test_flight_is_flown_and_logged(self):
+        sim = SimulatedCrazyflie(start=(1.0, -0.5, 0.0))
+        code, out, err, env = self.fly(sim)
+        self.assertEqual(code, 0, err)
+        self.assertEqual(
+            [c for c in sim.calls if not c.startswith("param")],
+            ["init_drivers", "open_link", "arm", "takeoff", "notify_setpoint_stop", "land", "stop", "close_link"],
+        )
+        self.assertIn("param kalman.resetEstimation=1", sim.calls)
+        times, values = fly_plan.read_reference(env["SHAREGUARD_REFERENCE"])
+        # one setpoint per reference row, at the reference's rate, origin + reference
+        held = len(sim.setpoints) - len(times)  # then the last one, held a little
+        self.assertTrue(5 <= held <= 12, held)
+        self.assertEqual({p[1:] for p in sim.setpoints[-held - 1:]}, {sim.setpoints[-1][1:]})
+        first = sim.setpoints[0][0]
+        for (at, x, y, z, yaw), t, rx, rz in zip(sim.setpoints, times, values["x"], values["z"]):
+            self.assertAlmostEqual(at - first, t, delta=0.002)
+            self.assertAlmostEqual(x, 1.0 + rx, delta=1e-3)
+            self.assertAlmostEqual(y, -0.5, delta=1e-3)
+            self.assertAlmostEqual(z, 0.5 + rz, delta=1e-3)
+            self.assertEqual(yaw, 0.0)
+        header, rows = self.read_log(env["SHAREGUARD_LOG"])
+        self.assertEqual(header, "t,x_r,x_a,z_r,z_a")
+        self.assertEqual(len(rows), 201)  # 2 s at 100 Hz, both ends
+        self.assertEqual(float(rows[0]["t"]), 0.0)
+        self.assertAlmostEqual(float(rows[-1]["t"]), 2.0, places=3)
+        for row in rows:
+            t = float(row["t"])
+            self.assertAlmostEqual(float(row["x_r"]), fly_plan.interpolate(times, values["x"], t), delta=2e-3)
+            self.assertAlmostEqual(float(row["x_a"]), float(row["x_r"]), delta=0.02)  # lagging follower
+            self.assertAlmostEqual(float(row["z_a"]), float(row["z_r"]), delta=0.02)
+        self.assertEqual(sorted(os.listdir(self.dir)), ["flight.csv", "reference.csv", "study.db"])
+
+    def test_link_lost_is_exit_3_without_log(self):
+        sim = SimulatedCrazyflie()
+        sim.drop_after_setpoints = 30
+        code, _, err, env = self.fly(sim)
+        self.assertEqual(code, 3, err)
+        self.assertIn("link", err)
+        self.assertLessEqual(len(sim.setpoints), 31)
+        self.assertFalse(os.path.exists(env["SHAREGUARD_LOG"]))
+
+    def test_low_battery_is_exit_3_before_take_off(self):
+        sim = SimulatedCrazyflie(vbat=3.4)
+        code, _, err, env = self.fly(sim)
+        self.assertEqual(code, 3, err)
+        self.assertIn("battery", err)
+        self.assertNotIn("takeoff", sim.calls)
+        self.assertFalse(os.path.exists(env["SHAREGUARD_LOG"]))
+
+    def test_log_gap_is_exit_3(self):
+        sim = SimulatedCrazyflie()
+        sim.silent = (0.5, 0.6)  # 0.1 s without state estimates during the reference
+        code, _, err, env = self.fly(sim)
+        self.assertEqual(code, 3, err)
+        self.assertIn("gap", err)
+        self.assertIn("land", sim.calls)
+        self.assertFalse(os.path.exists(env["SHAREGUARD_LOG"]))
+        sim = SimulatedCrazyflie()
+        sim.silent = (0.5, 0.54)  # short enough to bridge
+        self.assertEqual(self.fly(sim)[0], 0)
+
+    def test_error_in_the_air_lands_and_is_exit_1(self):
+        sim = SimulatedCrazyflie()
+        sim.fail_at_setpoint = 10
+        code, _, err, env = self.fly(sim)
+        self.assertEqual(code, 1, err)
+        self.assertIn("simulated failure", err)
+        self.assertEqual(sim.calls[-4:], ["notify_setpoint_stop", "land", "stop", "close_link"])
+        self.assertFalse(os.path.exists(env["SHAREGUARD_LOG"]))
+
+    def test_unsafe_reference_never_connects(self):
+        sim = SimulatedCrazyflie()
+        code, _, err, _ = self.fly(sim, ["--max-offset", "0.05"])
+        self.assertEqual(code, 2)
+        self.assertEqual(sim.calls, [])
+
+
 class DryRunEndToEnd(TempDir):
     def test_dry_run_subprocess_without_cflib(self):
         env = dict(os.environ)

@@ -26,12 +26,18 @@ SHAREGUARD_LOG        where the flight log is written: CSV, header ``t`` then pe
 
 Exit status
     0  the flight was flown and logged;
-    3  fly it again (link could not be opened or dropped, battery low, estimator did not
-       converge, hover point off, the log has a gap longer than ``--max-gap``);
-       no log is written;
+    3  fly it again, no log written: the link could not be opened or dropped, battery
+       below ``--min-vbat``, the estimator did not settle, too few estimates or the
+       height off by more than ``--max-hover-error`` at hover, the lowest setpoint below
+       ``--min-z`` from the measured hover point, or the log has a gap longer than
+       ``--max-gap`` (default 0.05 s) in [0, last setpoint];
     2  usage / configuration error (missing or invalid variable, unreadable or invalid
        reference, reference outside the safety limits, cflib not installed); nothing flown;
-    1  any other failure (shareguard stops the study).
+    1  any other failure, Ctrl-C included (shareguard stops the study). An error in the
+       air first tries send_notify_setpoint_stop + land + stop.
+
+``--dry-run`` validates everything above, prints the plan summary and exits 0 without
+touching the radio, cflib or SHAREGUARD_LOG.
 
 Safety: the reference is refused (exit 2) before take-off when the distance of any
 setpoint from the hover point exceeds ``--max-offset`` (default 0.5 m), when the speed

@@ -338,7 +338,7 @@ fn bad_study_input_exits_with_2_and_names_it() {
         "--json",
     ]);
     assert_eq!(created["sources"][0], "s1");
-    assert_eq!(created["schema_version"], 3);
+    assert_eq!(created["schema_version"], 4);
     let next = json_of(&["study", "next", db_arg, "--json"]);
     let plan = next["experiments"][0]["plan_id"]
         .as_str()

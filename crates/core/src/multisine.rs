@@ -371,13 +371,19 @@ impl MultisinePlan {
             return Err(PlanError::Settle(fade_s));
         }
         let mut reference = self.reference(axis)?;
-        if fade_s > 0.0 {
-            for (k, r) in reference.iter_mut().enumerate() {
-                let u = (k as f64 * self.sample_period_s / fade_s).min(1.0);
-                *r *= u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
-            }
+        for (k, r) in reference.iter_mut().enumerate() {
+            *r *= fade_weight(k as f64 * self.sample_period_s, fade_s);
         }
         Ok(reference)
+    }
+
+    /// The faded reference of `axis` at any time t (s): 0 before the flight, r_a(t) times the
+    /// fade of [`Self::faded_reference`] after it (the plan as a function, for aligning a log).
+    pub fn faded_value(&self, axis: usize, fade_s: f64, t: f64) -> f64 {
+        match self.axes.get(axis) {
+            Some(excitation) if t >= 0.0 => excitation.derivative(0, t) * fade_weight(t, fade_s),
+            _ => 0.0,
+        }
     }
 
     /// max_k |r(t_k)|: the peak of the reference as flown (held between samples).
@@ -411,6 +417,15 @@ impl MultisinePlan {
     pub fn crest_factor(&self, axis: usize) -> Result<f64, PlanError> {
         Ok(self.peak(axis)? / self.excitation(axis)?.rms())
     }
+}
+
+/// The C² smoothstep 10u³ − 15u⁴ + 6u⁵ of u = t/`fade_s` (1 from `fade_s` on, and for no fade).
+fn fade_weight(t: f64, fade_s: f64) -> f64 {
+    if fade_s <= 0.0 {
+        return 1.0;
+    }
+    let u = (t / fade_s).clamp(0.0, 1.0);
+    u * u * u * (10.0 - 15.0 * u + 6.0 * u * u)
 }
 
 /// ⌈x⌉ for x ≥ 0, rounded down when x is within 1e-12 relative of an integer.

@@ -4,8 +4,10 @@
 
 use shareguard::experiment::{fit_response, ExperimentPlan, FrequencyResponseSample};
 use shareguard::limits::MAX_SIGNAL_SAMPLES;
-use shareguard::soundness;
 
+use serde::{Deserialize, Serialize};
+
+use crate::alignment::{align, Alignment, Planned};
 use crate::text::{number, quote, shorten_numbers};
 
 /// Which CSV columns hold the time, the reference and the output (header names).
@@ -57,6 +59,91 @@ pub const MAX_REFERENCE_ERROR: f64 = 0.02;
 pub const MAX_HARMONIC_RATIO: f64 = 0.05;
 /// Time stamps may deviate from a steady rate by this fraction of the median step.
 const MAX_STEP_JITTER: f64 = 0.5;
+/// A gap of at most this many missing samples (a dropped radio packet or two) is bridged by the
+/// linear interpolation onto the plan's grid, counted and reported.
+pub const MAX_FILLED_SAMPLES: usize = 5;
+/// … and of at most this many seconds missing.
+pub const MAX_FILLED_SECONDS: f64 = 0.05;
+
+/// The unit of a log's time column.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TimeUnit {
+    #[default]
+    S,
+    Ms,
+    Us,
+    Ns,
+}
+
+impl TimeUnit {
+    /// Seconds per unit.
+    pub fn seconds(self) -> f64 {
+        match self {
+            Self::S => 1.0,
+            Self::Ms => 1e-3,
+            Self::Us => 1e-6,
+            Self::Ns => 1e-9,
+        }
+    }
+}
+
+impl std::str::FromStr for TimeUnit {
+    type Err = String;
+    fn from_str(text: &str) -> Result<Self, String> {
+        match text {
+            "s" => Ok(Self::S),
+            "ms" => Ok(Self::Ms),
+            "us" => Ok(Self::Us),
+            "ns" => Ok(Self::Ns),
+            other => Err(format!(
+                "time unit `{}`: give s, ms, us or ns",
+                quote(other)
+            )),
+        }
+    }
+}
+
+/// How a log's rows are read.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ReadOptions {
+    pub time_unit: TimeUnit,
+    /// Bridge gaps of up to [`MAX_FILLED_SAMPLES`] samples and [`MAX_FILLED_SECONDS`] s.
+    pub bridge_gaps: bool,
+}
+
+/// What reading a log repaired: the gaps bridged and the samples they miss.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Repairs {
+    pub gaps_filled: usize,
+    pub samples_filled: usize,
+}
+
+/// How an accepted log was read and aligned, as `study ingest` reports and stores it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LogReport {
+    /// The log time (s, from its first row) at which the plan's t = 0 was flown.
+    pub offset_s: f64,
+    /// Log seconds per plan second.
+    pub rate: f64,
+    pub gaps_filled: usize,
+    pub samples_filled: usize,
+    /// The seconds the log spans: the robot's time in the air for it.
+    pub seconds_logged: f64,
+}
+
+impl LogReport {
+    pub(crate) fn new(alignment: Alignment, repairs: Repairs, time: &[f64]) -> Self {
+        Self {
+            offset_s: alignment.offset_s,
+            rate: alignment.rate,
+            gaps_filled: repairs.gaps_filled,
+            samples_filled: repairs.samples_filled,
+            seconds_logged: time.last().copied().unwrap_or(0.0)
+                - time.first().copied().unwrap_or(0.0),
+        }
+    }
+}
 
 /// Why a log was rejected; `line` is the 1-based line of the CSV file. Inputs are quoted cut to
 /// [`crate::text::MAX_QUOTED_CHARS`] characters, numbers with a few significant digits.
@@ -98,8 +185,15 @@ pub enum LogError {
         time: f64,
         previous: f64,
     },
-    #[error("line {line}: the time step {} s is far from the log's median step {} s (a gap or a stall in logging)", number(*.step), number(*.median))]
+    #[error("line {line}: the time step {} s is far from the log's median step {} s (a gap or a stall in logging; at most {MAX_FILLED_SAMPLES} missing samples and {} s are bridged): fly again", number(*.step), number(*.median), number(MAX_FILLED_SECONDS))]
     Gap { line: usize, step: f64, median: f64 },
+    #[error("line {line}: the time step {} s is shorter than half the log's median step {} s (a stall or a duplicated row)", number(*.step), number(*.median))]
+    Stall { line: usize, step: f64, median: f64 },
+    #[error("the logged reference matches the plan flown from {} s to {} s of the log, which spans 0 to {} s: log the whole plan, from before its reference starts until it ends", number(*.start), number(*.end), number(*.span))]
+    NotCovered { start: f64, end: f64, span: f64 },
+    #[error("the time column looks like {unit}, not seconds: pass --time-unit {unit}")]
+    TimeUnit { unit: &'static str },
+
     #[error("the log lasts {} s but the plan needs {} s (settle {} s plus {} periods); fly the whole plan", number(*.got), number(*.needed), number(*.settle), number(*.periods))]
     TooShort {
         got: f64,
@@ -130,12 +224,14 @@ pub enum LogError {
     Fit(String),
 }
 
-/// A parsed log: time, reference and output samples in file order.
+/// A parsed log: time (s from its first row), reference and output samples in file order, and the
+/// gaps its reading bridged.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FlightLog {
     pub time_s: Vec<f64>,
     pub reference: Vec<f64>,
     pub output: Vec<f64>,
+    pub repairs: Repairs,
 }
 
 /// One CSV field: trimmed, and unquoted when written `"…"` (with `""` for a quote inside).
@@ -153,9 +249,19 @@ fn field(raw: &str) -> std::borrow::Cow<'_, str> {
 
 /// Reads the columns `names` (the first one the time, s) of a CSV with a header row: every value a
 /// finite number, time increasing at a steady rate, at most [`MAX_SIGNAL_SAMPLES`] rows. A leading
-/// byte-order mark, blank lines and quotes around fields are ignored; lines are 1-based. The
-/// header names every column once.
+/// byte-order mark, blank lines, quotes around fields and CRLF line ends are ignored; lines are
+/// 1-based. The header names every column once.
 pub fn read_columns(text: &str, names: &[&str]) -> Result<Vec<Vec<f64>>, LogError> {
+    read_log(text, names, ReadOptions::default()).map(|(columns, _)| columns)
+}
+
+/// [`read_columns`] with `options`: the time column in `options.time_unit`, rebased to its first
+/// row (absolute time stamps become seconds from the log's start), and short gaps bridged.
+pub fn read_log(
+    text: &str,
+    names: &[&str],
+    options: ReadOptions,
+) -> Result<(Vec<Vec<f64>>, Repairs), LogError> {
     let quoted = || {
         names
             .iter()
@@ -241,19 +347,38 @@ pub fn read_columns(text: &str, names: &[&str]) -> Result<Vec<Vec<f64>>, LogErro
     if columns[0].len() < 2 {
         return Err(LogError::Empty(quoted()));
     }
-    let steps: Vec<f64> = columns[0].windows(2).map(|w| w[1] - w[0]).collect();
-    let median = median_step(&columns[0]);
-    if let Some(k) = steps
-        .iter()
-        .position(|s| (s - median).abs() > MAX_STEP_JITTER * median)
-    {
-        return Err(LogError::Gap {
-            line: line_numbers[k + 1],
-            step: steps[k],
-            median,
-        });
+    let first = columns[0][0];
+    let scale = options.time_unit.seconds();
+    for t in &mut columns[0] {
+        *t = (*t - first) * scale;
     }
-    Ok(columns)
+    let repairs = check_steps(&columns[0], &line_numbers, options.bridge_gaps)?;
+    Ok((columns, repairs))
+}
+
+/// Every time step within [`MAX_STEP_JITTER`] of the median, or (with `bridge`) a gap of at
+/// most [`MAX_FILLED_SAMPLES`] missing samples and [`MAX_FILLED_SECONDS`] s.
+fn check_steps(time: &[f64], lines: &[usize], bridge: bool) -> Result<Repairs, LogError> {
+    let median = median_step(time);
+    let mut repairs = Repairs::default();
+    for (k, w) in time.windows(2).enumerate() {
+        let step = w[1] - w[0];
+        if (step - median).abs() <= MAX_STEP_JITTER * median {
+            continue;
+        }
+        let line = lines[k + 1];
+        if step < median {
+            return Err(LogError::Stall { line, step, median });
+        }
+        let missing = (step / median).round() as usize - 1;
+        if bridge && missing <= MAX_FILLED_SAMPLES && step - median <= MAX_FILLED_SECONDS + 1e-9 {
+            repairs.gaps_filled += 1;
+            repairs.samples_filled += missing;
+            continue;
+        }
+        return Err(LogError::Gap { line, step, median });
+    }
+    Ok(repairs)
 }
 
 fn median_step(time: &[f64]) -> f64 {
@@ -333,29 +458,42 @@ pub fn tracking_errors(text: &str, axes: &[String]) -> Result<(Vec<f64>, Vec<f64
 }
 
 impl FlightLog {
-    /// Reads a CSV (comma-separated, header row first, blank lines ignored); the three columns
-    /// must be three different ones.
+    /// Reads a CSV (comma-separated, header row first, blank lines ignored, time in seconds, no
+    /// gaps); the three columns must be three different ones.
     pub fn parse(text: &str, columns: &Columns) -> Result<Self, LogError> {
+        Self::parse_with(text, columns, ReadOptions::default())
+    }
+
+    /// [`FlightLog::parse`] with `options` (time unit, gaps bridged).
+    pub fn parse_with(
+        text: &str,
+        columns: &Columns,
+        options: ReadOptions,
+    ) -> Result<Self, LogError> {
         columns.check()?;
-        let read = read_columns(text, &[&columns.time, &columns.reference, &columns.output])?;
+        let (read, repairs) = read_log(
+            text,
+            &[&columns.time, &columns.reference, &columns.output],
+            options,
+        )?;
         let Ok([time_s, reference, output]) = <[Vec<f64>; 3]>::try_from(read) else {
-            unreachable!("read_columns returns one column per name")
+            unreachable!("read_log returns one column per name")
         };
         Ok(Self {
             time_s,
             reference,
             output,
+            repairs,
         })
     }
 
-    /// `samples` linear interpolations at t = k·Δt from the log's start, k = 0, 1, …
-    fn resample(&self, values: &[f64], dt: f64, samples: usize) -> Vec<f64> {
-        soundness::resample(&self.time_s, values, self.time_s[0], dt, samples)
-    }
-
-    /// Checks the log against `plan` (long enough, the planned reference, a linear response) and
-    /// fits the response on the plan's grid.
-    pub fn fit(&self, plan: &ExperimentPlan) -> Result<FrequencyResponseSample, LogError> {
+    /// Checks the log against `plan` (long enough, the planned reference, a linear response),
+    /// aligns it to the plan from its reference ([`crate::alignment`]) and fits the response on
+    /// the plan's grid against the reference as flown: Ĝ = Ŷ/R̂ at ω.
+    pub fn fit(
+        &self,
+        plan: &ExperimentPlan,
+    ) -> Result<(FrequencyResponseSample, LogReport), LogError> {
         let n = self.time_s.len();
         if n < 2 || self.reference.len() != n || self.output.len() != n {
             return Err(LogError::Empty(
@@ -363,7 +501,7 @@ impl FlightLog {
             ));
         }
         let needed = plan.duration_s();
-        let got = self.time_s[self.time_s.len() - 1] - self.time_s[0];
+        let got = self.time_s[n - 1] - self.time_s[0];
         // The plan's last sample is at (count − 1)·Δt.
         if got + 0.5 * plan.sample_period_s < needed - plan.sample_period_s {
             return Err(LogError::TooShort {
@@ -375,19 +513,35 @@ impl FlightLog {
         }
         let count = plan.sample_count();
         let dt = plan.sample_period_s;
-        let reference = self.resample(&self.reference, dt, count);
+        let value = |_: usize, u: f64| {
+            if u < 0.0 {
+                0.0
+            } else {
+                plan.amplitude * (plan.omega_rad_s * u).sin()
+            }
+        };
+        let planned = Planned {
+            axes: 1,
+            count,
+            sample_period_s: dt,
+            settle_s: plan.settle_s,
+            value: &value,
+        };
+        let alignment = align(&self.time_s, &[&self.reference], &planned)?;
+        let reference = alignment.resample(&self.time_s, &self.reference, dt, count);
         let fitted = fit_response(plan, &reference)
             .map_err(|e| LogError::Fit(shorten_numbers(&e.to_string())))?;
-        let error = (fitted.response() - 1.0).norm();
-        if error > MAX_REFERENCE_ERROR {
+        let flown = fitted.response();
+        let error = (flown - 1.0).norm();
+        if !(error <= MAX_REFERENCE_ERROR) {
             return Err(LogError::WrongReference {
                 omega: plan.omega_rad_s,
                 amplitude: plan.amplitude,
                 error: 100.0 * error,
             });
         }
-        let output = self.resample(&self.output, dt, count);
-        let sample = fit_response(plan, &output)
+        let output = alignment.resample(&self.time_s, &self.output, dt, count);
+        let mut sample = fit_response(plan, &output)
             .map_err(|e| LogError::Fit(shorten_numbers(&e.to_string())))?;
         // A fundamental at the rounding level of the output's values is no response at all.
         let [re, im] = sample.response;
@@ -404,8 +558,23 @@ impl FlightLog {
                 ratio: 100.0 * sample.harmonic_ratio,
             });
         }
-        Ok(sample)
+        against_flown(&mut sample, flown);
+        Ok((
+            sample,
+            LogReport::new(alignment, self.repairs, &self.time_s),
+        ))
     }
+}
+
+/// A sample measured against the planned reference, re-expressed against the reference as
+/// flown (`flown` = R̂/R at its ω): Ĝ/`flown`, its standard error scaled alike.
+pub(crate) fn against_flown(
+    sample: &mut FrequencyResponseSample,
+    flown: shareguard_lti::Complex64,
+) {
+    let g = sample.response() / flown;
+    sample.response = [g.re, g.im];
+    sample.standard_error /= flown.norm();
 }
 
 #[cfg(test)]
@@ -435,7 +604,7 @@ mod tests {
     fn fits_a_log_at_another_rate() {
         let p = plan();
         let text = log(&p, 0.004, 0.8, 0.3, f64::INFINITY);
-        let sample = FlightLog::parse(&text, &Columns::default())
+        let (sample, _) = FlightLog::parse(&text, &Columns::default())
             .unwrap()
             .fit(&p)
             .unwrap();

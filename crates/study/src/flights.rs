@@ -11,12 +11,14 @@ use shareguard::estimator::{Estimator, FlightPlan};
 use shareguard::experiment::FrequencyResponseSample;
 use shareguard::joint::{fit_joint, observe_joint, plan_joint_flight, JointFlight};
 use shareguard::multisine::{fit_multisine, MultisinePlan};
-use shareguard::soundness;
 
+use crate::alignment::{align, Planned};
 use crate::envelope::{Envelope, EnvelopeError};
-use crate::flight_log::{read_columns, LogError, MAX_REFERENCE_ERROR};
-use crate::store::{FlightSamples, Ingested, StoreError, StoredFlight};
-use crate::study::{Study, StudyError};
+use crate::flight_log::{
+    against_flown, read_log, LogError, LogReport, ReadOptions, MAX_REFERENCE_ERROR,
+};
+use crate::store::{FlightSamples, StoreError, StoredFlight};
+use crate::study::{report_text, IngestOutcome, Study, StudyError};
 use crate::text::{number, quote, shorten_numbers};
 
 /// The axes' estimators rebuilt from the complete flights, their count, and each robot's samples
@@ -391,9 +393,8 @@ impl Study {
         plan_id: &str,
         log_file: &str,
         content: &str,
-        time: &str,
-        columns: &dyn Fn(&str) -> (String, String),
-    ) -> Result<Ingested, StudyError> {
+        format: &FlightLogFormat,
+    ) -> Result<IngestOutcome, StudyError> {
         let stored = self.stored_flight(plan_id)?;
         if stored.robot != robot {
             return Err(StudyError::Usage(format!(
@@ -410,26 +411,43 @@ impl Study {
             path: log_file.into(),
             error,
         };
-        let samples =
-            fit_flight_log(&self.config.axes, &share, content, time, columns).map_err(log_error)?;
-        Ok(self
-            .store_mut()
-            .ingest_flight(plan_id, content.as_bytes(), &samples)?)
+        let (samples, report) =
+            fit_flight_log(&self.config.axes, &share, content, format).map_err(log_error)?;
+        let ingested = self.store_mut().ingest_flight(
+            plan_id,
+            content.as_bytes(),
+            &samples,
+            &report_text(&report),
+        )?;
+        Ok(IngestOutcome {
+            ingested,
+            report,
+            axes: self.config.axes.iter().cloned().zip(samples).collect(),
+        })
     }
 }
 
-/// One robot's log of `flight`, checked and fitted: long enough, every axis' logged reference the
-/// planned one (its fitted lines within [`MAX_REFERENCE_ERROR`] of 1), then the outputs through
-/// `shareguard::joint::fit_joint` (linear and decoupled, or refused).
+/// How a flight's log names its columns and writes its time.
+pub struct FlightLogFormat<'a> {
+    pub time: &'a str,
+    /// Each axis' (reference, output) column names.
+    pub columns: &'a dyn Fn(&str) -> (String, String),
+    pub options: ReadOptions,
+}
+
+/// One robot's log of `flight`, checked and fitted: long enough, aligned to the plan from every
+/// axis' logged reference ([`crate::alignment`]), each reference the planned one (its fitted
+/// lines within [`MAX_REFERENCE_ERROR`] of 1), then the outputs through
+/// `shareguard::joint::fit_joint` (linear and decoupled, or refused), each line against the
+/// reference as flown.
 fn fit_flight_log(
     axes: &[String],
     flight: &RobotFlight,
     content: &str,
-    time: &str,
-    columns: &dyn Fn(&str) -> (String, String),
-) -> Result<Vec<Vec<FrequencyResponseSample>>, LogError> {
-    let names: Vec<(String, String)> = axes.iter().map(|a| columns(a)).collect();
-    let mut wanted: Vec<&str> = vec![time];
+    format: &FlightLogFormat,
+) -> Result<(Vec<Vec<FrequencyResponseSample>>, LogReport), LogError> {
+    let names: Vec<(String, String)> = axes.iter().map(|a| (format.columns)(a)).collect();
+    let mut wanted: Vec<&str> = vec![format.time];
     for (reference, output) in &names {
         wanted.push(reference);
         wanted.push(output);
@@ -449,27 +467,38 @@ fn fit_flight_log(
             });
         }
     }
-    let read = read_columns(content, &wanted)?;
+    let (read, repairs) = read_log(content, &wanted, format.options)?;
     let times = &read[0];
     let plan = &flight.plan;
     let needed = plan.duration_s();
     let got = times.last().copied().unwrap_or(0.0) - times.first().copied().unwrap_or(0.0);
+    let too_short = || LogError::FlightTooShort {
+        got,
+        needed,
+        settle: plan.settle_s,
+        window: plan.window_s,
+    };
     if times.len() < 2 || got + 0.5 * plan.sample_period_s < needed - plan.sample_period_s {
-        return Err(LogError::FlightTooShort {
-            got,
-            needed,
-            settle: plan.settle_s,
-            window: plan.window_s,
-        });
+        return Err(too_short());
     }
     let count = plan
         .sample_count()
         .map_err(|e| LogError::Fit(shorten_numbers(&e.to_string())))?;
-    let resample =
-        |values: &[f64]| soundness::resample(times, values, times[0], plan.sample_period_s, count);
     let joint = flight.joint();
     let (fitted_plan, flown) = joint.fitted();
-    let references: Vec<Vec<f64>> = flown.iter().map(|&a| resample(&read[1 + 2 * a])).collect();
+    let fade = fade_of(plan);
+    let value = |k: usize, u: f64| plan.faded_value(flown[k], fade, u);
+    let logged: Vec<&[f64]> = flown.iter().map(|&a| read[1 + 2 * a].as_slice()).collect();
+    let planned = Planned {
+        axes: flown.len(),
+        count,
+        sample_period_s: plan.sample_period_s,
+        settle_s: plan.settle_s,
+        value: &value,
+    };
+    let alignment = align(times, &logged, &planned)?;
+    let resample = |values: &[f64]| alignment.resample(times, values, plan.sample_period_s, count);
+    let references: Vec<Vec<f64>> = logged.iter().map(|r| resample(r)).collect();
     let reference_fit = fit_multisine(&fitted_plan, &references)
         .map_err(|e| LogError::Fit(shorten_numbers(&e.to_string())))?;
     for (axis_fit, &a) in reference_fit.axes.iter().zip(&flown) {
@@ -477,11 +506,12 @@ fn fit_flight_log(
             let error = (sample.response() - 1.0).norm();
             if error > MAX_REFERENCE_ERROR || error.is_nan() {
                 return Err(LogError::Fit(format!(
-                    "axis {}: the logged reference `{}` is not the planned one at {} rad/s (off by {} %; was the flight's CSV flown from t = 0?)",
+                    "axis {}: the logged reference `{}` is not the planned one at {} rad/s (off by {} %; is this the log of flight `{}`?)",
                     axes[a],
                     quote(&names[a].0),
                     number(sample.omega_rad_s),
-                    number(100.0 * error)
+                    number(100.0 * error),
+                    flight_label(flight),
                 )));
             }
         }
@@ -489,5 +519,27 @@ fn fit_flight_log(
     let outputs: Vec<Vec<f64>> = (0..axes.len())
         .map(|a| resample(&read[2 + 2 * a]))
         .collect();
-    fit_joint(&joint, &outputs).map_err(|e| LogError::Fit(shorten_numbers(&e.to_string())))
+    let mut samples =
+        fit_joint(&joint, &outputs).map_err(|e| LogError::Fit(shorten_numbers(&e.to_string())))?;
+    for (axis_fit, &a) in reference_fit.axes.iter().zip(&flown) {
+        for (sample, reference) in samples[a].iter_mut().zip(&axis_fit.samples) {
+            against_flown(sample, reference.response());
+        }
+    }
+    Ok((samples, LogReport::new(alignment, repairs, times)))
+}
+
+/// The flight's frequencies, for messages: `x 1.25, 2.5 rad/s; y …`.
+fn flight_label(flight: &RobotFlight) -> String {
+    let axes: Vec<String> = flight
+        .plan
+        .axes
+        .iter()
+        .filter(|e| !e.frequencies_rad_s.is_empty())
+        .map(|e| {
+            let lines: Vec<String> = e.frequencies_rad_s.iter().map(|w| number(*w)).collect();
+            lines.join(", ")
+        })
+        .collect();
+    format!("{} rad/s", axes.join("; "))
 }

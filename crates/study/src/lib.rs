@@ -3,6 +3,7 @@
 //! log and fitted sample in SQLite. The estimator is never stored: every command rebuilds it from the
 //! stored observations (`Estimator::replay`), so the store is the only state.
 
+pub mod alignment;
 pub mod envelope;
 pub mod flight_log;
 pub mod flights;
@@ -11,14 +12,16 @@ pub mod study;
 pub use shareguard::text;
 
 pub use envelope::{Envelope, EnvelopeError};
-pub use flight_log::{tracking_errors, Columns, FlightLog, LogError};
-pub use flights::{AxisLines, NextFlight, RobotFlight};
+pub use flight_log::{
+    tracking_errors, Columns, FlightLog, LogError, LogReport, ReadOptions, Repairs, TimeUnit,
+};
+pub use flights::{AxisLines, FlightLogFormat, NextFlight, RobotFlight};
 /// The SQLite binding the store uses, for tools and tests that inspect a study file.
 pub use rusqlite;
 pub use store::{
     FlightSamples, Ingested, Store, StoreError, StoredFlight, StoredPlan, APPLICATION_ID,
 };
 pub use study::{
-    AxisBound, AxisStatus, NextExperiment, SourceResidual, Status, Study, StudyCertificate,
-    StudyConfig, StudyError,
+    AxisBound, AxisStatus, IngestOutcome, NextExperiment, SourceResidual, Status, Study,
+    StudyCertificate, StudyConfig, StudyError,
 };

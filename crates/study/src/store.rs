@@ -77,6 +77,10 @@ const MIGRATIONS: &[&str] = &[
         samples TEXT NOT NULL
     );
 ",
+    "
+    ALTER TABLE samples ADD COLUMN report TEXT;
+    ALTER TABLE flight_samples ADD COLUMN report TEXT;
+",
 ];
 
 /// Where one kind of experiment keeps its logs and fitted samples: single sinusoids (`plans`)
@@ -112,16 +116,29 @@ const BUSY_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(5);
 
 /// The tables (and their columns, in order) of schema version `version`.
 fn schema(version: usize) -> Vec<(&'static str, &'static [&'static str])> {
+    let reported = version >= 4;
+    let samples: &'static [&'static str] = if reported {
+        &["plan_id", "log_id", "sample", "report"]
+    } else {
+        &["plan_id", "log_id", "sample"]
+    };
     let mut tables: Vec<(&'static str, &'static [&'static str])> = vec![
         ("logs", &["id", "plan_id", "hash", "content"]),
         ("plans", &["id", "axis", "iteration", "robot", "plan"]),
-        ("samples", &["plan_id", "log_id", "sample"]),
+        ("samples", samples),
         ("study", &["key", "value"]),
     ];
     if version >= 3 {
         tables.push(("flights", &["id", "flight", "robot", "plan"]));
         tables.push(("flight_logs", &["id", "flight_id", "hash", "content"]));
-        tables.push(("flight_samples", &["flight_id", "log_id", "samples"]));
+        tables.push((
+            "flight_samples",
+            if reported {
+                &["flight_id", "log_id", "samples", "report"]
+            } else {
+                &["flight_id", "log_id", "samples"]
+            },
+        ));
     }
     if version >= 2 {
         tables.push((
@@ -783,14 +800,17 @@ impl Store {
     /// log again is a no-op; another log for a plan that has a sample is refused (nothing measured
     /// is ever replaced), and so is a log already stored for another plan (one flight is one
     /// plan's: the same log for two robots would make them look identical).
+    /// `report` is how the log was read (JSON, see `flight_log::LogReport`), kept beside the
+    /// sample.
     pub fn ingest(
         &mut self,
         plan_id: &str,
         content: &[u8],
         sample: &FrequencyResponseSample,
+        report: &str,
     ) -> Result<Ingested, StoreError> {
         let text = serde_json::to_string(sample).map_err(|e| self.corrupt(plan_id, e))?;
-        self.ingest_record(&SINUSOID_RECORDS, plan_id, content, &text)
+        self.ingest_record(&SINUSOID_RECORDS, plan_id, content, &text, report)
     }
 
     /// [`Store::ingest`] for a flight of the multi-frequency design: its raw log and every axis'
@@ -800,9 +820,10 @@ impl Store {
         flight_id: &str,
         content: &[u8],
         samples: &[Vec<FrequencyResponseSample>],
+        report: &str,
     ) -> Result<Ingested, StoreError> {
         let text = serde_json::to_string(samples).map_err(|e| self.corrupt(flight_id, e))?;
-        self.ingest_record(&FLIGHT_RECORDS, flight_id, content, &text)
+        self.ingest_record(&FLIGHT_RECORDS, flight_id, content, &text, report)
     }
 
     fn ingest_record(
@@ -811,6 +832,7 @@ impl Store {
         plan_id: &str,
         content: &[u8],
         text: &str,
+        report: &str,
     ) -> Result<Ingested, StoreError> {
         let hash = content_hash(content);
         let path = self.path.display().to_string();
@@ -881,8 +903,8 @@ impl Store {
         let log_id = transaction.last_insert_rowid();
         transaction
             .execute(
-                &format!("INSERT INTO {samples} ({key}, log_id, {fitted}) VALUES (?1, ?2, ?3)"),
-                params![plan_id, log_id, text],
+                &format!("INSERT INTO {samples} ({key}, log_id, {fitted}, report) VALUES (?1, ?2, ?3, ?4)"),
+                params![plan_id, log_id, text, report],
             )
             .map_err(sqlite)?;
         transaction.commit().map_err(sqlite)?;
@@ -1200,7 +1222,10 @@ mod tests {
         drop(Store::create(&legacy, "config = 1").unwrap());
         let connection = Connection::open(&legacy).unwrap();
         connection
-            .execute_batch("DROP TABLE flight_samples; DROP TABLE flight_logs; DROP TABLE flights;")
+            .execute_batch(
+                "DROP TABLE flight_samples; DROP TABLE flight_logs; DROP TABLE flights;
+                 ALTER TABLE samples DROP COLUMN report;",
+            )
             .unwrap();
         connection.pragma_update(None, "user_version", 2).unwrap();
         connection.pragma_update(None, "application_id", 0).unwrap();
@@ -1248,16 +1273,18 @@ mod tests {
         other.plan.amplitude = 0.2;
         assert!(store.ensure_plan(&other).is_err());
         assert_eq!(
-            store.ingest("x-0-t", b"log", &sample(1.5)).unwrap(),
+            store.ingest("x-0-t", b"log", &sample(1.5), "{}").unwrap(),
             Ingested::Stored
         );
         assert_eq!(
-            store.ingest("x-0-t", b"log", &sample(1.5)).unwrap(),
+            store.ingest("x-0-t", b"log", &sample(1.5), "{}").unwrap(),
             Ingested::AlreadyStored
         );
-        assert!(store.ingest("x-0-t", b"another log", &sample(1.5)).is_err());
+        assert!(store
+            .ingest("x-0-t", b"another log", &sample(1.5), "{}")
+            .is_err());
         // A sample for a plan that was never made violates the foreign key: nothing is stored.
-        assert!(store.ingest("x-9-t", b"log", &sample(1.5)).is_err());
+        assert!(store.ingest("x-9-t", b"log", &sample(1.5), "{}").is_err());
         drop(store);
         let store = Store::open(&path).unwrap();
         assert_eq!(store.config().unwrap(), "config = 1");

@@ -26,7 +26,7 @@ use shareguard::limits::MAX_ITERATIONS;
 use shareguard::names::{check_name, MAX_NAME_LENGTH};
 
 use crate::envelope::{Envelope, EnvelopeError};
-use crate::flight_log::{Columns, FlightLog, LogError};
+use crate::flight_log::{Columns, FlightLog, LogError, LogReport, ReadOptions};
 use crate::store::{Ingested, Store, StoreError, StoredPlan};
 use crate::text::{number, quote, shorten_numbers};
 
@@ -752,7 +752,8 @@ impl Study {
         log_file: &str,
         content: &str,
         columns: &Columns,
-    ) -> Result<Ingested, StudyError> {
+        options: ReadOptions,
+    ) -> Result<IngestOutcome, StudyError> {
         let stored = self.store.plan(plan_id)?.ok_or_else(|| {
             StudyError::Usage(format!(
                 "{}: no plan `{}`; `shareguard study next` lists the planned experiments",
@@ -772,10 +773,17 @@ impl Study {
             path: log_file.into(),
             error,
         };
-        let sample = FlightLog::parse(content, columns)
+        let (sample, report) = FlightLog::parse_with(content, columns, options)
             .and_then(|log| log.fit(&stored.plan))
             .map_err(log_error)?;
-        Ok(self.store.ingest(plan_id, content.as_bytes(), &sample)?)
+        let ingested =
+            self.store
+                .ingest(plan_id, content.as_bytes(), &sample, &report_text(&report))?;
+        Ok(IngestOutcome {
+            ingested,
+            report,
+            axes: vec![(stored.axis.clone(), vec![sample])],
+        })
     }
 
     /// Every axis' estimator rebuilt from `samples` (the store's), in the study's axis order.
@@ -1089,6 +1097,20 @@ impl Study {
         }
         Ok(certificates)
     }
+}
+
+/// What `ingest` did with a log: stored or already there, how the log was read, and the fitted
+/// samples per axis (the axis' name and its lines).
+#[derive(Clone, Debug, PartialEq)]
+pub struct IngestOutcome {
+    pub ingested: Ingested,
+    pub report: LogReport,
+    pub axes: Vec<(String, Vec<FrequencyResponseSample>)>,
+}
+
+/// The report as stored beside the samples.
+pub(crate) fn report_text(report: &LogReport) -> String {
+    serde_json::to_string(report).unwrap_or_default()
 }
 
 #[cfg(test)]

@@ -7,7 +7,7 @@ use shareguard::certify::run_algorithm1;
 use shareguard::estimator::{Estimator, EstimatorConfig};
 use shareguard::robot::{LtiRobot, Robot};
 use shareguard_lti::TransferFunction;
-use shareguard_study::{Columns, Ingested, Study};
+use shareguard_study::{Columns, Ingested, ReadOptions, Study};
 
 const CONFIG: &str = r#"
 target = "t"
@@ -92,7 +92,16 @@ fn a_study_reaches_the_estimates_of_algorithm_1() {
     let mut estimator = Estimator::new(config, 2).unwrap();
     run_algorithm1(&mut estimator, target, &mut sources, &mut |_| {}).unwrap();
     assert_eq!(estimator.iterations(), rounds);
-    assert_eq!(status.axes[0].estimates, estimator.estimates());
+    // The study divides each line by the logged reference's fitted line (1 to rounding), so its
+    // estimates agree with the in-process run's to far below their σ, not bit for bit.
+    for (study_estimate, in_process) in status.axes[0].estimates.iter().zip(estimator.estimates()) {
+        let (a, b) = (study_estimate.unwrap(), in_process.unwrap());
+        assert!(
+            (a.e_hat - b.e_hat).abs() <= 1e-3 * b.sigma
+                && (a.mean - b.mean).abs() <= 1e-3 * b.sigma,
+            "{a:?} against {b:?}"
+        );
+    }
     assert_eq!(status.axes[0].converged, estimator.converged());
     // Certificates as `certify` makes them from the same estimates (ē = Ê* ‖y_d‖₂ per source).
     // y_d = 0.25 sin(2t) for 20 s, inside W, sampled every 0.01 s.
@@ -106,7 +115,11 @@ fn a_study_reaches_the_estimates_of_algorithm_1() {
     let certificates = study.certify(&desired, dt, Some(0.3), &none).unwrap();
     // The certified bound is the tighter of the paper's and the spectral one (U = μ + 3σ
     // integrated against y_d's spectrum), the paper's alongside.
-    for (n, (c, e)) in certificates.iter().zip(estimator.estimates()).enumerate() {
+    for (n, (c, e)) in certificates
+        .iter()
+        .zip(&status.axes[0].estimates)
+        .enumerate()
+    {
         let e_hat = e.unwrap().e_hat;
         let paper = e_hat * norm;
         let spectrum = shareguard::soundness::signal_spectrum("x", &y_d, dt, (0.1, 20.0), |w| {
@@ -119,8 +132,9 @@ fn a_study_reaches_the_estimates_of_algorithm_1() {
             spectrum.energy_outside,
             spectrum.norm,
         );
-        assert_eq!(c.certified.paper_bound, paper);
-        assert_eq!(c.bound, paper.min(spectral));
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-6 * b.abs();
+        assert!(close(c.certified.paper_bound, paper), "{c:?}");
+        assert!(close(c.bound, paper.min(spectral)), "{c:?}");
         assert_eq!(
             c.certificate,
             Some(shareguard::Certificate::new(c.bound, 0.3))
@@ -134,7 +148,7 @@ fn a_study_reaches_the_estimates_of_algorithm_1() {
     let first = study.config.sources[0].clone();
     let residuals = std::collections::BTreeMap::from([(first.clone(), vec![0.05].into())]);
     let with = study.certify(&desired, dt, Some(0.3), &residuals).unwrap();
-    let e_hat = estimator.estimates()[0].unwrap().e_hat;
+    let e_hat = status.axes[0].estimates[0].unwrap().e_hat;
     assert_eq!(with[0].bound, e_hat * norm + (1.0 + e_hat) * 0.05);
     assert_eq!(with[0].axes[0].source_residual, Some(0.05));
     assert_eq!(with[1], certificates[1]);
@@ -177,11 +191,19 @@ fn bad_configurations_and_logs_are_refused_and_change_nothing() {
             "bad.csv",
             bad,
             &Columns::default(),
+            ReadOptions::default(),
         )
         .unwrap_err();
     assert!(e.to_string().starts_with("bad.csv: line 3"), "{e}");
     let e = study
-        .ingest("b", &first.plan_id, "bad.csv", bad, &Columns::default())
+        .ingest(
+            "b",
+            &first.plan_id,
+            "bad.csv",
+            bad,
+            &Columns::default(),
+            ReadOptions::default(),
+        )
         .unwrap_err();
     assert!(e.to_string().contains("is for robot"), "{e}");
     assert_eq!(study.status().unwrap().samples, 0);
@@ -224,9 +246,10 @@ fn drive(path: &std::path::Path, robots: &mut [LtiRobot]) -> (Study, usize) {
                         "log.csv",
                         &log,
                         &Columns::default(),
+                        ReadOptions::default(),
                     )
                     .unwrap();
-                assert_eq!(outcome, expected);
+                assert_eq!(outcome.ingested, expected);
             }
         }
     }

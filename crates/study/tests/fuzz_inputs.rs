@@ -108,11 +108,12 @@ proptest! {
                 Columns::default()
             };
             let Ok(log) = FlightLog::parse(&text, &columns) else { return };
-            if let Ok(sample) = log.fit(&p) {
+            if let Ok((sample, report)) = log.fit(&p) {
                 assert!(
                     sample.response.iter().all(|v| v.is_finite())
                         && sample.standard_error.is_finite()
-                        && sample.harmonic_ratio.is_finite(),
+                        && sample.harmonic_ratio.is_finite()
+                        && report.offset_s.is_finite(),
                     "{shown}: {sample:?}"
                 );
             }

@@ -14,8 +14,11 @@ use shareguard::soundness::{check_logged_trajectory, resample, BoundKind, Verdic
 use shareguard_study::flight_log::tracking_log;
 use shareguard_study::flights::references;
 use shareguard_study::study::{baseline_without_noise, DesiredAxis};
-use shareguard_study::text::quote;
-use shareguard_study::{Columns, Ingested, NextExperiment, SourceResidual, Study, StudyError};
+use shareguard_study::text::{number, quote};
+use shareguard_study::{
+    Columns, FlightLogFormat, IngestOutcome, Ingested, NextExperiment, ReadOptions, SourceResidual,
+    Study, StudyError,
+};
 
 use crate::commands::fly;
 use crate::error::{CliError, CliResult};
@@ -68,6 +71,9 @@ pub enum StudyCommand {
         /// Column of the measured output (default `output`; for a flight `{axis}_a`).
         #[arg(long)]
         output_column: Option<String>,
+        /// Unit of the time column (absolute time stamps are rebased to the log's first row).
+        #[arg(long, default_value = "s", value_parser = ["s", "ms", "us", "ns"])]
+        time_unit: String,
         #[arg(long)]
         json: bool,
     },
@@ -115,6 +121,129 @@ fn study_error(error: StudyError) -> CliError {
         StudyError::Estimator { .. } => CliError::Runtime(error.to_string()),
         StudyError::Store(store) if store.is_io() => CliError::Runtime(error.to_string()),
         _ => CliError::Input(error.to_string()),
+    }
+}
+
+/// The columns a log's roles are read from, as the user named them (`None`: the design's default).
+struct LogColumns<'a> {
+    time: &'a str,
+    reference: Option<&'a str>,
+    output: Option<&'a str>,
+}
+
+/// Checks and fits a log of `plan` flown by `robot` and stores it: a flight of the multisine
+/// design through `{axis}` column templates, a single sinusoid through its three columns.
+fn ingest_log(
+    opened: &mut Study,
+    robot: &str,
+    plan: &str,
+    log_name: &str,
+    content: &str,
+    roles: &LogColumns,
+    options: ReadOptions,
+) -> CliResult<IngestOutcome> {
+    if opened.config.design == Design::Multisine {
+        let templates = (
+            roles.reference.unwrap_or("{axis}_r"),
+            roles.output.unwrap_or("{axis}_a"),
+        );
+        for (flag, template) in [
+            ("--reference-column", templates.0),
+            ("--output-column", templates.1),
+        ] {
+            if !template.contains("{axis}") {
+                return Err(CliError::Input(format!(
+                    "{flag} `{template}`: a flight carries every axis; name the columns with `{{axis}}` in them, e.g. `{{axis}}_r`"
+                )));
+            }
+        }
+        let columns = |axis: &str| {
+            (
+                templates.0.replace("{axis}", axis),
+                templates.1.replace("{axis}", axis),
+            )
+        };
+        let format = FlightLogFormat {
+            time: roles.time,
+            columns: &columns,
+            options,
+        };
+        opened.ingest_flight(robot, plan, log_name, content, &format)
+    } else {
+        let columns = Columns {
+            time: roles.time.to_string(),
+            reference: roles.reference.unwrap_or("reference").to_string(),
+            output: roles.output.unwrap_or("output").to_string(),
+        };
+        columns
+            .check()
+            .map_err(|e| CliError::Input(e.to_string()))?;
+        opened.ingest(robot, plan, log_name, content, &columns, options)
+    }
+    .map_err(study_error)
+}
+
+/// What an ingest did, the log's reading and every fitted line: |Ĝ|, phase (deg), standard error,
+/// harmonic content.
+fn print_ingest(study: &Path, plan: &str, robot: &str, outcome: &IngestOutcome, json: bool) {
+    let stored = matches!(outcome.ingested, Ingested::Stored);
+    let report = &outcome.report;
+    if json {
+        let axes: Vec<serde_json::Value> = outcome
+            .axes
+            .iter()
+            .map(|(axis, samples)| {
+                let lines: Vec<serde_json::Value> = samples
+                    .iter()
+                    .map(|s| {
+                        let g = s.response();
+                        json!({
+                            "omega_rad_s": s.omega_rad_s,
+                            "response": s.response,
+                            "gain": g.norm(),
+                            "phase_deg": g.arg().to_degrees(),
+                            "standard_error": s.standard_error,
+                            "harmonic_ratio": s.harmonic_ratio,
+                        })
+                    })
+                    .collect();
+                json!({ "axis": axis, "samples": lines })
+            })
+            .collect();
+        println!(
+            "{}",
+            json!({ "plan": plan, "robot": robot, "stored": stored, "log": report, "axes": axes })
+        );
+        return;
+    }
+    if stored {
+        println!("{}: stored plan `{plan}` of `{robot}`", study.display());
+    } else {
+        println!(
+            "{}: plan `{plan}` of `{robot}` already holds this log; nothing changed",
+            study.display()
+        );
+    }
+    println!(
+        "  log: {} s, plan started at {} s, clock {} ppm, {} gap(s) bridged ({} sample(s))",
+        number(report.seconds_logged),
+        number(report.offset_s),
+        number((report.rate - 1.0) * 1e6),
+        report.gaps_filled,
+        report.samples_filled
+    );
+    for (axis, samples) in &outcome.axes {
+        for s in samples {
+            let g = s.response();
+            println!(
+                "  {axis} at {} rad/s: |G| = {}, phase {}°, standard error {}, harmonics {} %",
+                number(s.omega_rad_s),
+                number(g.norm()),
+                number(g.arg().to_degrees()),
+                number(s.standard_error),
+                number(100.0 * s.harmonic_ratio)
+            );
+        }
     }
 }
 
@@ -206,56 +335,31 @@ pub fn run(args: &StudyArgs) -> CliResult<()> {
             time_column,
             reference_column,
             output_column,
+            time_unit,
             json,
         } => {
             let content = read(log)?;
             let mut opened = Study::open(study).map_err(study_error)?;
             let log_name = log.display().to_string();
-            let outcome = if opened.config.design == Design::Multisine {
-                let templates = (
-                    reference_column.as_deref().unwrap_or("{axis}_r"),
-                    output_column.as_deref().unwrap_or("{axis}_a"),
-                );
-                for (flag, template) in [("--reference-column", templates.0), ("--output-column", templates.1)] {
-                    if !template.contains("{axis}") {
-                        return Err(CliError::Input(format!(
-                            "{flag} `{template}`: a flight carries every axis; name the columns with `{{axis}}` in them, e.g. `{{axis}}_r`"
-                        )));
-                    }
-                }
-                let columns = |axis: &str| {
-                    (
-                        templates.0.replace("{axis}", axis),
-                        templates.1.replace("{axis}", axis),
-                    )
-                };
-                opened.ingest_flight(robot, plan, &log_name, &content, time_column, &columns)
-            } else {
-                let columns = Columns {
-                    time: time_column.clone(),
-                    reference: reference_column.clone().unwrap_or_else(|| "reference".into()),
-                    output: output_column.clone().unwrap_or_else(|| "output".into()),
-                };
-                columns
-                    .check()
-                    .map_err(|e| CliError::Input(e.to_string()))?;
-                opened.ingest(robot, plan, &log_name, &content, &columns)
-            }
-            .map_err(study_error)?;
-            let stored = matches!(outcome, Ingested::Stored);
-            if *json {
-                println!(
-                    "{}",
-                    json!({ "plan": plan, "robot": robot, "stored": stored })
-                );
-            } else if stored {
-                println!("{}: stored plan `{plan}` of `{robot}`", study.display());
-            } else {
-                println!(
-                    "{}: plan `{plan}` of `{robot}` already holds this log; nothing changed",
-                    study.display()
-                );
-            }
+            let options = ReadOptions {
+                time_unit: time_unit.parse().map_err(CliError::Input)?,
+                bridge_gaps: true,
+            };
+            let roles = LogColumns {
+                time: time_column,
+                reference: reference_column.as_deref(),
+                output: output_column.as_deref(),
+            };
+            let outcome = ingest_log(
+                &mut opened,
+                robot,
+                plan,
+                &log_name,
+                &content,
+                &roles,
+                options,
+            )?;
+            print_ingest(study, plan, robot, &outcome, *json);
             Ok(())
         }
         StudyCommand::Status { study, json } => status(study, *json),

@@ -165,7 +165,7 @@ pub fn fly_experiment(dir: &std::path::Path, e: &serde_json::Value) -> PathBuf {
     shareguard()
         .args(["fly", robot, "--trajectory", &trajectory])
         .args(["--duration", &format!("{}", count * dt), "--seed", &seed])
-        .args(["--out", log.to_str().unwrap()])
+        .args(["--hold", "0", "--ramp", "0", "--out", log.to_str().unwrap()])
         .assert()
         .success();
     log

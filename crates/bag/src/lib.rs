@@ -163,7 +163,7 @@ pub struct TopicSeries {
 /// Reads one topic's positions from an MCAP bag, sorted by time. See the crate documentation for
 /// the message types and how their time is found.
 pub fn read_topic(bytes: &[u8], topic: &str) -> Result<TopicSeries, BagError> {
-    let series = read_series(bytes, &[topic])?
+    let series = read_series(bytes, &[topic], MAX_MESSAGES_PER_TOPIC)?
         .pop()
         .expect("one series per topic asked for");
     Ok(TopicSeries {
@@ -194,7 +194,11 @@ pub fn read_bag(
         axes: axes.iter().map(|a| a.to_string()).collect(),
         detail,
     })?;
-    let mut series = read_series(bytes, &[reference_topic, output_topic])?;
+    let mut series = read_series(
+        bytes,
+        &[reference_topic, output_topic],
+        MAX_MESSAGES_PER_TOPIC,
+    )?;
     let output = series.pop().expect("two series");
     let reference = series.pop().expect("two series");
     let count = reference.stamps_ns.len();
@@ -379,8 +383,9 @@ struct ChannelInfo {
     messages: usize,
 }
 
-/// Reads the topics in one pass over the bag, in the order asked for.
-fn read_series(bytes: &[u8], topics: &[&str]) -> Result<Vec<Series>, BagError> {
+/// Reads the topics in one pass over the bag, in the order asked for, at most `limit` messages
+/// each.
+fn read_series(bytes: &[u8], topics: &[&str], limit: usize) -> Result<Vec<Series>, BagError> {
     let topic_list = topics.join(" and ");
     if !bytes.starts_with(mcap::MAGIC) {
         return Err(BagError::NotMcap {
@@ -388,30 +393,33 @@ fn read_series(bytes: &[u8], topics: &[&str]) -> Result<Vec<Series>, BagError> {
             looks_like: looks_like(bytes),
         });
     }
-    let damaged = |error: mcap::McapError| BagError::Damaged {
-        topic: topic_list.clone(),
-        detail: error.to_string(),
+    let mut bag = Collector {
+        wanted: topics
+            .iter()
+            .map(|&topic| Wanted {
+                topic,
+                message_type: None,
+                seen: 0,
+                stamps_ns: Vec::new(),
+                position: Vec::new(),
+            })
+            .collect(),
+        schemas: HashMap::new(),
+        channels: HashMap::new(),
+        limit,
+        record_limit: bytes.len().max(MAX_RECORD_BYTES),
+        topic_list,
     };
 
-    let mut wanted: Vec<Wanted> = topics
-        .iter()
-        .map(|&topic| Wanted {
-            topic,
-            message_type: None,
-            seen: 0,
-            stamps_ns: Vec::new(),
-            position: Vec::new(),
-        })
-        .collect();
-    let mut schemas: HashMap<u16, String> = HashMap::new();
-    let mut channels: HashMap<u16, ChannelInfo> = HashMap::new();
-
+    // mcap's reader subtracts with overflow on an uncompressed chunk whose record claims more
+    // bytes than the chunk holds: a first pass checks those chunks' records, the second reads.
+    check_uncompressed_chunks(bytes, bag.record_limit).map_err(|e| bag.damaged(e))?;
     let mut reader = LinearReader::new_with_options(
-        LinearReaderOptions::default().with_record_length_limit(bytes.len().max(MAX_RECORD_BYTES)),
+        LinearReaderOptions::default().with_record_length_limit(bag.record_limit),
     );
     let mut rest = bytes;
     while let Some(event) = reader.next_event() {
-        match event.map_err(damaged)? {
+        match event.map_err(|e| bag.damaged(e))? {
             LinearReadEvent::ReadRequest(need) => {
                 let n = need.min(rest.len());
                 reader.insert(n).copy_from_slice(&rest[..n]);
@@ -419,38 +427,118 @@ fn read_series(bytes: &[u8], topics: &[&str]) -> Result<Vec<Series>, BagError> {
                 rest = &rest[n..];
             }
             LinearReadEvent::Record { opcode, data } => {
-                match mcap::parse_record(opcode, data).map_err(damaged)? {
-                    Record::Schema { header, .. } => {
-                        schemas.insert(header.id, header.name);
-                    }
-                    Record::Channel(channel) => {
-                        channels.entry(channel.id).or_insert(ChannelInfo {
-                            topic: channel.topic,
-                            schema_id: channel.schema_id,
-                            message_encoding: channel.message_encoding,
-                            messages: 0,
-                        });
-                    }
-                    Record::Message { header, data } => {
-                        let Some(channel) = channels.get_mut(&header.channel_id) else {
-                            continue;
-                        };
-                        channel.messages += 1;
-                        for collecting in wanted.iter_mut().filter(|w| w.topic == channel.topic) {
-                            let kind = channel_kind(collecting, channel, &schemas)?;
-                            take_message(collecting, kind, header.log_time, &data)?;
-                        }
-                    }
-                    _ => {}
-                }
+                let record = mcap::parse_record(opcode, data).map_err(|e| bag.damaged(e))?;
+                bag.record(record)?;
             }
         }
     }
 
+    let Collector {
+        wanted,
+        schemas,
+        channels,
+        ..
+    } = bag;
     wanted
         .into_iter()
         .map(|collecting| finish_series(collecting, &channels, &schemas))
         .collect()
+}
+
+/// The state of a pass over a bag.
+struct Collector<'t> {
+    wanted: Vec<Wanted<'t>>,
+    schemas: HashMap<u16, String>,
+    channels: HashMap<u16, ChannelInfo>,
+    /// Messages kept per topic at most.
+    limit: usize,
+    /// Bytes of a record or an uncompressed chunk at most.
+    record_limit: usize,
+    topic_list: String,
+}
+
+impl Collector<'_> {
+    fn damaged(&self, detail: impl std::fmt::Display) -> BagError {
+        BagError::Damaged {
+            topic: self.topic_list.clone(),
+            detail: detail.to_string(),
+        }
+    }
+
+    /// Takes one record (the reader unpacks chunks): schemas, channels and messages are kept.
+    fn record(&mut self, record: Record<'_>) -> Result<(), BagError> {
+        match record {
+            Record::Schema { header, .. } => {
+                self.schemas.insert(header.id, header.name);
+            }
+            Record::Channel(channel) => {
+                self.channels.entry(channel.id).or_insert(ChannelInfo {
+                    topic: channel.topic,
+                    schema_id: channel.schema_id,
+                    message_encoding: channel.message_encoding,
+                    messages: 0,
+                });
+            }
+            Record::Message { header, data } => {
+                let Some(channel) = self.channels.get_mut(&header.channel_id) else {
+                    return Ok(());
+                };
+                channel.messages += 1;
+                for collecting in self.wanted.iter_mut().filter(|w| w.topic == channel.topic) {
+                    let kind = channel_kind(collecting, channel, &self.schemas)?;
+                    take_message(collecting, kind, header.log_time, &data, self.limit)?;
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+}
+
+/// Checks that each uncompressed chunk holds whole records, reading the file's records with
+/// chunks whole.
+fn check_uncompressed_chunks(bytes: &[u8], record_limit: usize) -> Result<(), mcap::McapError> {
+    let mut reader = LinearReader::new_with_options(
+        LinearReaderOptions::default()
+            .with_record_length_limit(record_limit)
+            .with_emit_chunks(true),
+    );
+    let mut rest = bytes;
+    while let Some(event) = reader.next_event() {
+        match event? {
+            LinearReadEvent::ReadRequest(need) => {
+                let n = need.min(rest.len());
+                reader.insert(n).copy_from_slice(&rest[..n]);
+                reader.notify_read(n);
+                rest = &rest[n..];
+            }
+            LinearReadEvent::Record { opcode, data } if opcode == mcap::records::op::CHUNK => {
+                let Record::Chunk { header, data } = mcap::parse_record(opcode, data)? else {
+                    continue;
+                };
+                if !header.compression.is_empty() {
+                    continue;
+                }
+                let mut records: &[u8] = &data;
+                while !records.is_empty() {
+                    let (_, length, body) =
+                        split_record(records).ok_or(mcap::McapError::UnexpectedEoc)?;
+                    records = &body[length..];
+                }
+            }
+            LinearReadEvent::Record { .. } => {}
+        }
+    }
+    Ok(())
+}
+
+/// A record's opcode, body length and the bytes from the body on, or `None` if `bytes` ends
+/// before the record does.
+fn split_record(bytes: &[u8]) -> Option<(u8, usize, &[u8])> {
+    let (&opcode, rest) = bytes.split_first()?;
+    let (length, rest) = rest.split_first_chunk::<8>()?;
+    let length = usize::try_from(u64::from_le_bytes(*length)).ok()?;
+    (length <= rest.len()).then_some((opcode, length, rest))
 }
 
 /// The channel's message type, checked: CDR, supported, the same as the topic's other channels.
@@ -506,13 +594,14 @@ fn take_message(
     kind: MessageKind,
     log_time: u64,
     payload: &[u8],
+    limit: usize,
 ) -> Result<(), BagError> {
     let index = collecting.seen;
     collecting.seen += 1;
-    if collecting.position.len() >= MAX_MESSAGES_PER_TOPIC {
+    if collecting.position.len() >= limit {
         return Err(BagError::TooManyMessages {
             topic: collecting.topic.to_string(),
-            limit: MAX_MESSAGES_PER_TOPIC,
+            limit,
         });
     }
     let (stamp, position) = kind.decode(payload).map_err(|error| BagError::BadMessage {
@@ -665,4 +754,75 @@ fn looks_like(bytes: &[u8]) -> String {
         hex.join(" "),
         bytes.len()
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::BTreeMap;
+    use std::io::Cursor;
+
+    /// A PointStamped, CDR little endian, frame id "" (the fields need no padding).
+    fn point(sec: i32) -> Vec<u8> {
+        let mut payload = vec![0, 1, 0, 0];
+        payload.extend_from_slice(&sec.to_le_bytes());
+        payload.extend_from_slice(&0u32.to_le_bytes());
+        payload.extend_from_slice(&1u32.to_le_bytes());
+        payload.extend_from_slice(&[0, 0, 0, 0]); // the NUL, then padding to 8
+        for v in [1.0f64, 2.0, 3.0] {
+            payload.extend_from_slice(&v.to_le_bytes());
+        }
+        payload
+    }
+
+    fn bag(messages: i32) -> Vec<u8> {
+        let mut writer = mcap::Writer::new(Cursor::new(Vec::new())).unwrap();
+        let schema = writer
+            .add_schema("geometry_msgs/msg/PointStamped", "ros2msg", b"")
+            .unwrap();
+        let channel = writer
+            .add_channel(schema, "/p", "cdr", &BTreeMap::new())
+            .unwrap();
+        for sec in 1..=messages {
+            let header = mcap::records::MessageHeader {
+                channel_id: channel,
+                sequence: 0,
+                log_time: 0,
+                publish_time: 0,
+            };
+            writer.write_to_known_channel(&header, &point(sec)).unwrap();
+        }
+        writer.finish().unwrap();
+        writer.into_inner().into_inner()
+    }
+
+    #[test]
+    fn the_message_bound_is_checked_before_a_message_is_kept() {
+        let bytes = bag(11);
+        assert_eq!(
+            read_series(&bytes, &["/p"], 11).unwrap()[0].position.len(),
+            11
+        );
+        let error = read_series(&bytes, &["/p"], 10).err().unwrap();
+        assert_eq!(
+            error,
+            BagError::TooManyMessages {
+                topic: "/p".into(),
+                limit: 10
+            }
+        );
+        assert!(error.to_string().contains("more than 10 messages"));
+    }
+
+    #[test]
+    fn interpolation_hits_the_end_points_exactly_and_refuses_outside() {
+        let stamps = [10, 20, 40];
+        let positions = [[0.0; 3], [1.0, 2.0, 3.0], [3.0, 0.1, -3.0]];
+        assert_eq!(interpolate(&stamps, &positions, 9), None);
+        assert_eq!(interpolate(&stamps, &positions, 41), None);
+        assert_eq!(interpolate(&stamps, &positions, 10), Some(positions[0]));
+        assert_eq!(interpolate(&stamps, &positions, 40), Some(positions[2]));
+        assert_eq!(interpolate(&stamps, &positions, 30), Some([2.0, 1.05, 0.0]));
+        assert_eq!(interpolate(&[5], &[[1.0; 3]], 5), Some([1.0; 3]));
+    }
 }

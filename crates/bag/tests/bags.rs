@@ -571,3 +571,36 @@ fn unknown_repeated_or_no_axes_are_refused() {
         );
     }
 }
+
+/// The first chunk of a bag: the offset of its records and their length.
+fn first_chunk_records(bag: &[u8]) -> (usize, usize) {
+    let mut at = 8;
+    loop {
+        let opcode = bag[at];
+        let length = u64::from_le_bytes(bag[at + 1..at + 9].try_into().unwrap()) as usize;
+        if opcode == 0x06 {
+            let body = at + 9;
+            let compression_length =
+                u32::from_le_bytes(bag[body + 28..body + 32].try_into().unwrap()) as usize;
+            let records_length_at = body + 32 + compression_length;
+            let records_length = u64::from_le_bytes(
+                bag[records_length_at..records_length_at + 8]
+                    .try_into()
+                    .unwrap(),
+            ) as usize;
+            return (records_length_at + 8, records_length);
+        }
+        at += 9 + length;
+    }
+}
+
+#[test]
+fn an_uncompressed_chunk_whose_record_overruns_it_is_damaged() {
+    // The mcap crate's reader alone subtracts with overflow here (a panic in debug builds).
+    let mut bag = small_flight();
+    let (records, records_length) = first_chunk_records(&bag);
+    bag[records + 1..records + 9].copy_from_slice(&(records_length as u64).to_le_bytes());
+    let (error, text) = error_text(read_topic(&bag, "/cf/pose"));
+    assert!(matches!(error, BagError::Damaged { .. }), "{error:?}");
+    assert!(text.contains("/cf/pose"), "{text}");
+}

@@ -48,6 +48,11 @@
 //!   truncated (`mcap recover` repairs it).
 //! * Only positions are read: orientations, covariances and twists are checked for length and
 //!   ignored.
+//! * CRCs are not checked (rosbag2 writes them, but a damaged byte in a position is not caught).
+//!   Before reading, a quick pass checks that each uncompressed chunk holds whole records: the
+//!   `mcap` crate's reader (0.26) overflows on one whose record runs past the chunk.
+//! * Channels and schemas are taken from the records as they are read (rosbag2 writes them
+//!   before their messages); a message on a channel not yet declared is skipped.
 
 mod cdr;
 
@@ -62,8 +67,8 @@ use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 /// before anything more is allocated.
 pub const MAX_MESSAGES_PER_TOPIC: usize = 2_000_000;
 
-/// Records and chunks up to this many bytes (or up to the file's length, if larger) are read;
-/// rosbag2 writes chunks of well under 1 MiB.
+/// Records and chunks (compressed or not) up to this many bytes, or up to the file's length if
+/// that is larger, are read; MCAP writers' default chunks are about 1 MiB uncompressed.
 pub const MAX_RECORD_BYTES: usize = 64 << 20;
 
 /// The message types (schema names) whose position can be read.
@@ -162,6 +167,16 @@ pub struct TopicSeries {
 
 /// Reads one topic's positions from an MCAP bag, sorted by time. See the crate documentation for
 /// the message types and how their time is found.
+///
+/// # Errors
+///
+/// The bytes are not MCAP ([`BagError::NotMcap`]) or damaged ([`BagError::Damaged`]); the topic
+/// is missing ([`BagError::TopicMissing`], with the bag's topics), holds another type, encoding or
+/// two types ([`BagError::UnsupportedType`], [`BagError::WrongEncoding`],
+/// [`BagError::MixedTypes`]) or no messages ([`BagError::EmptyTopic`]); a message cannot be
+/// decoded ([`BagError::BadMessage`]) or has a non-finite position ([`BagError::NonFinite`]);
+/// two messages have the same time ([`BagError::DuplicateTime`]); more than
+/// [`MAX_MESSAGES_PER_TOPIC`] messages ([`BagError::TooManyMessages`]).
 pub fn read_topic(bytes: &[u8], topic: &str) -> Result<TopicSeries, BagError> {
     let series = read_series(bytes, &[topic], MAX_MESSAGES_PER_TOPIC)?
         .pop()
@@ -182,6 +197,13 @@ pub fn read_topic(bytes: &[u8], topic: &str) -> Result<TopicSeries, BagError> {
 /// the reference position and `AXIS_a` the output position linearly interpolated onto `t` (the
 /// messages' units, m for ROS positions). Rows are separated by `\n`, and the text ends with one.
 /// Reference messages outside the output's span are dropped, not extrapolated.
+///
+/// # Errors
+///
+/// Every [`BagError`] of [`read_topic`] for either topic, and also: an axis that is unknown or
+/// named twice, or none ([`BagError::BadAxes`]); fewer than 2 reference messages
+/// ([`BagError::TooFewReference`]); no reference message within the output's span
+/// ([`BagError::NoOverlap`]).
 pub fn read_bag(
     bytes: &[u8],
     reference_topic: &str,

@@ -44,10 +44,9 @@ enum Command {
 /// The longest error line printed (messages are built short; this bounds any that is not).
 const MAX_ERROR_CHARS: usize = 2_000;
 
-/// The exit code of an internal error (a panic): EX_SOFTWARE of sysexits.h.
-const INTERNAL_ERROR_EXIT: i32 = 70;
-
 fn main() {
+    // Read before parsing, so that a usage error is JSON too when `--json` was asked for.
+    let json = std::env::args_os().any(|a| a == "--json");
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(error) if !error.use_stderr() => error.exit(),
@@ -63,11 +62,19 @@ fn main() {
             // clap quotes the offending argument whole, which may be huge.
             let message =
                 shareguard::text::clip(&message.join(" "), shareguard::text::MAX_MESSAGE_CHARS);
-            eprintln!("{message} (see --help)");
-            std::process::exit(2);
+            let message = format!("{message} (see --help)");
+            if json {
+                eprintln!(
+                    "{}",
+                    error::render("bad_input", &message, error::EXIT_BAD_INPUT, true)
+                );
+            } else {
+                eprintln!("{message}");
+            }
+            std::process::exit(error::EXIT_BAD_INPUT);
         }
     };
-    std::panic::set_hook(Box::new(|info| {
+    std::panic::set_hook(Box::new(move |info| {
         let location = info
             .location()
             .map(|l| format!(" at {}:{}", l.file(), l.line()))
@@ -79,19 +86,28 @@ fn main() {
             .or_else(|| info.payload().downcast_ref::<String>().cloned())
             .unwrap_or_default();
         let first_line = payload.lines().next().unwrap_or("");
-        eprintln!("internal error: {first_line}{location} (a bug in shareguard: please report it with the command)");
+        let message = format!("internal error: {first_line}{location} (a bug in shareguard: please report it with the command)");
+        if json {
+            eprintln!(
+                "{}",
+                error::render("internal", &message, error::EXIT_INTERNAL, true)
+            );
+        } else {
+            eprintln!("{message}");
+        }
     }));
     match std::panic::catch_unwind(|| run(cli)) {
         Ok(Ok(())) => {}
         Ok(Err(error)) => {
             // One line, whatever a message quotes: the contract of every command.
+            let message = shareguard::text::clip(error.message(), MAX_ERROR_CHARS);
             eprintln!(
-                "error: {}",
-                shareguard::text::clip(error.message(), MAX_ERROR_CHARS)
+                "{}",
+                error::render(error.kind(), &message, error.exit_code(), json)
             );
             std::process::exit(error.exit_code());
         }
-        Err(_) => std::process::exit(INTERNAL_ERROR_EXIT),
+        Err(_) => std::process::exit(error::EXIT_INTERNAL),
     }
 }
 

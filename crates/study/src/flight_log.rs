@@ -224,6 +224,25 @@ pub enum LogError {
     Fit(String),
 }
 
+impl LogError {
+    /// True when the flight itself is at fault and should be flown again (cut short, a long gap,
+    /// the reference not flown as planned, a response that is not linear), false when the
+    /// command or the file named is (columns, units, a file that is not a log).
+    pub fn is_flight_fault(&self) -> bool {
+        matches!(
+            self,
+            Self::Gap { .. }
+                | Self::Stall { .. }
+                | Self::TooShort { .. }
+                | Self::FlightTooShort { .. }
+                | Self::NotCovered { .. }
+                | Self::WrongReference { .. }
+                | Self::Nonlinear { .. }
+                | Self::Fit(_)
+        )
+    }
+}
+
 /// A parsed log: time (s from its first row), reference and output samples in file order, and the
 /// gaps its reading bridged.
 #[derive(Clone, Debug, PartialEq)]

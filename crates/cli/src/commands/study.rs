@@ -16,8 +16,8 @@ use shareguard_study::flights::references;
 use shareguard_study::study::{baseline_without_noise, DesiredAxis};
 use shareguard_study::text::{number, quote};
 use shareguard_study::{
-    Columns, FlightLogFormat, IngestOutcome, Ingested, NextExperiment, ReadOptions, SourceResidual,
-    Study, StudyError,
+    Columns, FlightLogFormat, IngestOutcome, Ingested, NextExperiment, NextFlight, ReadOptions,
+    SourceResidual, Study, StudyError, TimeUnit,
 };
 
 use crate::commands::fly;
@@ -74,6 +74,17 @@ pub enum StudyCommand {
         /// Unit of the time column (absolute time stamps are rebased to the log's first row).
         #[arg(long, default_value = "s", value_parser = ["s", "ms", "us", "ns"])]
         time_unit: String,
+        /// For a ROS 2 bag (LOG.mcap): the topic of the setpoints flown (PoseStamped,
+        /// PointStamped, TransformStamped or Odometry), time from the message headers.
+        #[arg(long, value_name = "TOPIC", requires = "output_topic")]
+        reference_topic: Option<String>,
+        /// For a ROS 2 bag: the topic of the measured pose, merged onto the reference's clock.
+        #[arg(long, value_name = "TOPIC", requires = "reference_topic")]
+        output_topic: Option<String>,
+        /// For a ROS 2 bag and a single-axis plan: the position component that carries the
+        /// plan's axis (default: the axis' own name).
+        #[arg(long, value_parser = ["x", "y", "z"])]
+        field: Option<String>,
         #[arg(long)]
         json: bool,
     },
@@ -106,6 +117,9 @@ pub enum StudyCommand {
         #[arg(long)]
         json: bool,
     },
+    /// The whole study in one command: fly every planned flight with COMMAND, ingest its log,
+    /// until every axis has finished (resumes where a stopped run left off).
+    Run(crate::commands::study_run::RunArgs),
     /// Samples, estimates, convergence and robot seconds so far.
     Status {
         study: PathBuf,
@@ -115,25 +129,28 @@ pub enum StudyCommand {
 }
 
 /// Exit 1 for a failure of the machine (disk full, I/O, a lock held too long) or of the
-/// numerics, 2 for bad input.
-fn study_error(error: StudyError) -> CliError {
+/// numerics, 3 for a refused flight log (fly again), 2 for bad input.
+pub(crate) fn study_error(error: StudyError) -> CliError {
     match &error {
         StudyError::Estimator { .. } => CliError::Runtime(error.to_string()),
         StudyError::Store(store) if store.is_io() => CliError::Runtime(error.to_string()),
+        StudyError::Log { error: log, .. } if log.is_flight_fault() => {
+            CliError::BadLog(error.to_string())
+        }
         _ => CliError::Input(error.to_string()),
     }
 }
 
 /// The columns a log's roles are read from, as the user named them (`None`: the design's default).
-struct LogColumns<'a> {
-    time: &'a str,
-    reference: Option<&'a str>,
-    output: Option<&'a str>,
+pub(crate) struct LogColumns<'a> {
+    pub time: &'a str,
+    pub reference: Option<&'a str>,
+    pub output: Option<&'a str>,
 }
 
 /// Checks and fits a log of `plan` flown by `robot` and stores it: a flight of the multisine
 /// design through `{axis}` column templates, a single sinusoid through its three columns.
-fn ingest_log(
+pub(crate) fn ingest_log(
     opened: &mut Study,
     robot: &str,
     plan: &str,
@@ -247,6 +264,57 @@ fn print_ingest(study: &Path, plan: &str, robot: &str, outcome: &IngestOutcome, 
     }
 }
 
+/// The largest ROS 2 bag read (bytes): a bag holds every topic recorded, not just the two read.
+const MAX_BAG_BYTES: u64 = 1 << 30;
+
+/// A `.mcap` file: a ROS 2 bag.
+fn is_bag(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("mcap"))
+}
+
+/// The flight log a ROS 2 bag holds on `(reference, output)` topics, as CSV (`t`, `{axis}_r`,
+/// `{axis}_a`: every axis of a multi-frequency study, or the plan's axis read from `field`), and
+/// the reference and output columns to read from it.
+fn read_bag(
+    study: &Study,
+    plan: &str,
+    path: &Path,
+    (reference, output): (&str, &str),
+    field: Option<&str>,
+) -> CliResult<(String, (String, String))> {
+    let bytes = files::read_bytes(path, "ROS 2 bag", MAX_BAG_BYTES)?;
+    let bag_error =
+        |e: shareguard_bag::BagError| CliError::Input(format!("{}: {e}", path.display()));
+    if study.config.design == Design::Multisine {
+        if field.is_some() {
+            return Err(CliError::Input(
+                "--field: a flight of the multi-frequency design carries every axis, each read from its own component".into(),
+            ));
+        }
+        let axes: Vec<&str> = study.config.axes.iter().map(String::as_str).collect();
+        let text = shareguard_bag::read_bag(&bytes, reference, output, &axes).map_err(bag_error)?;
+        return Ok((text, ("{axis}_r".into(), "{axis}_a".into())));
+    }
+    let axis = study
+        .store()
+        .plan(plan)
+        .map_err(|e| study_error(e.into()))?
+        .map(|p| p.axis)
+        .unwrap_or_default();
+    let component = field.unwrap_or(&axis);
+    if !["x", "y", "z"].contains(&component) {
+        return Err(CliError::Input(format!(
+            "plan `{}` is on axis `{}`: name the position component that carries it with --field x|y|z",
+            quote(plan),
+            quote(&axis)
+        )));
+    }
+    let text =
+        shareguard_bag::read_bag(&bytes, reference, output, &[component]).map_err(bag_error)?;
+    Ok((text, (format!("{component}_r"), format!("{component}_a"))))
+}
+
 /// A flight log (CSV).
 fn read(path: &Path) -> CliResult<String> {
     files::read_text(path, "log", files::MAX_LOG_BYTES)
@@ -336,19 +404,42 @@ pub fn run(args: &StudyArgs) -> CliResult<()> {
             reference_column,
             output_column,
             time_unit,
+            reference_topic,
+            output_topic,
+            field,
             json,
         } => {
-            let content = read(log)?;
             let mut opened = Study::open(study).map_err(study_error)?;
             let log_name = log.display().to_string();
-            let options = ReadOptions {
+            let mut options = ReadOptions {
                 time_unit: time_unit.parse().map_err(CliError::Input)?,
                 bridge_gaps: true,
             };
-            let roles = LogColumns {
-                time: time_column,
-                reference: reference_column.as_deref(),
-                output: output_column.as_deref(),
+            let topics = reference_topic.as_deref().zip(output_topic.as_deref());
+            let (content, bag_columns) = match topics {
+                Some(topics) => {
+                    let (text, columns) = read_bag(&opened, plan, log, topics, field.as_deref())?;
+                    options.time_unit = TimeUnit::S;
+                    (text, Some(columns))
+                }
+                None if is_bag(log) => {
+                    return Err(CliError::Input(format!(
+                        "{log_name}: a ROS 2 bag needs --reference-topic and --output-topic"
+                    )))
+                }
+                None => (read(log)?, None),
+            };
+            let roles = match &bag_columns {
+                Some((reference, output)) => LogColumns {
+                    time: "t",
+                    reference: Some(reference),
+                    output: Some(output),
+                },
+                None => LogColumns {
+                    time: time_column,
+                    reference: reference_column.as_deref(),
+                    output: output_column.as_deref(),
+                },
             };
             let outcome = ingest_log(
                 &mut opened,
@@ -363,6 +454,7 @@ pub fn run(args: &StudyArgs) -> CliResult<()> {
             Ok(())
         }
         StudyCommand::Status { study, json } => status(study, *json),
+        StudyCommand::Run(args) => crate::commands::study_run::run(args),
         StudyCommand::Import {
             study,
             from,
@@ -422,16 +514,7 @@ fn next(study: &Path, out: Option<&PathBuf>, rate: Option<f64>, json: bool) -> C
     if let Some(dir) = out {
         files::create_folder(dir)?;
         for e in &experiments {
-            let dt = rate.map_or(e.sample_period_s, |r| 1.0 / r);
-            let count = checked_sample_count(e.duration_s, dt).map_err(|error| {
-                CliError::Input(format!("--rate: plan `{}`: {error}", e.plan_id))
-            })? + 1;
-            let mut csv = String::with_capacity(count * 32);
-            csv.push_str("t,reference\n");
-            for k in 0..count {
-                let t = k as f64 * dt;
-                let _ = writeln!(csv, "{t},{}", e.amplitude * (e.omega_rad_s * t).sin());
-            }
+            let csv = experiment_csv(e, rate.map_or(e.sample_period_s, |r| 1.0 / r), "reference")?;
             let path = dir.join(format!("{}.csv", e.plan_id));
             files::write_atomic(&path, csv.as_bytes())?;
             files.push(path.display().to_string());
@@ -519,21 +602,7 @@ fn next_flights(
     if let Some(dir) = out {
         files::create_folder(dir)?;
         for f in &flights {
-            let share = opened.robot_flight_of(&f.plan_id).map_err(study_error)?;
-            let references = references(&share).map_err(study_error)?;
-            let mut csv = String::with_capacity(references[0].len() * 48);
-            csv.push('t');
-            for axis in &opened.config.axes {
-                let _ = write!(csv, ",{axis}");
-            }
-            csv.push('\n');
-            for k in 0..references[0].len() {
-                let _ = write!(csv, "{}", k as f64 * f.sample_period_s);
-                for axis in &references {
-                    let _ = write!(csv, ",{}", axis[k]);
-                }
-                csv.push('\n');
-            }
+            let csv = flight_csv(opened, f)?;
             let path = dir.join(format!("{}.csv", f.plan_id));
             files::write_atomic(&path, csv.as_bytes())?;
             files.push(path.display().to_string());
@@ -573,6 +642,43 @@ fn next_flights(
         if out.is_some() { ", written as PLAN_ID.csv" } else { "" }
     );
     Ok(())
+}
+
+/// The reference of a single-sinusoid experiment as CSV: `t` and `column`, A sin(ωt) every `dt` s.
+pub(crate) fn experiment_csv(e: &NextExperiment, dt: f64, column: &str) -> CliResult<String> {
+    let count = checked_sample_count(e.duration_s, dt)
+        .map_err(|error| CliError::Input(format!("--rate: plan `{}`: {error}", e.plan_id)))?
+        + 1;
+    let mut csv = String::with_capacity(count * 32);
+    let _ = writeln!(csv, "t,{column}");
+    for k in 0..count {
+        let t = k as f64 * dt;
+        let _ = writeln!(csv, "{t},{}", e.amplitude * (e.omega_rad_s * t).sin());
+    }
+    Ok(csv)
+}
+
+/// A flight's references as CSV: `t` and one column per axis of the study (the faded
+/// references, zeros for an axis the flight leaves out).
+pub(crate) fn flight_csv(opened: &Study, flight: &NextFlight) -> CliResult<String> {
+    let share = opened
+        .robot_flight_of(&flight.plan_id)
+        .map_err(study_error)?;
+    let references = references(&share).map_err(study_error)?;
+    let mut csv = String::with_capacity(references[0].len() * 48);
+    csv.push('t');
+    for axis in &opened.config.axes {
+        let _ = write!(csv, ",{axis}");
+    }
+    csv.push('\n');
+    for k in 0..references[0].len() {
+        let _ = write!(csv, "{}", k as f64 * flight.sample_period_s);
+        for axis in &references {
+            let _ = write!(csv, ",{}", axis[k]);
+        }
+        csv.push('\n');
+    }
+    Ok(csv)
 }
 
 fn status(study: &Path, json: bool) -> CliResult<()> {

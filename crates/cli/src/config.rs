@@ -4,7 +4,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use serde::Deserialize;
-use shareguard::SumOfSinusoids;
+use shareguard::{SumOfSinusoids, Trajectory};
 use shareguard_lti::TransferFunction;
 
 use crate::error::{input, CliError, CliResult};
@@ -19,13 +19,20 @@ pub struct SystemSpec {
     pub delay: f64,
 }
 
-/// A desired trajectory: a sum of sinusoids on [0, duration].
+/// A desired trajectory: a sum of sinusoids on [0, duration], or the samples of a CSV file
+/// (exactly one of `expression` and `file`).
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrajectorySpec {
-    pub expression: String,
-    /// Seconds.
-    pub duration: f64,
+    /// A sum of sinusoids, `0.25*sin(1.087*t) + …` (m, rad/s, rad); needs `duration`.
+    pub expression: Option<String>,
+    /// Seconds of `expression` (a file's rows set its own).
+    pub duration: Option<f64>,
+    /// A trajectory CSV (`t` in s and an axis column `x`, `y` or `z` in m), relative to the TOML
+    /// file ([`shareguard::sampled_trajectory`]).
+    pub file: Option<String>,
+    /// The column of `file` to fly when it has several axes.
+    pub axis: Option<String>,
 }
 
 /// Optional defaults of `analyze` (command-line flags override them); `analyze` checks each
@@ -95,7 +102,7 @@ struct FileSpec {
 pub struct SystemsFile {
     pub path: String,
     pub systems: BTreeMap<String, TransferFunction>,
-    pub trajectories: Vec<SumOfSinusoids>,
+    pub trajectories: Vec<Trajectory>,
     pub analyze: AnalyzeSpec,
     pub certify: Option<CertifySpec>,
 }
@@ -104,10 +111,11 @@ impl SystemsFile {
     pub fn load(path: &Path) -> CliResult<Self> {
         let name = path.display().to_string();
         let text = crate::files::read_text(path, "configuration", crate::files::MAX_CONFIG_BYTES)?;
-        Self::parse(&name, &text)
+        Self::parse(&name, &text, path.parent().unwrap_or(Path::new("")))
     }
 
-    pub fn parse(name: &str, text: &str) -> CliResult<Self> {
+    /// The file `name` with contents `text`; a trajectory's `file` is read relative to `folder`.
+    pub fn parse(name: &str, text: &str, folder: &Path) -> CliResult<Self> {
         let spec: FileSpec = toml::from_str(text).map_err(|e| toml_error(name, text, &e))?;
         if spec.systems.is_empty() {
             return input(format!(
@@ -133,17 +141,7 @@ impl SystemsFile {
         }
         let mut trajectories = Vec::new();
         for (i, t) in spec.trajectories.iter().enumerate() {
-            let parsed = SumOfSinusoids::parse(&t.expression, t.duration).map_err(|e| {
-                let key = match e {
-                    shareguard::TrajectoryError::Duration(_) => "duration",
-                    _ => "expression",
-                };
-                CliError::Input(format!(
-                    "{name}: [[trajectories]] entry {} {key}: {e}",
-                    i + 1
-                ))
-            })?;
-            trajectories.push(parsed);
+            trajectories.push(trajectory(name, i + 1, t, folder)?);
         }
         Ok(Self {
             path: name.to_string(),
@@ -170,6 +168,95 @@ impl SystemsFile {
     }
 }
 
+/// Entry `entry` (1-based) of `[[trajectories]]`: its expression, or its file read relative to
+/// `folder`; every error names the entry and the key.
+fn trajectory(
+    name: &str,
+    entry: usize,
+    spec: &TrajectorySpec,
+    folder: &Path,
+) -> CliResult<Trajectory> {
+    let at = |key: &str, message: String| {
+        let key = if key.is_empty() {
+            String::new()
+        } else {
+            format!(" {key}")
+        };
+        CliError::Input(format!(
+            "{name}: [[trajectories]] entry {entry}{key}: {message}"
+        ))
+    };
+    match (&spec.expression, &spec.file) {
+        (Some(expression), None) => {
+            if spec.axis.is_some() {
+                return Err(at("axis", "only with `file` (an expression is one axis)".into()));
+            }
+            let Some(duration) = spec.duration else {
+                return Err(at(
+                    "duration",
+                    "missing: give the expression's duration in seconds, e.g. duration = 20.0"
+                        .into(),
+                ));
+            };
+            SumOfSinusoids::parse(expression, duration)
+                .map(Trajectory::from)
+                .map_err(|e| {
+                    let key = match e {
+                        shareguard::TrajectoryError::Duration(_) => "duration",
+                        _ => "expression",
+                    };
+                    at(key, e.to_string())
+                })
+        }
+        (None, Some(file)) => {
+            if let Some(duration) = spec.duration {
+                return Err(at(
+                    "duration",
+                    format!(
+                        "= {}: a file's rows set its duration: remove the key",
+                        shareguard::text::number(duration)
+                    ),
+                ));
+            }
+            let mut axes = crate::files::read_trajectory(&folder.join(file), file)?;
+            let index = match &spec.axis {
+                None if axes.len() == 1 => 0,
+                None => {
+                    return Err(at(
+                        "file",
+                        format!(
+                            "`{}` has the axes {}: choose one with axis = \"{}\"",
+                            shareguard::text::quote(file),
+                            axes.iter().map(|a| a.axis.as_str()).collect::<Vec<_>>().join(", "),
+                            axes[0].axis
+                        ),
+                    ))
+                }
+                Some(axis) => axes.iter().position(|a| &a.axis == axis).ok_or_else(|| {
+                    at(
+                        "axis",
+                        format!(
+                            "`{}` is not a column of `{}` (it has {})",
+                            shareguard::text::quote(axis),
+                            shareguard::text::quote(file),
+                            axes.iter().map(|a| a.axis.as_str()).collect::<Vec<_>>().join(", ")
+                        ),
+                    )
+                })?,
+            };
+            Ok(Trajectory::Sampled(axes.swap_remove(index)))
+        }
+        (Some(_), Some(_)) => Err(at(
+            "",
+            "has both `expression` and `file`: keep exactly one".into(),
+        )),
+        (None, None) => Err(at(
+            "",
+            "has neither `expression` nor `file`: give expression = \"0.25*sin(1.087*t)\" with duration, or file = \"path.csv\"".into(),
+        )),
+    }
+}
+
 /// `FILE:LINE:COLUMN: message`, one line, from a TOML error.
 pub fn toml_error(name: &str, text: &str, error: &toml::de::Error) -> CliError {
     let message = shareguard::text::shorten_quotes(&error.message().replace('\n', " "));
@@ -189,7 +276,7 @@ mod tests {
     use super::*;
 
     fn error_of(text: &str) -> String {
-        match SystemsFile::parse("f.toml", text) {
+        match SystemsFile::parse("f.toml", text, Path::new(".")) {
             Err(e) => e.message().to_string(),
             Ok(_) => panic!("accepted"),
         }

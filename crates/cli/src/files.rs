@@ -56,6 +56,14 @@ pub fn read_text(path: &Path, what: &str, limit: u64) -> CliResult<String> {
     })
 }
 
+/// The axes of a trajectory CSV ([`shareguard::sampled_trajectory::parse_csv`]) at `path`, named
+/// `name` in reports (the path as the user wrote it); errors as `PATH: line L, column C: …`.
+pub fn read_trajectory(path: &Path, name: &str) -> CliResult<Vec<shareguard::SampledTrajectory>> {
+    let text = read_text(path, "trajectory CSV", MAX_LOG_BYTES)?;
+    shareguard::sampled_trajectory::parse_csv(name, &text)
+        .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))
+}
+
 /// Writes `bytes` to `path` atomically: a temporary file beside it, flushed to disk, then renamed
 /// over `path`. On any failure the temporary file is removed and `path` is left as it was.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> CliResult<()> {

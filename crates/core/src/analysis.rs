@@ -9,7 +9,7 @@ use shareguard_lti::{
 };
 
 use crate::limits::{MAX_DELAY_S, MAX_POLYNOMIAL_DEGREE};
-use crate::{Certificate, SumOfSinusoids};
+use crate::{Certificate, Trajectory};
 
 /// The smallest |c| of a non-zero coefficient of a system as written.
 pub const MIN_COEFFICIENT_MAGNITUDE: f64 = 1e-150;
@@ -254,6 +254,7 @@ pub struct Direction {
 /// The bound checked on one desired trajectory.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct TrajectoryCheck {
+    /// The trajectory's name: its expression, or the file of its samples ([`Trajectory::name`]).
     pub expression: String,
     pub duration_s: f64,
     pub sample_period_s: f64,
@@ -333,7 +334,7 @@ pub fn analyze_pair(
     target: &TransferFunction,
     source_name: &str,
     source: &TransferFunction,
-    trajectories: &[SumOfSinusoids],
+    trajectories: &[Trajectory],
     options: &PairOptions,
 ) -> Result<PairAnalysis, LtiError> {
     let forward_system = ErrorSystem::new(target, source)?;
@@ -445,8 +446,8 @@ pub fn analyze_pair(
             _ => None,
         };
         checks.push(TrajectoryCheck {
-            expression: trajectory.expression.clone(),
-            duration_s: trajectory.duration_s,
+            expression: trajectory.name().to_string(),
+            duration_s: trajectory.duration_s(),
             sample_period_s: dt,
             desired_norm,
             error_norm,
@@ -479,12 +480,12 @@ mod tests {
     fn first_order_pair_bound_and_asymmetry() {
         let target = TransferFunction::new(&[1.0], &[0.5, 1.0], 0.0).unwrap();
         let source = TransferFunction::new(&[1.0], &[0.2, 1.0], 0.0).unwrap();
-        let y = SumOfSinusoids::parse("0.25*sin(4*t)", 10.0).unwrap();
+        let y = crate::SumOfSinusoids::parse("0.25*sin(4*t)", 10.0).unwrap();
         let options = PairOptions {
             band: Some((0.1, 20.0)),
             ..PairOptions::default()
         };
-        let a = analyze_pair("slow", &target, "fast", &source, &[y], &options).unwrap();
+        let a = analyze_pair("slow", &target, "fast", &source, &[y.into()], &options).unwrap();
         assert_relative_eq!(
             a.forward.hinf_norm.value().unwrap(),
             0.6,
@@ -511,8 +512,16 @@ mod tests {
     fn delayed_pair_uses_the_exact_delay_in_the_bound() {
         let target = TransferFunction::new(&[16.0], &[1.0, 2.4, 16.0], 0.02).unwrap();
         let source = TransferFunction::new(&[1.0], &[0.25, 1.0], 0.0).unwrap();
-        let y = SumOfSinusoids::parse("0.25*sin(1.087*t) + 0.1*sin(3*t)", 20.0).unwrap();
-        let a = analyze_pair("t", &target, "s", &source, &[y], &PairOptions::default()).unwrap();
+        let y = crate::SumOfSinusoids::parse("0.25*sin(1.087*t) + 0.1*sin(3*t)", 20.0).unwrap();
+        let a = analyze_pair(
+            "t",
+            &target,
+            "s",
+            &source,
+            &[y.into()],
+            &PairOptions::default(),
+        )
+        .unwrap();
         assert!(a.forward.theorem1.applies);
         assert!(!a.reverse.theorem1.applies);
         assert_eq!(a.forward.pade_order, Some(3));
@@ -586,12 +595,12 @@ mod tests {
         // e^{3600 t} overflows: no inf reaches the check, a reason does.
         let target = TransferFunction::new(&[1.0], &[1.0, -1.0], 0.0).unwrap();
         let source = TransferFunction::new(&[1.0], &[1.0, 1.0], 0.0).unwrap();
-        let y = SumOfSinusoids::parse("sin(t)", 3600.0).unwrap();
+        let y = crate::SumOfSinusoids::parse("sin(t)", 3600.0).unwrap();
         let options = PairOptions {
             sample_period: 0.01,
             ..PairOptions::default()
         };
-        let a = analyze_pair("t", &target, "s", &source, &[y], &options).unwrap();
+        let a = analyze_pair("t", &target, "s", &source, &[y.into()], &options).unwrap();
         let check = &a.trajectories[0];
         assert_eq!(check.baseline_error, None);
         assert!(check.certificate.is_none());

@@ -9,7 +9,7 @@ use crate::estimator::{
 use crate::experiment::{fit_response, ExperimentPlan, FitError};
 use crate::multisine::fit_multisine;
 use crate::robot::{Robot, RobotError};
-use crate::{Certificate, SumOfSinusoids};
+use crate::{Certificate, Trajectory};
 
 /// Why a certification run stopped.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -134,6 +134,7 @@ pub fn run_design(
 /// The certificate of one source's module on one desired trajectory.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct TrajectoryCertificate {
+    /// The trajectory's name ([`Trajectory::name`]: its expression, or the file of its samples).
     pub trajectory: String,
     pub source: String,
     /// ‖y_d‖₂.
@@ -145,7 +146,7 @@ pub struct TrajectoryCertificate {
 /// ‖e_{t,b}‖₂: flies y_d on the target's baseline (reference = y_d) and measures ‖y_a − y_d‖₂.
 pub fn baseline_error(
     target: &mut dyn Robot,
-    trajectory: &SumOfSinusoids,
+    trajectory: &Trajectory,
     sample_period: f64,
 ) -> Result<(f64, f64), DriverError> {
     let desired = trajectory.sample(sample_period)?;
@@ -159,7 +160,7 @@ pub fn baseline_error(
 
 /// Certificates ē = Ê* ‖y_d‖₂ against ‖e_{t,b}‖₂ for every source.
 pub fn certificates(
-    trajectory: &SumOfSinusoids,
+    trajectory: &Trajectory,
     desired_norm: f64,
     baseline: f64,
     sources: &[(String, SourceEstimate)],
@@ -167,7 +168,7 @@ pub fn certificates(
     sources
         .iter()
         .map(|(name, estimate)| TrajectoryCertificate {
-            trajectory: trajectory.expression.clone(),
+            trajectory: trajectory.name().to_string(),
             source: name.clone(),
             desired_norm,
             certificate: Certificate::new(estimate.e_hat * desired_norm, baseline),
@@ -253,7 +254,9 @@ mod tests {
             estimate.e_hat
         );
         assert!(t.seconds_flown() > 0.0);
-        let trajectory = SumOfSinusoids::parse("0.25*sin(1.087*t)", 20.0).unwrap();
+        let trajectory: Trajectory = crate::SumOfSinusoids::parse("0.25*sin(1.087*t)", 20.0)
+            .unwrap()
+            .into();
         let (baseline, norm) = baseline_error(&mut t, &trajectory, 0.01).unwrap();
         let c = certificates(&trajectory, norm, baseline, &[("s".into(), estimate)]);
         assert_eq!(c.len(), 1);

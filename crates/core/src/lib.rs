@@ -7,6 +7,7 @@
 pub mod analysis;
 pub mod bound;
 pub mod certify;
+pub mod csv;
 pub mod estimator;
 pub mod example1;
 pub mod experiment;
@@ -17,6 +18,7 @@ pub mod low_frequency;
 pub mod multisine;
 pub mod names;
 pub mod robot;
+pub mod sampled_trajectory;
 pub mod settings;
 pub mod soundness;
 pub mod spectral;
@@ -25,4 +27,5 @@ pub mod trajectory;
 
 pub use analysis::{analyze_pair, PairAnalysis, PairOptions, SystemSummary, TrajectoryCheck};
 pub use bound::{Certificate, Verdict};
-pub use trajectory::{SinusoidTerm, SumOfSinusoids, TrajectoryError};
+pub use sampled_trajectory::SampledTrajectory;
+pub use trajectory::{SinusoidTerm, SumOfSinusoids, Trajectory, TrajectoryError};

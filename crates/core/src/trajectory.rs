@@ -218,6 +218,88 @@ impl SumOfSinusoids {
     }
 }
 
+/// A desired trajectory on one axis, however it was given: the one type every consumer of y_d
+/// takes (sampling, ‖y_d‖₂, its spectrum and hence its energy outside W, baseline flights,
+/// certificates). Its frequency content is always read from its samples, for both kinds.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Trajectory {
+    /// A sum of sinusoids written as an expression.
+    Expression(SumOfSinusoids),
+    /// Samples read from a file ([`crate::sampled_trajectory`]).
+    Sampled(crate::sampled_trajectory::SampledTrajectory),
+}
+
+impl From<SumOfSinusoids> for Trajectory {
+    fn from(expression: SumOfSinusoids) -> Self {
+        Trajectory::Expression(expression)
+    }
+}
+
+impl From<crate::sampled_trajectory::SampledTrajectory> for Trajectory {
+    fn from(sampled: crate::sampled_trajectory::SampledTrajectory) -> Self {
+        Trajectory::Sampled(sampled)
+    }
+}
+
+impl Trajectory {
+    /// How reports name it: the expression as written, or the file it was read from.
+    pub fn name(&self) -> &str {
+        match self {
+            Trajectory::Expression(y) => &y.expression,
+            Trajectory::Sampled(y) => &y.source,
+        }
+    }
+
+    /// T in seconds (y_d is zero from T on).
+    pub fn duration_s(&self) -> f64 {
+        match self {
+            Trajectory::Expression(y) => y.duration_s,
+            Trajectory::Sampled(y) => y.duration_s(),
+        }
+    }
+
+    /// The same trajectory started with `onset`.
+    pub fn with_onset(self, onset: Onset) -> Self {
+        match self {
+            Trajectory::Expression(y) => Trajectory::Expression(y.with_onset(onset)),
+            Trajectory::Sampled(y) => Trajectory::Sampled(y.with_onset(onset)),
+        }
+    }
+
+    /// y_d(t) in metres, zero outside [0, T).
+    pub fn value(&self, t: f64) -> f64 {
+        match self {
+            Trajectory::Expression(y) => y.value(t),
+            Trajectory::Sampled(y) => y.value(t),
+        }
+    }
+
+    /// The number of samples [`Trajectory::sample`] gives at `sample_period` (s), or why that
+    /// sampling is refused, before any allocation.
+    pub fn sample_count(&self, sample_period: f64) -> Result<usize, TrajectoryError> {
+        match self {
+            Trajectory::Expression(y) => y.sample_count(sample_period),
+            Trajectory::Sampled(y) => y.sample_count(sample_period),
+        }
+    }
+
+    /// y_d(kΔt) for k = 0 … ⌈T/Δt⌉ − 1, m.
+    pub fn sample(&self, sample_period: f64) -> Result<Vec<f64>, TrajectoryError> {
+        match self {
+            Trajectory::Expression(y) => y.sample(sample_period),
+            Trajectory::Sampled(y) => y.sample(sample_period),
+        }
+    }
+
+    /// Whether y_d can be non-zero at all: an expression with a term, samples not all zero.
+    pub fn has_content(&self) -> bool {
+        match self {
+            Trajectory::Expression(y) => !y.terms.is_empty(),
+            Trajectory::Sampled(y) => y.values().iter().any(|v| *v != 0.0),
+        }
+    }
+}
+
 struct Parser {
     chars: Vec<char>,
     index: usize,

@@ -3,7 +3,6 @@
 //! claims to be, resampled onto the plan's grid (linear interpolation) and fitted.
 
 use shareguard::experiment::{fit_response, ExperimentPlan, FrequencyResponseSample};
-use shareguard::limits::MAX_SIGNAL_SAMPLES;
 use shareguard::soundness;
 
 use crate::text::{number, quote, shorten_numbers};
@@ -138,24 +137,13 @@ pub struct FlightLog {
     pub output: Vec<f64>,
 }
 
-/// One CSV field: trimmed, and unquoted when written `"…"` (with `""` for a quote inside).
-fn field(raw: &str) -> std::borrow::Cow<'_, str> {
-    let trimmed = raw.trim();
-    match trimmed
-        .strip_prefix('"')
-        .and_then(|rest| rest.strip_suffix('"'))
-    {
-        Some(inner) if inner.contains("\"\"") => inner.replace("\"\"", "\"").into(),
-        Some(inner) => inner.into(),
-        None => trimmed.into(),
-    }
-}
-
 /// Reads the columns `names` (the first one the time, s) of a CSV with a header row: every value a
-/// finite number, time increasing at a steady rate, at most [`MAX_SIGNAL_SAMPLES`] rows. A leading
+/// finite number, time increasing at a steady rate, at most [`shareguard::limits::MAX_SIGNAL_SAMPLES`] rows. A leading
 /// byte-order mark, blank lines and quotes around fields are ignored; lines are 1-based. The
-/// header names every column once.
+/// header names every column once. The reading is [`shareguard::csv::read_columns`]'s; the steady
+/// rate is a log's own rule.
 pub fn read_columns(text: &str, names: &[&str]) -> Result<Vec<Vec<f64>>, LogError> {
+    use shareguard::csv::CsvError;
     let quoted = || {
         names
             .iter()
@@ -163,81 +151,44 @@ pub fn read_columns(text: &str, names: &[&str]) -> Result<Vec<Vec<f64>>, LogErro
             .collect::<Vec<_>>()
             .join(", ")
     };
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim()))
-        .filter(|(_, l)| !l.is_empty());
-    let (header_line, header) = lines.next().ok_or_else(|| LogError::Empty(quoted()))?;
-    let header: Vec<std::borrow::Cow<'_, str>> = header.split(',').map(field).collect();
-    for (i, name) in header.iter().enumerate() {
-        if header[..i].contains(name) {
-            return Err(LogError::DuplicateColumn {
-                line: header_line,
-                column: name.to_string(),
-            });
+    let read = shareguard::csv::read_columns(text, names).map_err(|e| match e {
+        CsvError::Empty => LogError::Empty(quoted()),
+        CsvError::MissingColumn { missing, header } => LogError::MissingColumn { missing, header },
+        CsvError::DuplicateColumn { line, column, .. } => {
+            LogError::DuplicateColumn { line, column }
         }
-    }
-    let index: Vec<usize> = names
-        .iter()
-        .map(|name| {
-            header
-                .iter()
-                .position(|h| h == name)
-                .ok_or_else(|| LogError::MissingColumn {
-                    missing: name.to_string(),
-                    header: header
-                        .join(", ")
-                        .chars()
-                        .take(crate::text::MAX_QUOTED_CHARS + 1)
-                        .collect(),
-                })
-        })
-        .collect::<Result<_, _>>()?;
-    let mut columns = vec![Vec::new(); names.len()];
-    let mut line_numbers = Vec::new();
-    for (line, row) in lines {
-        if line_numbers.len() == MAX_SIGNAL_SAMPLES {
-            return Err(LogError::TooManyRows {
-                line,
-                limit: MAX_SIGNAL_SAMPLES,
-            });
-        }
-        let fields: Vec<&str> = row.split(',').collect();
-        if fields.len() != header.len() {
-            return Err(LogError::FieldCount {
-                line,
-                expected: header.len(),
-                found: fields.len(),
-            });
-        }
-        for ((column, &i), name) in columns.iter_mut().zip(&index).zip(names) {
-            let text = field(fields[i]);
-            let value = text
-                .parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| LogError::NotANumber {
-                    line,
-                    column: name.to_string(),
-                    value: text
-                        .chars()
-                        .take(crate::text::MAX_QUOTED_CHARS + 1)
-                        .collect(),
-                })?;
-            column.push(value);
-        }
-        let time = &columns[0];
-        if time.len() >= 2 && time[time.len() - 1] <= time[time.len() - 2] {
-            return Err(LogError::NotMonotonic {
-                line,
-                time: time[time.len() - 1],
-                previous: time[time.len() - 2],
-            });
-        }
-        line_numbers.push(line);
-    }
+        CsvError::FieldCount {
+            line,
+            expected,
+            found,
+        } => LogError::FieldCount {
+            line,
+            expected,
+            found,
+        },
+        CsvError::NotANumber {
+            line,
+            column,
+            value,
+            ..
+        } => LogError::NotANumber {
+            line,
+            column,
+            value,
+        },
+        CsvError::TooManyRows { line, limit } => LogError::TooManyRows { line, limit },
+        CsvError::NotMonotonic {
+            line,
+            time,
+            previous,
+            ..
+        } => LogError::NotMonotonic {
+            line,
+            time,
+            previous,
+        },
+    })?;
+    let (columns, line_numbers) = (read.columns, read.lines);
     if columns[0].len() < 2 {
         return Err(LogError::Empty(quoted()));
     }

@@ -8,7 +8,7 @@ use shareguard::analysis::{Direction, NormOutcome};
 use shareguard::example1::{example1, time_constant};
 use shareguard::limits::{MAX_FREQUENCY_RAD_S, MIN_FREQUENCY_RAD_S, MIN_SAMPLE_PERIOD_S};
 use shareguard::settings::number;
-use shareguard::{analyze_pair, PairAnalysis, PairOptions, SumOfSinusoids};
+use shareguard::{analyze_pair, PairAnalysis, PairOptions, SumOfSinusoids, Trajectory};
 use shareguard_lti::nu_gap::{chordal_distance, decompose_error};
 use shareguard_lti::{
     log_space, ErrorSystem, FrequencyResponse, NormOptions, TransferFunction, MAX_PADE_ORDER,
@@ -86,7 +86,7 @@ struct Settings {
     target: String,
     sources: Vec<String>,
     options: PairOptions,
-    trajectories: Vec<SumOfSinusoids>,
+    trajectories: Vec<Trajectory>,
 }
 
 /// Where a setting came from, for messages: a flag, or the file's key.
@@ -206,7 +206,7 @@ fn trajectories(
     args: &AnalyzeArgs,
     file: &SystemsFile,
     sample_period: f64,
-) -> CliResult<Vec<SumOfSinusoids>> {
+) -> CliResult<Vec<Trajectory>> {
     let at_period = origin(
         file,
         args.sample_period.is_some(),
@@ -231,7 +231,8 @@ fn trajectories(
                     };
                     CliError::Input(format!("{flag}: {e}"))
                 },
-            )?,
+            )?
+            .into(),
         ),
         (None, Some(duration)) => {
             return input(format!(
@@ -246,8 +247,8 @@ fn trajectories(
             CliError::Input(format!(
                 "{at_period} = {}: the {} s trajectory `{}`: {e}",
                 number(sample_period),
-                number(t.duration_s),
-                shareguard::text::quote(&t.expression)
+                number(t.duration_s()),
+                shareguard::text::quote(t.name())
             ))
         })?;
     }

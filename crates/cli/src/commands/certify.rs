@@ -239,7 +239,7 @@ fn check(spec: &CertifySpec, file: &SystemsFile, plot: bool) -> CliResult<Checke
             CliError::Input(format!(
                 "{path}: [[trajectories]] entry {} (duration = {} s) at [certify] sample_period = {} s: {e}",
                 i + 1,
-                number(trajectory.duration_s),
+                number(trajectory.duration_s()),
                 number(sample_period)
             ))
         })?;
@@ -449,7 +449,7 @@ fn certify(spec: &CertifySpec, checked: &Checked, file: &SystemsFile) -> CliResu
                 number(baseline)
             ));
         }
-        baselines.push((trajectory.expression.clone(), desired_norm, baseline));
+        baselines.push((trajectory.name().to_string(), desired_norm, baseline));
         // Rule 5: the share of y_d (as flown, the same samples) outside W.
         let flown = trajectory.sample(sample_period).map_err(|e| {
             CliError::Input(format!(
@@ -477,7 +477,7 @@ fn certify(spec: &CertifySpec, checked: &Checked, file: &SystemsFile) -> CliResu
                     // The systems are SISO: their one output is y (y_d its desired value).
                     axis: "y".into(),
                     desired_norm,
-                    has_content: !trajectory.terms.is_empty() && desired_norm > 0.0,
+                    has_content: trajectory.has_content() && desired_norm > 0.0,
                     estimate: Some(AxisEstimate {
                         e_hat: estimate.e_hat,
                         omega_star_rad_s: estimate.omega_star_rad_s,

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use serde_json::json;
 use shareguard::limits::MAX_SIGNAL_SECONDS;
-use shareguard::trajectory::{Onset, SumOfSinusoids};
+use shareguard::trajectory::{Onset, SumOfSinusoids, Trajectory};
 use shareguard_inverse::transfer::{axis_errors, paper_axes};
 use shareguard_lti::signal::{combined_norm, two_norm};
 use shareguard_quadrotor::{fleet, Axis, Flight3, FlightError, Quadrotor, Reference3, ROBOT_NAMES};
@@ -21,45 +21,93 @@ const SAMPLE_PERIOD_S: f64 = 0.01;
 /// The desired trajectory of `fly`, `transfer` and `study certify`.
 #[derive(clap::Args)]
 pub struct DesiredArgs {
-    /// `paper-1` … `paper-5`, or sums of sinusoids per axis, `x=0.25*sin(1.1*t); z=0.1*sin(0.5*t)`
-    /// (axes left out hold 0).
+    /// `paper-1` … `paper-5`, sums of sinusoids per axis, `x=0.25*sin(1.1*t); z=0.1*sin(0.5*t)`
+    /// (axes left out hold 0), or a CSV file `PATH.csv` with a `t` column (s) and columns `x`,
+    /// `y`, `z` (m, any subset; time increasing, not necessarily uniform, interpolated linearly).
     #[arg(long)]
     pub trajectory: String,
-    /// Flight time, s.
-    #[arg(long, default_value_t = 30.0)]
-    pub duration: f64,
+    /// Flight time, s [default: 30; a CSV's rows set its own].
+    #[arg(long)]
+    pub duration: Option<f64>,
     /// Seconds in hover at the origin before the trajectory starts, s.
     #[arg(long, value_name = "S", default_value_t = Onset::FROM_HOVER.hold_s)]
     pub hold: f64,
-    /// Seconds of the smooth ramp (y_d × 10u³ − 15u⁴ + 6u⁵) from hover onto the trajectory, s;
-    /// `--hold 0 --ramp 0` flies y_d as written from t = 0.
+    /// Seconds of the smooth ramp (y_d × 10u³ − 15u⁴ + 6u⁵) from hover onto the trajectory, s
+    /// (a CSV's samples too); `--hold 0 --ramp 0` flies y_d as written from t = 0.
     #[arg(long, value_name = "S", default_value_t = Onset::FROM_HOVER.ramp_s)]
     pub ramp: f64,
+    /// The duration of a CSV trajectory, once read.
+    #[arg(skip)]
+    read_duration: std::cell::Cell<Option<f64>>,
 }
 
+/// Seconds of an expression trajectory when `--duration` is not given.
+const DEFAULT_DURATION_S: f64 = 30.0;
+
 impl DesiredArgs {
-    /// y_d sampled every 10 ms, or the input error naming the flag at fault.
-    pub fn sample(&self) -> CliResult<Reference3> {
-        if !(self.duration.is_finite()
-            && self.duration >= 1.0
-            && self.duration <= MAX_SIGNAL_SECONDS)
-        {
+    /// Whether `--trajectory` names a CSV file (it ends in `.csv`).
+    pub fn is_file(&self) -> bool {
+        self.trajectory
+            .trim()
+            .to_ascii_lowercase()
+            .ends_with(".csv")
+    }
+
+    /// The flight time, s: `--duration`, or a CSV's own once [`DesiredArgs::sample`] read it.
+    pub fn duration_s(&self) -> f64 {
+        self.read_duration
+            .get()
+            .or(self.duration)
+            .unwrap_or(DEFAULT_DURATION_S)
+    }
+
+    /// The three axes' trajectories (a CSV's axes left out hold 0), without an onset.
+    fn trajectories(&self) -> CliResult<[Trajectory; 3]> {
+        if !self.is_file() {
+            let duration = self.duration_s();
+            check_duration(duration, "--duration")?;
+            return Ok(parse_trajectory(&self.trajectory, duration)?.map(Trajectory::from));
+        }
+        let path = self.trajectory.trim();
+        let axes = crate::files::read_trajectory(std::path::Path::new(path), path)?;
+        let duration = axes[0].duration_s();
+        if let Some(given) = self.duration {
             return input(format!(
-                "--duration {}: give a flight time between 1 and {MAX_SIGNAL_SECONDS} s",
-                significant(self.duration, 6)
+                "--duration {}: the CSV trajectory {path} lasts as its rows ({} s): leave --duration out",
+                significant(given, 6),
+                significant(duration, 6)
             ));
         }
+        check_duration(duration, &format!("{path}: its rows last"))?;
+        self.read_duration.set(Some(duration));
+        let zero = || -> CliResult<Trajectory> {
+            SumOfSinusoids::parse("0", duration)
+                .map(Trajectory::from)
+                .map_err(|e| CliError::Input(format!("{path}: {e}")))
+        };
+        let mut out = [zero()?, zero()?, zero()?];
+        for axis in axes {
+            if let Some(i) = Axis::ALL.iter().position(|a| a.name() == axis.axis) {
+                out[i] = Trajectory::Sampled(axis);
+            }
+        }
+        Ok(out)
+    }
+
+    /// y_d sampled every 10 ms, or the input error naming the flag (or the file's line) at fault.
+    pub fn sample(&self) -> CliResult<Reference3> {
+        let trajectory = self.trajectories()?;
+        let duration = self.duration_s();
         let (hold, ramp) = (significant(self.hold, 6), significant(self.ramp, 6));
         let onset = Onset::new(self.hold, self.ramp)
             .map_err(|e| CliError::Input(format!("--hold {hold} --ramp {ramp}: {e}")))?;
-        if onset.seconds() >= self.duration {
+        if onset.seconds() >= duration {
             return input(format!(
                 "--hold {hold} --ramp {ramp}: the onset takes the whole {} s flight; shorten it or give a longer --duration",
-                self.duration
+                significant(duration, 6)
             ));
         }
-        let trajectory =
-            parse_trajectory(&self.trajectory, self.duration)?.map(|y| y.with_onset(onset));
+        let trajectory = trajectory.map(|y| y.with_onset(onset));
         // The work of sampling (terms × samples per axis) is bounded before it is done.
         for (axis, y) in Axis::ALL.iter().zip(&trajectory) {
             y.sample_count(SAMPLE_PERIOD_S).map_err(|e| {
@@ -70,14 +118,24 @@ impl DesiredArgs {
                 ))
             })?;
         }
-        Ok(Reference3::sample(&trajectory, SAMPLE_PERIOD_S))
+        // Reference3::sample's grid: round(T/Δt) samples at kΔt.
+        let samples = (duration / SAMPLE_PERIOD_S).round() as usize;
+        Ok(Reference3 {
+            sample_period_s: SAMPLE_PERIOD_S,
+            axes: trajectory.each_ref().map(|y| {
+                (0..samples)
+                    .map(|k| y.value(k as f64 * SAMPLE_PERIOD_S))
+                    .collect()
+            }),
+        })
     }
 
-    /// Adds `trajectory`, `duration_s`, `hold_s` and `ramp_s` to a JSON object.
+    /// Adds `trajectory` (the expression, or the CSV's path), `duration_s`, `hold_s` and
+    /// `ramp_s` to a JSON object.
     pub fn add_to(&self, out: &mut serde_json::Value) {
         if let Some(map) = out.as_object_mut() {
             map.insert("trajectory".into(), json!(self.trajectory));
-            map.insert("duration_s".into(), json!(self.duration));
+            map.insert("duration_s".into(), json!(self.duration_s()));
             map.insert("hold_s".into(), json!(self.hold));
             map.insert("ramp_s".into(), json!(self.ramp));
         }
@@ -90,8 +148,24 @@ impl DesiredArgs {
         } else {
             format!("{} s hover, {} s ramp", self.hold, self.ramp)
         };
-        format!("{}, {} s ({onset})", self.trajectory, self.duration)
+        let duration = if self.is_file() {
+            significant(self.duration_s(), 6)
+        } else {
+            self.duration_s().to_string()
+        };
+        format!("{}, {duration} s ({onset})", self.trajectory)
     }
+}
+
+/// A flight time between 1 s and [`MAX_SIGNAL_SECONDS`], or an error starting with `what`.
+fn check_duration(duration: f64, what: &str) -> CliResult<()> {
+    if duration.is_finite() && (1.0..=MAX_SIGNAL_SECONDS).contains(&duration) {
+        return Ok(());
+    }
+    input(format!(
+        "{what} {}: give a flight time between 1 and {MAX_SIGNAL_SECONDS} s",
+        significant(duration, 6)
+    ))
 }
 
 /// One simulated flight of `fly` and `transfer`: the trajectory, the noise seed and the outputs.

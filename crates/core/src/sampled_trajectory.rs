@@ -93,6 +93,16 @@ pub fn parse_csv(source: &str, text: &str) -> Result<Vec<SampledTrajectory>, Csv
             format!("the file is empty: write {FORM} and a row per sample"),
         ),
     })?;
+    if !header.iter().any(|h| h == "t") {
+        return refuse(
+            header_line,
+            1,
+            format!(
+                "no `t` column (header: {}): write {FORM}",
+                quote(&header.join(","))
+            ),
+        );
+    }
     let mut axes = Vec::new();
     for (i, name) in header.iter().enumerate() {
         if name == "t" {
@@ -109,16 +119,6 @@ pub fn parse_csv(source: &str, text: &str) -> Result<Vec<SampledTrajectory>, Csv
             );
         }
         axes.push(name.as_str());
-    }
-    if !header.iter().any(|h| h == "t") {
-        return refuse(
-            header_line,
-            1,
-            format!(
-                "no `t` column (header: {}): write {FORM}",
-                quote(&header.join(","))
-            ),
-        );
     }
     if axes.is_empty() {
         return refuse(
@@ -506,5 +506,28 @@ mod tests {
         ));
         assert!(y.sample(f64::NAN).is_err());
         assert_eq!(y.sample_count(1.0), Ok(3000));
+    }
+
+    proptest::proptest! {
+        /// Whatever the text, a CSV is read into finite samples of increasing time or refused
+        /// with a line and column inside the text, never a panic.
+        #[test]
+        fn any_text_reads_or_refuses_with_a_place(text in "[tx,yz0-9.e\\-\n\r\" ]{0,80}") {
+            match parse_csv("f.csv", &text) {
+                Ok(axes) => {
+                    for y in axes {
+                        proptest::prop_assert!(y.times().windows(2).all(|w| w[1] > w[0]));
+                        if let Ok(samples) = y.sample(0.01) {
+                            proptest::prop_assert!(samples.iter().all(|v| v.is_finite()));
+                        }
+                    }
+                }
+                Err(e) => {
+                    proptest::prop_assert!(e.line >= 1 && e.column >= 1);
+                    // A missing row is placed on the line after the last.
+                    proptest::prop_assert!(e.line <= text.lines().count() + 1);
+                }
+            }
+        }
     }
 }

@@ -3,7 +3,7 @@
 //! flags of `analyze` and `fly`), mutated by a seeded generator (`fuzz_corpus/mutate.rs`) and run
 //! through the `shareguard` binary in a fresh folder under GNU time and a 60 s kill.
 //!
-//! The contract on every case: exit 0, 1 or 2 (never 70, 101, 134 or a signal), no "panicked" or
+//! The contract on every case: exit 0, 1, 2 or 3 (never 70, 101, 134 or a signal), no "panicked" or
 //! "internal error" on stderr, a refusal's message under 1 kB, below the 2000-character cut in `main` (a hostile field is not echoed
 //! whole), peak resident memory under 500 MB, finished before the kill.
 //!
@@ -65,7 +65,7 @@ impl Run {
     fn violation(&self) -> Option<String> {
         let err = &self.stderr;
         match self.code {
-            Some(0..=2) => {}
+            Some(0..=3) => {}
             Some(124 | 137) => {
                 return Some(format!(
                     "killed after {KILL_AFTER_S} s (a hang or runaway work)"
@@ -83,7 +83,7 @@ impl Run {
         if self.code != Some(0) && err.len() > MAX_MESSAGE_BYTES {
             return Some(format!("a {} byte error message", err.len()));
         }
-        if self.code == Some(2) && err.trim().is_empty() {
+        if matches!(self.code, Some(2 | 3)) && err.trim().is_empty() {
             return Some("refused without a message".into());
         }
         None

@@ -582,7 +582,7 @@ fn a_multisine_study_flies_each_robot_once_per_iteration_and_matches_the_in_proc
                 let short: String = text.lines().take(500).map(|l| format!("{l}\n")).collect();
                 let cut = dir.join("short.csv");
                 std::fs::write(&cut, short).unwrap();
-                common::refused(
+                common::refused_log(
                     shareguard()
                         .args([
                             "study", "ingest", db_arg, "--robot", robot, "--plan", plan_id,
@@ -654,11 +654,12 @@ fn a_multisine_study_flies_each_robot_once_per_iteration_and_matches_the_in_proc
         shareguard().args(["study", "import", db_arg, "--from", db_arg, "--robot", "s1"]),
         &["multisine design"],
     );
-    // Robot seconds count every second of every flight, settle included.
+    // Robot seconds count every second the logs span, settle included: each `fly` log above runs
+    // 0.02 s past its flight.
     let seconds = status["robot_seconds"]["t"].as_f64().unwrap();
     println!("multisine study: {flights} flights per robot, {seconds} s of target flight");
     assert!(
-        (seconds - target_seconds).abs() < 1e-9,
+        seconds >= target_seconds - 1e-9 && seconds <= target_seconds + 0.021 * flights as f64,
         "{seconds} vs {target_seconds}"
     );
     assert!(

@@ -210,8 +210,9 @@ fn envelope_scale(
 }
 
 impl Study {
-    fn flight_id(flight: usize, robot: &str) -> String {
-        format!("flight-{flight}-{robot}")
+    /// `ID-flight-K-ROBOT` (`flight-K-ROBOT` in a study made before ids).
+    fn flight_id(&self, flight: usize, robot: &str) -> String {
+        Self::id_of(self.id(), &format!("flight-{flight}-{robot}"))
     }
 
     /// The flight stored under `plan_id`, or the error that names it.
@@ -233,14 +234,18 @@ impl Study {
     }
 
     /// The fitted lines of the flights whose logs are in, and the seconds each robot flew in them
-    /// (settle included).
-    pub(crate) fn flight_totals(&self) -> Result<(usize, Vec<(String, f64)>), StudyError> {
+    /// (what its log spans, `logged`; the flight's duration for a log ingested before reports).
+    pub(crate) fn flight_totals(
+        &self,
+        logged: &std::collections::BTreeMap<String, f64>,
+    ) -> Result<(usize, Vec<(String, f64)>), StudyError> {
         let (mut lines, mut seconds) = (0, Vec::new());
         for (id, samples) in self.store().flight_samples()? {
             lines += samples.iter().map(Vec::len).sum::<usize>();
             let stored = self.stored_flight(&id)?;
             if let Some(share) = self.robot_flight(stored.flight, &stored.robot)? {
-                seconds.push((stored.robot, share.duration_s()));
+                let flown = logged.get(&id).copied().unwrap_or_else(|| share.duration_s());
+                seconds.push((stored.robot, flown));
             }
         }
         Ok((lines, seconds))
@@ -250,7 +255,7 @@ impl Study {
     /// that could have been planned (one excitation per axis, a valid plan: its samples and fit
     /// work bounded), so that a damaged record is refused, never flown or fitted.
     fn robot_flight(&self, flight: usize, robot: &str) -> Result<Option<RobotFlight>, StudyError> {
-        let id = Self::flight_id(flight, robot);
+        let id = self.flight_id(flight, robot);
         let corrupt = |message: String| {
             StudyError::from(StoreError::Corrupt {
                 path: self.file_name().into(),
@@ -295,7 +300,7 @@ impl Study {
         for flight in 0.. {
             let found: Vec<Option<FlightSamples>> = robots
                 .iter()
-                .map(|r| stored.get(&Self::flight_id(flight, r)).cloned())
+                .map(|r| stored.get(&self.flight_id(flight, r)).cloned())
                 .collect();
             let Some(plan) = self.robot_flight(flight, robots[0])? else {
                 return Ok((estimators, flight, found));
@@ -329,7 +334,7 @@ impl Study {
             for robot in &robots {
                 let share = self.robot_share(&joint, robot)?;
                 stored.push(StoredFlight {
-                    id: Self::flight_id(flight, robot),
+                    id: self.flight_id(flight, robot),
                     flight,
                     robot: robot.to_string(),
                     plan: serde_json::to_string(&share).map_err(plan_error)?,
@@ -347,7 +352,7 @@ impl Study {
                 .ok_or_else(|| plan_error("a robot's share is missing"))?;
             next.push(NextFlight::new(
                 self,
-                &Self::flight_id(flight, robot),
+                &self.flight_id(flight, robot),
                 robot,
                 flight,
                 &share,

@@ -12,6 +12,8 @@
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
+use std::collections::BTreeMap;
+
 use rusqlite::{
     params, Connection, OpenFlags, OptionalExtension, Transaction, TransactionBehavior,
 };
@@ -232,6 +234,16 @@ pub enum Ingested {
     Stored,
     /// The same log was ingested for this plan before: nothing changed.
     AlreadyStored,
+}
+
+/// 8 hex digits from the clock, the process and the path: distinct for any two studies a lab makes.
+fn new_study_id(path: &Path) -> String {
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    let seed = format!("{nanos}:{}:{}", std::process::id(), path.display());
+    let hash = content_hash(seed.as_bytes());
+    hash[..8].to_string()
 }
 
 /// FNV-1a, 64 bits, of the log's bytes (with the bytes themselves compared on a match).
@@ -544,8 +556,8 @@ impl Store {
             .map_err(sqlite)?;
         transaction
             .execute(
-                "INSERT INTO study (key, value) VALUES ('config', ?1)",
-                params![config],
+                "INSERT INTO study (key, value) VALUES ('config', ?1), ('id', ?2)",
+                params![config, new_study_id(path)],
             )
             .map_err(sqlite)?;
         transaction.commit().map_err(sqlite)?;
@@ -702,6 +714,15 @@ impl Store {
     }
 
     /// The study's configuration, as given to `create`.
+    /// The study's id (8 hex digits, drawn at creation), which its plan ids carry so that logs of
+    /// two studies never share a name; `None` for a study created before ids.
+    pub fn study_id(&self) -> Result<Option<String>, StoreError> {
+        self.connection
+            .query_row("SELECT value FROM study WHERE key = 'id'", [], |row| row.get(0))
+            .optional()
+            .map_err(|e| self.sqlite(e))
+    }
+
     pub fn config(&self) -> Result<String, StoreError> {
         self.connection
             .query_row("SELECT value FROM study WHERE key = 'config'", [], |row| {
@@ -1113,6 +1134,46 @@ impl Store {
 
     /// Imported samples of `axis`: (robot, sample), ordered by robot and the origin's iteration.
     /// A version-1 store (opened read-only, so not migrated) has none.
+    /// The seconds each stored log spans (`LogReport::seconds_logged`), by plan or flight id, for
+    /// the logs ingested since reports are kept (schema 4).
+    pub fn logged_seconds(&self) -> Result<BTreeMap<String, f64>, StoreError> {
+        let mut seconds = BTreeMap::new();
+        if self.version < 4 {
+            return Ok(seconds);
+        }
+        for (table, key) in [("samples", "plan_id"), ("flight_samples", "flight_id")] {
+            let mut statement = self
+                .connection
+                .prepare(&format!("SELECT {key}, report FROM {table} WHERE report IS NOT NULL"))
+                .map_err(|e| self.sqlite(e))?;
+            let rows: Vec<(String, String)> = statement
+                .query_map([], |row| Ok((row.get(0)?, row.get(1)?)))
+                .map_err(|e| self.sqlite(e))?
+                .collect::<Result<_, _>>()
+                .map_err(|e| self.sqlite(e))?;
+            for (id, text) in rows {
+                let report: crate::flight_log::LogReport =
+                    serde_json::from_str(&text).map_err(|e| self.corrupt(&id, e))?;
+                if !(report.seconds_logged.is_finite() && report.seconds_logged >= 0.0) {
+                    return Err(self.corrupt(&id, "a log report with a negative duration"));
+                }
+                seconds.insert(id, report.seconds_logged);
+            }
+        }
+        Ok(seconds)
+    }
+
+    /// The number of imported samples on every axis.
+    pub fn imported_count(&self) -> Result<usize, StoreError> {
+        if self.version < 2 {
+            return Ok(0);
+        }
+        self.connection
+            .query_row("SELECT COUNT(*) FROM imports", [], |row| row.get::<_, i64>(0))
+            .map(|n| n as usize)
+            .map_err(|e| self.sqlite(e))
+    }
+
     pub fn imported(
         &self,
         axis: &str,

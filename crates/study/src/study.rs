@@ -274,7 +274,7 @@ impl StudyConfig {
     }
 
     fn longest_plan_id(axis: &str, robot: &str) -> String {
-        Study::plan_id(axis, MAX_ITERATIONS, robot)
+        Study::id_of(Some("00000000"), &format!("{axis}-{MAX_ITERATIONS}-{robot}"))
     }
 
     /// The target first, then the sources.
@@ -445,9 +445,13 @@ pub struct AxisStatus {
 #[derive(Clone, Debug, Serialize)]
 pub struct Status {
     pub axes: Vec<AxisStatus>,
-    /// Seconds flown per robot: samples × Δt of the plans with a stored sample (as `Robot`s count).
+    /// Seconds flown per robot: what each stored log spans (its plan's samples × Δt for a log
+    /// ingested before the reports were kept), settle included.
     pub robot_seconds: BTreeMap<String, f64>,
+    /// Fitted samples from this study's own logs.
     pub samples: usize,
+    /// Samples imported from other studies (`study import`).
+    pub imported: usize,
 }
 
 /// True when `a` and `b` name the same file (through links or different spellings).
@@ -480,6 +484,8 @@ pub struct Study {
     store: Store,
     path: std::path::PathBuf,
     file: String,
+    /// The study's id, the prefix of its plan ids (`None` for a study made before ids).
+    id: Option<String>,
 }
 
 impl Study {
@@ -487,11 +493,13 @@ impl Study {
     pub fn create(path: &Path, config_file: &str, text: &str) -> Result<Self, StudyError> {
         let config = StudyConfig::parse(config_file, text)?;
         let store = Store::create(path, text)?;
+        let id = store.study_id()?;
         Ok(Self {
             config,
             store,
             path: path.to_path_buf(),
             file: path.display().to_string(),
+            id,
         })
     }
 
@@ -509,11 +517,13 @@ impl Study {
         let file = path.display().to_string();
         let config =
             StudyConfig::parse(&format!("{file} (stored configuration)"), &store.config()?)?;
+        let id = store.study_id()?;
         Ok(Self {
             config,
             store,
             path: path.to_path_buf(),
             file,
+            id,
         })
     }
 
@@ -530,31 +540,42 @@ impl Study {
         &self.file
     }
 
-    fn plan_id(axis: &str, iteration: usize, robot: &str) -> String {
-        format!("{axis}-{iteration}-{robot}")
+    /// `ID-AXIS-ITERATION-ROBOT` (`AXIS-ITERATION-ROBOT` in a study made before ids).
+    fn plan_id(&self, axis: &str, iteration: usize, robot: &str) -> String {
+        Self::id_of(self.id.as_deref(), &format!("{axis}-{iteration}-{robot}"))
     }
 
-    /// The frequencies at which every source of the study has an imported sample on `axis`, in the
-    /// first source's order, and those samples by (robot, ω bits). Iteration k < their count flies
-    /// the target alone at the k-th of them.
-    fn imports(&self, axis: &str) -> Result<ImportedSamples, StudyError> {
-        let mut by_robot: BTreeMap<(String, u64), FrequencyResponseSample> = BTreeMap::new();
-        let mut order = Vec::new();
-        for (robot, sample) in self.store.imported(axis)? {
-            if robot == self.config.sources[0] {
-                order.push(sample.omega_rad_s);
-            }
-            by_robot.insert((robot, sample.omega_rad_s.to_bits()), sample);
+    /// `local` with the study's id before it.
+    pub(crate) fn id_of(study: Option<&str>, local: &str) -> String {
+        match study {
+            Some(id) => format!("{id}-{local}"),
+            None => local.to_string(),
         }
-        let frequencies = order
-            .into_iter()
-            .filter(|w| {
-                self.config
-                    .sources
-                    .iter()
-                    .all(|s| by_robot.contains_key(&(s.clone(), w.to_bits())))
-            })
-            .collect();
+    }
+
+    /// The study's id (see [`Store::study_id`]).
+    pub fn id(&self) -> Option<&str> {
+        self.id.as_deref()
+    }
+
+    /// The frequencies at which any source of the study has an imported sample on `axis` (the
+    /// first source's first, each in the order it was measured), and those samples by (robot, ω bits). Iteration k < their count
+    /// is flown at the k-th of them by the target and by every source without an imported sample
+    /// there; a source with one flies nothing.
+    fn imports(&self, axis: &str) -> Result<ImportedSamples, StudyError> {
+        let imported = self.store.imported(axis)?;
+        let mut by_robot: BTreeMap<(String, u64), FrequencyResponseSample> = BTreeMap::new();
+        let mut frequencies: Vec<f64> = Vec::new();
+        // The sources in the study's order, each's samples in the order it measured them.
+        for source in &self.config.sources {
+            for (_, sample) in imported.iter().filter(|(robot, _)| robot == source) {
+                let w = sample.omega_rad_s;
+                if !frequencies.iter().any(|f| f.to_bits() == w.to_bits()) {
+                    frequencies.push(w);
+                }
+                by_robot.insert((source.clone(), w.to_bits()), *sample);
+            }
+        }
         Ok(ImportedSamples {
             frequencies,
             samples: by_robot,
@@ -585,15 +606,22 @@ impl Study {
             let found: Vec<Option<FrequencyResponseSample>> = robots
                 .iter()
                 .enumerate()
-                .map(|(i, r)| match imported {
-                    Some(w) if i > 0 => imports.samples.get(&(r.to_string(), w.to_bits())).copied(),
-                    _ => samples.get(&Self::plan_id(axis, iteration, r)).copied(),
+                .map(|(i, r)| {
+                    let own = || samples.get(&self.plan_id(axis, iteration, r)).copied();
+                    match imported {
+                        Some(w) if i > 0 => imports
+                            .samples
+                            .get(&(r.to_string(), w.to_bits()))
+                            .copied()
+                            .or_else(own),
+                        _ => own(),
+                    }
                 })
                 .collect();
             if found.iter().any(Option::is_none) || estimator.suggest().is_none() {
                 return Ok((estimator, found, imported));
             }
-            let target_id = Self::plan_id(axis, iteration, &self.config.target);
+            let target_id = self.plan_id(axis, iteration, &self.config.target);
             let target_plan = self
                 .store
                 .plan(&target_id)?
@@ -699,7 +727,7 @@ impl Study {
                         axis: axis.clone(),
                         error,
                     })?;
-                let id = Self::plan_id(axis, iteration, robot);
+                let id = self.plan_id(axis, iteration, robot);
                 // A plan stored before must be this one (the configuration is never edited).
                 if let Some(stored) = self.store.plan(&id)? {
                     if stored.plan != plan || stored.robot != robot || stored.axis != *axis {
@@ -826,11 +854,13 @@ impl Study {
             .into_iter()
             .map(|r| (r.to_string(), 0.0))
             .collect();
+        let logged = self.store.logged_seconds()?;
         for (plan, _) in self.store.samples()? {
+            let planned = plan.plan.sample_count() as f64 * plan.plan.sample_period_s;
             *robot_seconds.entry(plan.robot).or_default() +=
-                plan.plan.sample_count() as f64 * plan.plan.sample_period_s;
+                logged.get(&plan.id).copied().unwrap_or(planned);
         }
-        let (lines, flown) = self.flight_totals()?;
+        let (lines, flown) = self.flight_totals(&logged)?;
         for (robot, seconds) in flown {
             *robot_seconds.entry(robot).or_default() += seconds;
         }
@@ -838,6 +868,7 @@ impl Study {
             axes,
             robot_seconds,
             samples: samples + lines,
+            imported: self.store.imported_count()?,
         })
     }
 

@@ -711,11 +711,17 @@ fn status(study: &Path, json: bool) -> CliResult<()> {
                 "axes": axes,
                 "robot_seconds": status.robot_seconds,
                 "samples": status.samples,
+                "imported": status.imported,
             })
         );
         return Ok(());
     }
-    println!("{}: {} stored sample(s)", study.display(), status.samples);
+    println!(
+        "{}: {} stored sample(s), {} imported",
+        study.display(),
+        status.samples,
+        status.imported
+    );
     for a in &status.axes {
         println!(
             "axis {}: {} complete iteration(s), {}",

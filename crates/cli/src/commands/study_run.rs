@@ -55,6 +55,8 @@ pub struct RunArgs {
 /// One flight to fly: the plan, its robot, its reference and the columns its log is read from.
 struct Pending {
     plan_id: String,
+    /// The seed a simulator flies the plan with ([`seed_of`] its id without the study's).
+    seed: u64,
     robot: String,
     reference_csv: String,
     trajectory: String,
@@ -67,6 +69,10 @@ struct Pending {
 
 /// Every flight the study plans next (stored, so that a resumed run flies the same ones).
 fn pending(opened: &Study) -> CliResult<Vec<Pending>> {
+    let seed = |plan_id: &str| {
+        let prefix = opened.id().map(|id| format!("{id}-")).unwrap_or_default();
+        seed_of(plan_id.strip_prefix(&prefix).unwrap_or(plan_id))
+    };
     if opened.config.design == Design::Multisine {
         let flights = opened.next_flights().map_err(study_error)?;
         return flights
@@ -74,6 +80,7 @@ fn pending(opened: &Study) -> CliResult<Vec<Pending>> {
             .map(|f| {
                 Ok(Pending {
                     plan_id: f.plan_id.clone(),
+                    seed: seed(&f.plan_id),
                     robot: f.robot.clone(),
                     reference_csv: flight_csv(opened, f)?,
                     trajectory: f.trajectory.clone(),
@@ -92,6 +99,7 @@ fn pending(opened: &Study) -> CliResult<Vec<Pending>> {
         .map(|e| {
             Ok(Pending {
                 plan_id: e.plan_id.clone(),
+                seed: seed(&e.plan_id),
                 robot: e.robot.clone(),
                 reference_csv: experiment_csv(e, e.sample_period_s, &e.axis)?,
                 trajectory: format!("{}={}*sin({}*t)", e.axis, e.amplitude, e.omega_rad_s),
@@ -104,8 +112,8 @@ fn pending(opened: &Study) -> CliResult<Vec<Pending>> {
         .collect()
 }
 
-/// FNV-1a of the plan id folded to 31 bits: a seed a simulator can fly the plan with, the same
-/// on every attempt and every resumed run.
+/// FNV-1a of a plan's id (without the study's) folded to 31 bits: a seed a simulator can fly the
+/// plan with, the same on every attempt, every resumed run and every study of the same plans.
 fn seed_of(plan_id: &str) -> u64 {
     let hash = plan_id.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
         (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
@@ -193,7 +201,7 @@ impl Runner<'_> {
                 flight.sample_period_s.to_string(),
             )
             .env("SHAREGUARD_ATTEMPT", attempt.to_string())
-            .env("SHAREGUARD_SEED", seed_of(&flight.plan_id).to_string())
+            .env("SHAREGUARD_SEED", flight.seed.to_string())
             .env("SHAREGUARD_BIN", binary)
             .stdin(Stdio::null())
             .stdout(stdout)

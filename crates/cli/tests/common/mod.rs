@@ -41,9 +41,19 @@ pub fn json_of(command: &mut Command) -> serde_json::Value {
 /// input).
 #[allow(dead_code)]
 pub fn refused(command: &mut Command, needles: &[&str]) {
+    refused_with(command, 2, needles);
+}
+
+/// [`refused`] for a flight log refused as a flight fault: exit code 3, fly again.
+#[allow(dead_code)]
+pub fn refused_log(command: &mut Command, needles: &[&str]) {
+    refused_with(command, 3, needles);
+}
+
+fn refused_with(command: &mut Command, code: i32, needles: &[&str]) {
     let out = command.output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(out.status.code(), Some(code), "{err}");
     for needle in needles {
         assert!(err.contains(needle), "`{needle}` not in: {err}");
     }

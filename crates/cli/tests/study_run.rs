@@ -67,7 +67,11 @@ fn run(db: &Path, fly: &str) -> std::process::Output {
 fn one_command_runs_a_three_axis_study_and_a_killed_run_resumes_to_the_same_estimates() {
     let whole = new_study("run-whole");
     let out = run(&whole, &simulated());
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(summary["done"], true);
     let finished = status(&whole);
@@ -75,7 +79,10 @@ fn one_command_runs_a_three_axis_study_and_a_killed_run_resumes_to_the_same_esti
         assert_eq!(axis["finished"], true, "{axis}");
     }
     let flights = summary["flights"].as_u64().unwrap();
-    assert!(flights >= 6 && flights % 3 == 0, "{flights} flights for 3 robots");
+    assert!(
+        flights >= 6 && flights % 3 == 0,
+        "{flights} flights for 3 robots"
+    );
     println!(
         "study run: {flights} flights, target {} s",
         finished["robot_seconds"]["t"]
@@ -85,7 +92,14 @@ fn one_command_runs_a_three_axis_study_and_a_killed_run_resumes_to_the_same_esti
     let killed = new_study("run-killed");
     let binary = assert_cmd::cargo::cargo_bin("shareguard");
     let mut child = std::process::Command::new(&binary)
-        .args(["study", "run", killed.to_str().unwrap(), "--fly", &simulated(), "--json"])
+        .args([
+            "study",
+            "run",
+            killed.to_str().unwrap(),
+            "--fly",
+            &simulated(),
+            "--json",
+        ])
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()
@@ -110,7 +124,11 @@ fn one_command_runs_a_three_axis_study_and_a_killed_run_resumes_to_the_same_esti
         "the kill landed after the study ended: {interrupted}"
     );
     let out = run(&killed, &simulated());
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let resumed = status(&killed);
     assert_eq!(resumed["axes"], finished["axes"]);
     assert_eq!(resumed["robot_seconds"], finished["robot_seconds"]);
@@ -125,7 +143,11 @@ fn a_flyer_asking_to_fly_again_is_retried_and_one_refusing_its_input_stops_the_r
         simulated()
     );
     let out = run(&db, &flaky);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(summary["retries"], summary["flights"]);
 
@@ -134,10 +156,22 @@ fn a_flyer_asking_to_fly_again_is_retried_and_one_refusing_its_input_stops_the_r
     assert_eq!(out.status.code(), Some(2));
     let error: Value = serde_json::from_slice(&out.stderr).unwrap();
     assert_eq!(error["error"]["kind"], "bad_input", "{error}");
-    assert!(error["error"]["message"].as_str().unwrap().contains("exit 2"));
+    assert!(error["error"]["message"]
+        .as_str()
+        .unwrap()
+        .contains("exit 2"));
     // A flyer that never writes an accepted log spends its retries and says "fly again" (3).
     let out = shareguard()
-        .args(["study", "run", db.to_str().unwrap(), "--fly", "exit 3", "--retries", "1", "--json"])
+        .args([
+            "study",
+            "run",
+            db.to_str().unwrap(),
+            "--fly",
+            "exit 3",
+            "--retries",
+            "1",
+            "--json",
+        ])
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(3));

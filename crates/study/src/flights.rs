@@ -244,7 +244,10 @@ impl Study {
             lines += samples.iter().map(Vec::len).sum::<usize>();
             let stored = self.stored_flight(&id)?;
             if let Some(share) = self.robot_flight(stored.flight, &stored.robot)? {
-                let flown = logged.get(&id).copied().unwrap_or_else(|| share.duration_s());
+                let flown = logged
+                    .get(&id)
+                    .copied()
+                    .unwrap_or_else(|| share.duration_s());
                 seconds.push((stored.robot, flown));
             }
         }

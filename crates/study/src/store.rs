@@ -718,7 +718,9 @@ impl Store {
     /// two studies never share a name; `None` for a study created before ids.
     pub fn study_id(&self) -> Result<Option<String>, StoreError> {
         self.connection
-            .query_row("SELECT value FROM study WHERE key = 'id'", [], |row| row.get(0))
+            .query_row("SELECT value FROM study WHERE key = 'id'", [], |row| {
+                row.get(0)
+            })
             .optional()
             .map_err(|e| self.sqlite(e))
     }
@@ -1144,7 +1146,9 @@ impl Store {
         for (table, key) in [("samples", "plan_id"), ("flight_samples", "flight_id")] {
             let mut statement = self
                 .connection
-                .prepare(&format!("SELECT {key}, report FROM {table} WHERE report IS NOT NULL"))
+                .prepare(&format!(
+                    "SELECT {key}, report FROM {table} WHERE report IS NOT NULL"
+                ))
                 .map_err(|e| self.sqlite(e))?;
             let rows: Vec<(String, String)> = statement
                 .query_map([], |row| Ok((row.get(0)?, row.get(1)?)))
@@ -1169,7 +1173,9 @@ impl Store {
             return Ok(0);
         }
         self.connection
-            .query_row("SELECT COUNT(*) FROM imports", [], |row| row.get::<_, i64>(0))
+            .query_row("SELECT COUNT(*) FROM imports", [], |row| {
+                row.get::<_, i64>(0)
+            })
             .map(|n| n as usize)
             .map_err(|e| self.sqlite(e))
     }

@@ -274,7 +274,10 @@ impl StudyConfig {
     }
 
     fn longest_plan_id(axis: &str, robot: &str) -> String {
-        Study::id_of(Some("00000000"), &format!("{axis}-{MAX_ITERATIONS}-{robot}"))
+        Study::id_of(
+            Some("00000000"),
+            &format!("{axis}-{MAX_ITERATIONS}-{robot}"),
+        )
     }
 
     /// The target first, then the sources.

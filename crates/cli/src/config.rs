@@ -70,15 +70,18 @@ pub struct CertifySpec {
     pub consecutive: Option<usize>,
     pub min_iterations: Option<usize>,
     pub max_iterations: Option<usize>,
-    /// Seconds of settling before the fit window, at least.
+    /// Seconds of settling before the fit window, at least (also `min_settle_s`, the study's name).
+    #[serde(alias = "min_settle_s")]
     pub min_settle: Option<f64>,
     /// Settling in periods 2π/ω, when longer than `min_settle`.
     pub settle_periods: Option<f64>,
     /// Whole periods in the fit window…
     pub periods: Option<f64>,
-    /// … or more, to fill this many seconds.
+    /// … or more, to fill this many seconds (also `min_window_s`).
+    #[serde(alias = "min_window_s")]
     pub min_window: Option<f64>,
-    /// Sample period of references and logs, s.
+    /// Sample period of references and logs, s (also `sample_period_s`).
+    #[serde(alias = "sample_period_s")]
     pub sample_period: Option<f64>,
     /// Grid points of the acquisition over W.
     pub grid_points: Option<usize>,

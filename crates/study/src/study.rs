@@ -59,36 +59,45 @@ pub struct StudyConfig {
     pub design: Design,
 }
 
-/// `[convergence]` as written: every field of [`ConvergenceOptions`], and no other key.
+/// `[convergence]` as written: any fields of [`ConvergenceOptions`] (a missing one takes
+/// `certify`'s default), and no other key.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ConvergenceSection {
-    relative_tolerance: f64,
-    consecutive: usize,
-    min_iterations: usize,
-    max_iterations: usize,
+    relative_tolerance: Option<f64>,
+    consecutive: Option<usize>,
+    min_iterations: Option<usize>,
+    max_iterations: Option<usize>,
 }
 
-/// `[duration]` as written: every field of [`DurationPolicy`], and no other key.
+/// `[duration]` as written: any fields of [`DurationPolicy`] (a missing one takes `certify`'s
+/// default) under the study's names or `certify`'s (`min_settle`, `min_window`, `sample_period`),
+/// and no other key.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct DurationSection {
-    min_settle_s: f64,
-    settle_periods: f64,
-    periods: f64,
-    min_window_s: f64,
-    sample_period_s: f64,
+    #[serde(alias = "min_settle")]
+    min_settle_s: Option<f64>,
+    settle_periods: Option<f64>,
+    periods: Option<f64>,
+    #[serde(alias = "min_window")]
+    min_window_s: Option<f64>,
+    #[serde(alias = "sample_period")]
+    sample_period_s: Option<f64>,
 }
 
 fn strict_convergence<'de, D: serde::Deserializer<'de>>(
     deserializer: D,
 ) -> Result<Option<ConvergenceOptions>, D::Error> {
     let section = ConvergenceSection::deserialize(deserializer)?;
+    let defaults = ConvergenceOptions::default();
     Ok(Some(ConvergenceOptions {
-        relative_tolerance: section.relative_tolerance,
-        consecutive: section.consecutive,
-        min_iterations: section.min_iterations,
-        max_iterations: section.max_iterations,
+        relative_tolerance: section
+            .relative_tolerance
+            .unwrap_or(defaults.relative_tolerance),
+        consecutive: section.consecutive.unwrap_or(defaults.consecutive),
+        min_iterations: section.min_iterations.unwrap_or(defaults.min_iterations),
+        max_iterations: section.max_iterations.unwrap_or(defaults.max_iterations),
     }))
 }
 
@@ -96,12 +105,13 @@ fn strict_duration<'de, D: serde::Deserializer<'de>>(
     deserializer: D,
 ) -> Result<Option<DurationPolicy>, D::Error> {
     let section = DurationSection::deserialize(deserializer)?;
+    let defaults = DurationPolicy::default();
     Ok(Some(DurationPolicy {
-        min_settle_s: section.min_settle_s,
-        settle_periods: section.settle_periods,
-        periods: section.periods,
-        min_window_s: section.min_window_s,
-        sample_period_s: section.sample_period_s,
+        min_settle_s: section.min_settle_s.unwrap_or(defaults.min_settle_s),
+        settle_periods: section.settle_periods.unwrap_or(defaults.settle_periods),
+        periods: section.periods.unwrap_or(defaults.periods),
+        min_window_s: section.min_window_s.unwrap_or(defaults.min_window_s),
+        sample_period_s: section.sample_period_s.unwrap_or(defaults.sample_period_s),
     }))
 }
 
@@ -1150,6 +1160,41 @@ pub(crate) fn report_text(report: &LogReport) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    const BASE: &str = "target = \"t\"\nsources = [\"s\"]\naxes = [\"x\"]\nband = [0.3, 3.0]\n\
+        amplitude = 0.25\nmin_amplitude = 0.05\n";
+
+    fn with(sections: &str) -> Result<StudyConfig, StudyError> {
+        let mut text = format!("{BASE}{sections}\n");
+        for robot in ["t", "s"] {
+            text.push_str(&format!(
+                "[envelope.{robot}.x]\nmax_amplitude = 1.0\nmax_velocity = 2.0\n\
+                 max_acceleration = 8.0\nmax_duration_s = 120.0\n"
+            ));
+        }
+        StudyConfig::parse("study.toml", &text)
+    }
+
+    #[test]
+    fn sections_take_defaults_for_missing_keys_and_certify_names() {
+        let defaults = EstimatorConfig::default();
+        let partial =
+            with("[convergence]\nconsecutive = 4\n[duration]\nmin_settle = 2.5\n").unwrap();
+        let convergence = partial.convergence.unwrap();
+        assert_eq!(convergence.consecutive, 4);
+        assert_eq!(
+            convergence.relative_tolerance,
+            defaults.convergence.relative_tolerance
+        );
+        let duration = partial.duration.unwrap();
+        assert_eq!(duration.min_settle_s, 2.5);
+        assert_eq!(duration.periods, defaults.duration.periods);
+        let study_names =
+            with("[duration]\nmin_settle_s = 2.5\nsample_period_s = 0.005\n").unwrap();
+        assert_eq!(study_names.duration.unwrap().sample_period_s, 0.005);
+        let unknown = with("[duration]\nsettle = 2.5\n").unwrap_err().to_string();
+        assert!(unknown.contains("settle"), "{unknown}");
+    }
 
     #[test]
     fn the_baseline_loses_its_noise_energy_only() {

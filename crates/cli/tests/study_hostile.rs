@@ -255,7 +255,10 @@ fn stores_made_before_the_application_id_still_open() {
         let connection = Connection::open(&db).unwrap();
         // The tables of the later migrations go: a store as that version made it.
         connection
-            .execute_batch("DROP TABLE flight_samples; DROP TABLE flight_logs; DROP TABLE flights;")
+            .execute_batch(
+                "DROP TABLE flight_samples; DROP TABLE flight_logs; DROP TABLE flights;
+                 ALTER TABLE samples DROP COLUMN report;",
+            )
             .unwrap();
         if version == 1 {
             connection.execute_batch("DROP TABLE imports").unwrap();
@@ -281,7 +284,7 @@ fn stores_made_before_the_application_id_still_open() {
             shareguard_study::APPLICATION_ID
         );
         assert_eq!(header[18], 1, "still in WAL mode");
-        assert_eq!(i32::from_be_bytes(header[60..64].try_into().unwrap()), 3);
+        assert_eq!(i32::from_be_bytes(header[60..64].try_into().unwrap()), 4);
     }
 }
 
@@ -408,7 +411,7 @@ fn a_log_serves_one_plan_and_each_column_one_role() {
         &dir,
         &ingest_args("s1", source_id, "log.csv"),
         2,
-        &["study.db", "already stored for plan `x-0-t`"],
+        &["study.db", "already stored for plan `", "-x-0-t`"],
     );
     for (flag, value) in [
         ("--reference-column", "output"),
@@ -478,8 +481,8 @@ fn convergence_and_duration_settings_are_checked_by_key() {
             "unknown key `max_iteration`",
         ),
         (
-            insert_table("\n[duration]\nsample_period = 0.01\n"),
-            "unknown key `sample_period`",
+            insert_table("\n[duration]\nsample_rate = 100\n"),
+            "unknown key `sample_rate`",
         ),
         (
             CONFIG.replace("seed = 5", "seed = 5\nsede = 4"),

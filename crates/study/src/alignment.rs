@@ -88,7 +88,9 @@ pub fn align(
     let alignment = refine(time, references, planned, coarse);
     let start = alignment.offset_s;
     let end = start + alignment.rate * needed;
-    if start < -MAX_LATE_START_FRACTION * planned.settle_s - 0.5 * dt || end > span + 0.5 * dt {
+    // As before the alignment, the log may end up to a sample and a half before the plan's last
+    // sample (read as the log's last value).
+    if start < -MAX_LATE_START_FRACTION * planned.settle_s - 0.5 * dt || end > span + 1.5 * dt {
         return Err(LogError::NotCovered { start, end, span });
     }
     Ok(alignment)

@@ -160,8 +160,15 @@ fn a_study_reaches_the_estimates_of_algorithm_1() {
     assert!(e.contains("`t` is not a source"), "{e}");
     let short = std::collections::BTreeMap::from([(first, Vec::new().into())]);
     assert!(study.certify(&desired, dt, None, &short).is_err());
+    // Robot seconds are what the logs span: each log here holds the plan's samples, so it spans
+    // one sample period less than the robot flew.
     let target_seconds = status.robot_seconds["t"];
-    assert!((target_seconds - target.seconds_flown()).abs() < 1e-6 * target_seconds);
+    let short_by = target.seconds_flown() - target_seconds;
+    assert!(
+        (short_by - rounds as f64 * 0.01).abs() < 1e-6,
+        "{target_seconds} against {}",
+        target.seconds_flown()
+    );
     study.store().integrity_check().unwrap();
 }
 
@@ -276,4 +283,30 @@ fn sources_measured_once_serve_another_study() {
     assert_eq!(status.axes[0].iterations, expected.axes[0].iterations);
     assert_eq!(robots[1].seconds_flown() + robots[2].seconds_flown(), 0.0);
     assert_eq!(status.robot_seconds["t"], expected.robot_seconds["t"]);
+    assert_eq!(status.imported, imported);
+
+    // One source imported, the other not: at the imported frequencies the target and `b` fly,
+    // `a` does not, and the study still ends where the first did.
+    let third = temporary("study-third");
+    let mut partial = Study::create(&third, "study.toml", CONFIG).unwrap();
+    let from_a = partial.import(&first, "a").unwrap();
+    assert_eq!(from_a, expected.axes[0].iterations);
+    let mut robots = fleet();
+    let (study, _) = drive(&third, &mut robots);
+    let status = study.status().unwrap();
+    assert_eq!(robots[1].seconds_flown(), 0.0, "`a` flew although imported");
+    assert!(robots[2].seconds_flown() > 0.0);
+    assert_eq!(status.axes[0].iterations, expected.axes[0].iterations);
+    assert_eq!(status.imported, from_a);
+    for (got, want) in status.axes[0]
+        .estimates
+        .iter()
+        .zip(&expected.axes[0].estimates)
+    {
+        let (got, want) = (got.unwrap(), want.unwrap());
+        assert!(
+            (got.e_hat - want.e_hat).abs() <= 1e-3 * want.sigma,
+            "{got:?} against {want:?}"
+        );
+    }
 }

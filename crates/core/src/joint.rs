@@ -15,6 +15,7 @@ use crate::experiment::FrequencyResponseSample;
 use crate::multisine::{
     fit_multisine, AxisExcitation, MultisineFitError, MultisinePlan, ResponseCheckError,
 };
+use serde::{Deserialize, Serialize};
 
 /// One flight of several axes: the plan (one excitation per estimator, in their order, empty for
 /// an axis that carries nothing) and, per axis, its share as that axis' flight plan.
@@ -56,6 +57,24 @@ pub fn fit_joint(
     flight: &JointFlight,
     outputs: &[Vec<f64>],
 ) -> Result<Vec<Vec<FrequencyResponseSample>>, JointFitError> {
+    fit_joint_with_content(flight, outputs).map(|(samples, _)| samples)
+}
+
+/// What a linear, decoupled response leaves in one axis' output beside its own lines (see
+/// `multisine::AxisFit`): the content at the axis' sums and differences of frequencies and at the
+/// other axes' frequencies, each against its fundamentals.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AxisContent {
+    pub intermodulation_ratio: f64,
+    pub cross_axis_ratio: f64,
+}
+
+/// [`fit_joint`], and per axis the content its check accepted (`None` for an axis that carries
+/// nothing).
+pub fn fit_joint_with_content(
+    flight: &JointFlight,
+    outputs: &[Vec<f64>],
+) -> Result<(Vec<Vec<FrequencyResponseSample>>, Vec<Option<AxisContent>>), JointFitError> {
     if outputs.len() != flight.plan.axes.len() {
         return Err(JointFitError::AxisCount(
             outputs.len(),
@@ -67,10 +86,15 @@ pub fn fit_joint(
     let fit = fit_multisine(&plan, &fitted)?;
     fit.check_linear(&plan)?;
     let mut samples = vec![Vec::new(); outputs.len()];
+    let mut content = vec![None; outputs.len()];
     for (axis_fit, &a) in fit.axes.into_iter().zip(&flown) {
+        content[a] = Some(AxisContent {
+            intermodulation_ratio: axis_fit.intermodulation_ratio,
+            cross_axis_ratio: axis_fit.cross_axis_ratio,
+        });
         samples[a] = axis_fit.samples;
     }
-    Ok(samples)
+    Ok((samples, content))
 }
 
 /// Tells each axis' estimator what its frequencies gave: `target[a]` and `sources[n][a]` the

@@ -9,7 +9,9 @@
 use serde::{Deserialize, Serialize};
 use shareguard::estimator::{Estimator, FlightPlan};
 use shareguard::experiment::FrequencyResponseSample;
-use shareguard::joint::{fit_joint, observe_joint, plan_joint_flight, JointFlight};
+use shareguard::joint::{
+    fit_joint_with_content, observe_joint, plan_joint_flight, AxisContent, JointFlight,
+};
 use shareguard::multisine::{fit_multisine, MultisinePlan};
 
 use crate::alignment::{align, Planned};
@@ -419,7 +421,7 @@ impl Study {
             path: log_file.into(),
             error,
         };
-        let (samples, report) =
+        let (samples, contents, report) =
             fit_flight_log(&self.config.axes, &share, content, format).map_err(log_error)?;
         let ingested = self.store_mut().ingest_flight(
             plan_id,
@@ -431,6 +433,7 @@ impl Study {
             ingested,
             report,
             axes: self.config.axes.iter().cloned().zip(samples).collect(),
+            content: contents,
         })
     }
 }
@@ -453,7 +456,7 @@ fn fit_flight_log(
     flight: &RobotFlight,
     content: &str,
     format: &FlightLogFormat,
-) -> Result<(Vec<Vec<FrequencyResponseSample>>, LogReport), LogError> {
+) -> Result<FittedFlight, LogError> {
     let names: Vec<(String, String)> = axes.iter().map(|a| (format.columns)(a)).collect();
     let mut wanted: Vec<&str> = vec![format.time];
     for (reference, output) in &names {
@@ -527,15 +530,23 @@ fn fit_flight_log(
     let outputs: Vec<Vec<f64>> = (0..axes.len())
         .map(|a| resample(&read[2 + 2 * a]))
         .collect();
-    let mut samples =
-        fit_joint(&joint, &outputs).map_err(|e| LogError::Fit(shorten_numbers(&e.to_string())))?;
+    let (mut samples, contents) = fit_joint_with_content(&joint, &outputs)
+        .map_err(|e| LogError::Fit(shorten_numbers(&e.to_string())))?;
     for (axis_fit, &a) in reference_fit.axes.iter().zip(&flown) {
         for (sample, reference) in samples[a].iter_mut().zip(&axis_fit.samples) {
             against_flown(sample, reference.response());
         }
     }
-    Ok((samples, LogReport::new(alignment, repairs, times)))
+    Ok((samples, contents, LogReport::new(alignment, repairs, times)))
 }
+
+/// A flight's fitted lines per axis, what each axis' output held beside them, and how its log was
+/// read.
+type FittedFlight = (
+    Vec<Vec<FrequencyResponseSample>>,
+    Vec<Option<AxisContent>>,
+    LogReport,
+);
 
 /// The flight's frequencies, for messages: `x 1.25, 2.5 rad/s; y …`.
 fn flight_label(flight: &RobotFlight) -> String {

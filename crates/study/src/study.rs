@@ -824,6 +824,7 @@ impl Study {
             ingested,
             report,
             axes: vec![(stored.axis.clone(), vec![sample])],
+            content: Vec::new(),
         })
     }
 
@@ -1150,6 +1151,9 @@ pub struct IngestOutcome {
     pub ingested: Ingested,
     pub report: LogReport,
     pub axes: Vec<(String, Vec<FrequencyResponseSample>)>,
+    /// Per axis of a multi-frequency flight, the intermodulation and cross-axis content its check
+    /// accepted (empty for a single sinusoid, whose harmonics are in its sample).
+    pub content: Vec<Option<shareguard::joint::AxisContent>>,
 }
 
 /// The report as stored beside the samples.

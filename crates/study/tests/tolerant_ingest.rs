@@ -57,6 +57,11 @@ fn fit(
 fn assert_same(case: &str, a: &FrequencyResponseSample, b: &FrequencyResponseSample) {
     let distance = (a.response() - b.response()).norm();
     let tolerance = 4.0 * a.standard_error.hypot(b.standard_error);
+    println!(
+        "{case} at {} rad/s: |ΔG| = {distance:.2e}, {:.2} combined standard errors",
+        a.omega_rad_s,
+        distance / a.standard_error.hypot(b.standard_error)
+    );
     assert!(
         distance <= tolerance,
         "{case}: |ΔG| = {distance:e} beyond {tolerance:e} ({a:?} against {b:?})"
@@ -108,7 +113,7 @@ fn drop_outs_units_and_formats_give_the_clean_estimate() {
     let rows = flight(&plan, 0, 20);
     let clean = fit(&csv(&rows, seconds, "\n"), &plan, TimeUnit::S).unwrap();
     let mut dropped = rows.clone();
-    dropped.remove(400);
+    dropped.remove(800); // t = 8 s, inside the fit window (5 … 11.3 s)
     let one_packet = csv(&dropped, seconds, "\n");
     assert_same(
         "one dropped packet",

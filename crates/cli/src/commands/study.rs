@@ -209,7 +209,9 @@ fn print_ingest(study: &Path, plan: &str, robot: &str, outcome: &IngestOutcome, 
         let axes: Vec<serde_json::Value> = outcome
             .axes
             .iter()
-            .map(|(axis, samples)| {
+            .enumerate()
+            .map(|(a, (axis, samples))| {
+                let content = outcome.content.get(a).copied().flatten();
                 let lines: Vec<serde_json::Value> = samples
                     .iter()
                     .map(|s| {
@@ -224,7 +226,12 @@ fn print_ingest(study: &Path, plan: &str, robot: &str, outcome: &IngestOutcome, 
                         })
                     })
                     .collect();
-                json!({ "axis": axis, "samples": lines })
+                json!({
+                    "axis": axis,
+                    "samples": lines,
+                    "intermodulation_ratio": content.map(|c| c.intermodulation_ratio),
+                    "cross_axis_ratio": content.map(|c| c.cross_axis_ratio),
+                })
             })
             .collect();
         println!(
@@ -249,7 +256,14 @@ fn print_ingest(study: &Path, plan: &str, robot: &str, outcome: &IngestOutcome, 
         report.gaps_filled,
         report.samples_filled
     );
-    for (axis, samples) in &outcome.axes {
+    for (a, (axis, samples)) in outcome.axes.iter().enumerate() {
+        if let Some(c) = outcome.content.get(a).copied().flatten() {
+            println!(
+                "  {axis}: intermodulation {} %, cross-axis {} %",
+                number(100.0 * c.intermodulation_ratio),
+                number(100.0 * c.cross_axis_ratio)
+            );
+        }
         for s in samples {
             let g = s.response();
             println!(

@@ -69,12 +69,15 @@ pub struct AxisContent {
     pub cross_axis_ratio: f64,
 }
 
+/// Per axis, its own lines' samples (empty for an axis that carries nothing).
+pub type JointSamples = Vec<Vec<FrequencyResponseSample>>;
+
 /// [`fit_joint`], and per axis the content its check accepted (`None` for an axis that carries
 /// nothing).
 pub fn fit_joint_with_content(
     flight: &JointFlight,
     outputs: &[Vec<f64>],
-) -> Result<(Vec<Vec<FrequencyResponseSample>>, Vec<Option<AxisContent>>), JointFitError> {
+) -> Result<(JointSamples, Vec<Option<AxisContent>>), JointFitError> {
     if outputs.len() != flight.plan.axes.len() {
         return Err(JointFitError::AxisCount(
             outputs.len(),

@@ -224,7 +224,7 @@ fn refine(time: &[f64], references: &[&[f64]], planned: &Planned, offset: f64) -
             break;
         }
         let (next_sum, next_normal, next_gradient) = misfit(next);
-        if !(next_sum <= sum) {
+        if next_sum.is_nan() || next_sum > sum {
             break;
         }
         let moved = step[0].abs() + step[1].abs() * duration;

@@ -504,7 +504,7 @@ impl FlightLog {
             .map_err(|e| LogError::Fit(shorten_numbers(&e.to_string())))?;
         let flown = fitted.response();
         let error = (flown - 1.0).norm();
-        if !(error <= MAX_REFERENCE_ERROR) {
+        if error.is_nan() || error > MAX_REFERENCE_ERROR {
             return Err(LogError::WrongReference {
                 omega: plan.omega_rad_s,
                 amplitude: plan.amplitude,

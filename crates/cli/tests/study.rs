@@ -3,8 +3,7 @@
 
 mod common;
 
-use common::{shareguard, temp_dir};
-use std::path::PathBuf;
+use common::{new_study, shareguard, temp_dir};
 
 use serde_json::Value;
 use shareguard::estimator::{Estimator, EstimatorConfig, Observation};
@@ -20,19 +19,6 @@ fn json_of(args: &[&str]) -> Value {
 }
 
 /// A directory with `study.toml` (`config`) and a new study `study.db` made from it.
-fn new_study(name: &str, config: &str) -> (PathBuf, PathBuf) {
-    let dir = temp_dir(name);
-    let toml = dir.join("study.toml");
-    std::fs::write(&toml, config).unwrap();
-    let db = dir.join("study.db");
-    shareguard()
-        .args(["study", "new", db.to_str().unwrap(), "--config"])
-        .arg(&toml)
-        .assert()
-        .success();
-    (dir, db)
-}
-
 #[test]
 fn a_study_of_fly_logs_reaches_algorithm_1_on_the_same_flights() {
     let (dir, db) = new_study("study", CONFIG);
@@ -545,19 +531,7 @@ fn a_multisine_study_flies_each_robot_once_per_iteration_and_matches_the_in_proc
             let robot = e["robot"].as_str().unwrap();
             let seed = common::seed_of(flights as u64, robot);
             let log = dir.join(format!("{}.csv", e["plan_id"].as_str().unwrap()));
-            let duration = e["duration_s"].as_f64().unwrap() + 0.02;
-            shareguard()
-                .args([
-                    "fly",
-                    robot,
-                    "--trajectory",
-                    e["trajectory"].as_str().unwrap(),
-                ])
-                .args(["--duration", &duration.to_string(), "--hold", "0"])
-                .args(["--ramp", &e["fade_s"].as_f64().unwrap().to_string()])
-                .args(["--seed", &seed.to_string(), "--out", log.to_str().unwrap()])
-                .assert()
-                .success();
+            common::fly_flight(e, seed, &log);
             let plan_id = e["plan_id"].as_str().unwrap();
             if flights == 0 {
                 // Refused with exit 2 and nothing stored: columns that cannot name every axis,

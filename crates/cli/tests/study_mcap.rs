@@ -6,10 +6,8 @@
 mod bag_writer;
 mod common;
 
-use std::path::Path;
-
 use bag_writer::{encode, log_time_after, stamp_after, write_bag, Channel, Kind, Message};
-use common::{json_of, shareguard, temp_dir};
+use common::{json_of, shareguard};
 use serde_json::Value;
 
 const CONFIG: &str = "target = \"t\"\nsources = [\"s1\"]\naxes = [\"x\", \"y\", \"z\"]\n\
@@ -17,7 +15,8 @@ const CONFIG: &str = "target = \"t\"\nsources = [\"s1\"]\naxes = [\"x\", \"y\", 
     [duration]\nmin_settle_s = 3.0\nsettle_periods = 0.5\nperiods = 1.0\nmin_window_s = 4.0\n\
     sample_period_s = 0.01\n";
 
-fn new_study(dir: &Path, name: &str) -> String {
+/// A new study of [`CONFIG`] with every envelope: (directory, study file).
+fn new_study(name: &str) -> (std::path::PathBuf, String) {
     let mut config = String::from(CONFIG);
     for robot in ["t", "s1"] {
         for axis in ["x", "y", "z"] {
@@ -27,15 +26,8 @@ fn new_study(dir: &Path, name: &str) -> String {
             ));
         }
     }
-    let toml = dir.join(format!("{name}.toml"));
-    std::fs::write(&toml, config).unwrap();
-    let db = dir.join(format!("{name}.db"));
-    shareguard()
-        .args(["study", "new", db.to_str().unwrap(), "--config"])
-        .arg(&toml)
-        .assert()
-        .success();
-    db.display().to_string()
+    let (dir, db) = common::new_study(name, &config);
+    (dir, db.display().to_string())
 }
 
 /// The bag of a `fly` log: its `{axis}_r` as PoseStamped on `/cf/setpoint`, its `{axis}_a` as
@@ -74,8 +66,7 @@ fn bag_of(log: &str) -> Vec<u8> {
 
 #[test]
 fn a_study_ingesting_ros2_bags_reaches_the_estimates_of_its_csv_logs() {
-    let dir = temp_dir("study-mcap");
-    let (csv_db, bag_db) = (new_study(&dir, "csv"), new_study(&dir, "bag"));
+    let ((dir, csv_db), (_, bag_db)) = (new_study("study-mcap-csv"), new_study("study-mcap-bag"));
     let mut flights = 0;
     loop {
         let next = json_of(shareguard().args(["study", "next", &csv_db, "--json"]));
@@ -92,24 +83,7 @@ fn a_study_ingesting_ros2_bags_reaches_the_estimates_of_its_csv_logs() {
             assert_eq!(e["trajectory"], b["trajectory"]);
             let robot = e["robot"].as_str().unwrap();
             let log = dir.join(format!("{robot}-{flights}.csv"));
-            let duration = e["duration_s"].as_f64().unwrap() + 0.02;
-            shareguard()
-                .args([
-                    "fly",
-                    robot,
-                    "--trajectory",
-                    e["trajectory"].as_str().unwrap(),
-                ])
-                .args(["--duration", &duration.to_string(), "--hold", "0"])
-                .args(["--ramp", &e["fade_s"].as_f64().unwrap().to_string()])
-                .args([
-                    "--seed",
-                    &(17 + flights).to_string(),
-                    "--out",
-                    log.to_str().unwrap(),
-                ])
-                .assert()
-                .success();
+            common::fly_flight(e, 17 + flights as u64, &log);
             let text = std::fs::read_to_string(&log).unwrap();
             let bag = dir.join(format!("{robot}-{flights}.mcap"));
             std::fs::write(&bag, bag_of(&text)).unwrap();

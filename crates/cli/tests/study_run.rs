@@ -7,7 +7,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{shareguard, temp_dir};
+use common::shareguard;
 use serde_json::Value;
 
 fn config() -> String {
@@ -29,16 +29,7 @@ fn config() -> String {
 }
 
 fn new_study(name: &str) -> PathBuf {
-    let dir = temp_dir(name);
-    let toml = dir.join("study.toml");
-    std::fs::write(&toml, config()).unwrap();
-    let db = dir.join("study.db");
-    shareguard()
-        .args(["study", "new", db.to_str().unwrap(), "--config"])
-        .arg(&toml)
-        .assert()
-        .success();
-    db
+    common::new_study(name, &config()).1
 }
 
 /// `sh examples/fly_simulated.sh`, the script named by its absolute path.

@@ -24,7 +24,7 @@
 use std::sync::Arc;
 
 use crate::csv::{self, CsvError};
-use crate::limits::{checked_sample_count, LimitError, MAX_SIGNAL_SECONDS, MIN_SAMPLE_PERIOD_S};
+use crate::limits::MAX_SIGNAL_SECONDS;
 use crate::text::{number, quote};
 use crate::trajectory::{Onset, TrajectoryError, MAX_TRAJECTORY_AMPLITUDE};
 
@@ -295,22 +295,7 @@ impl SampledTrajectory {
     /// why that sampling is refused before any allocation: Δt ≥ MIN_SAMPLE_PERIOD_S and below T,
     /// at most MAX_SIGNAL_SAMPLES samples.
     pub fn sample_count(&self, sample_period: f64) -> Result<usize, TrajectoryError> {
-        if !(sample_period.is_finite()
-            && sample_period >= MIN_SAMPLE_PERIOD_S
-            && sample_period < self.duration_s)
-        {
-            return Err(TrajectoryError::SamplePeriod(sample_period));
-        }
-        checked_sample_count(self.duration_s, sample_period).map_err(|e| match e {
-            LimitError::Duration(d) => TrajectoryError::Duration(d),
-            LimitError::SamplePeriod(p) => TrajectoryError::SamplePeriod(p),
-            LimitError::Samples(samples) => TrajectoryError::Samples {
-                samples,
-                duration_s: self.duration_s,
-                sample_period_s: sample_period,
-            },
-        })?;
-        Ok((self.duration_s / sample_period - 1e-9).ceil() as usize)
+        crate::trajectory::uniform_sample_count(self.duration_s, sample_period)
     }
 
     /// y_d(kΔt) for k = 0 … ⌈T/Δt⌉ − 1: the samples resampled onto the uniform grid by linear

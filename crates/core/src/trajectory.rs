@@ -137,6 +137,31 @@ pub enum TrajectoryError {
     Onset(f64),
 }
 
+/// ⌈T/Δt⌉ samples of a trajectory of `duration_s` at `sample_period`, or why that sampling is
+/// refused before any allocation: Δt ≥ MIN_SAMPLE_PERIOD_S and below T, at most
+/// MAX_SIGNAL_SAMPLES samples.
+pub(crate) fn uniform_sample_count(
+    duration_s: f64,
+    sample_period: f64,
+) -> Result<usize, TrajectoryError> {
+    if !(sample_period.is_finite()
+        && sample_period >= MIN_SAMPLE_PERIOD_S
+        && sample_period < duration_s)
+    {
+        return Err(TrajectoryError::SamplePeriod(sample_period));
+    }
+    crate::limits::checked_sample_count(duration_s, sample_period).map_err(|e| match e {
+        LimitError::Duration(d) => TrajectoryError::Duration(d),
+        LimitError::SamplePeriod(p) => TrajectoryError::SamplePeriod(p),
+        LimitError::Samples(samples) => TrajectoryError::Samples {
+            samples,
+            duration_s,
+            sample_period_s: sample_period,
+        },
+    })?;
+    Ok((duration_s / sample_period - 1e-9).ceil() as usize)
+}
+
 impl SumOfSinusoids {
     /// Parses `expression` (terms `[a*]sin(w*t [± φ])`, `[a*]cos(...)` or constants, joined by
     /// `+`/`-`) for a trajectory of `duration_s` seconds. Refused: a duration outside
@@ -172,24 +197,7 @@ impl SumOfSinusoids {
     /// sampling is refused (before any allocation): Δt ≥ MIN_SAMPLE_PERIOD_S and below T, at most
     /// MAX_SIGNAL_SAMPLES samples and MAX_TRAJECTORY_EVALUATIONS term evaluations.
     pub fn sample_count(&self, sample_period: f64) -> Result<usize, TrajectoryError> {
-        if !(sample_period.is_finite()
-            && sample_period >= MIN_SAMPLE_PERIOD_S
-            && sample_period < self.duration_s)
-        {
-            return Err(TrajectoryError::SamplePeriod(sample_period));
-        }
-        crate::limits::checked_sample_count(self.duration_s, sample_period).map_err(
-            |e| match e {
-                LimitError::Duration(d) => TrajectoryError::Duration(d),
-                LimitError::SamplePeriod(p) => TrajectoryError::SamplePeriod(p),
-                LimitError::Samples(samples) => TrajectoryError::Samples {
-                    samples,
-                    duration_s: self.duration_s,
-                    sample_period_s: sample_period,
-                },
-            },
-        )?;
-        let count = (self.duration_s / sample_period - 1e-9).ceil() as usize;
+        let count = uniform_sample_count(self.duration_s, sample_period)?;
         let evaluations = count as f64 * self.terms.len() as f64;
         if evaluations > MAX_TRAJECTORY_EVALUATIONS as f64 {
             return Err(TrajectoryError::Evaluations {

@@ -992,15 +992,10 @@ impl Store {
         if self.version < 3 {
             return Ok(Vec::new());
         }
-        let mut statement = self
-            .connection
-            .prepare("SELECT flight_id, samples FROM flight_samples ORDER BY flight_id")
-            .map_err(|e| self.sqlite(e))?;
-        let rows: Vec<(String, String)> = statement
-            .query_map([], |row| Ok((row.get(0)?, row.get(1)?)))
-            .map_err(|e| self.sqlite(e))?
-            .collect::<Result<_, _>>()
-            .map_err(|e| self.sqlite(e))?;
+        let rows = self.text_pairs(
+            "SELECT flight_id, samples FROM flight_samples ORDER BY flight_id",
+            [],
+        )?;
         rows.into_iter()
             .map(|(id, text)| {
                 let axes: Vec<Vec<serde_json::Value>> =
@@ -1041,18 +1036,11 @@ impl Store {
 
     /// Every stored sample with its plan, in plan order (axis, iteration, robot).
     pub fn samples(&self) -> Result<Vec<(StoredPlan, FrequencyResponseSample)>, StoreError> {
-        let mut statement = self
-            .connection
-            .prepare(
-                "SELECT plans.id, samples.sample FROM samples JOIN plans ON plans.id = samples.plan_id
-                 ORDER BY plans.axis, plans.iteration, plans.robot",
-            )
-            .map_err(|e| self.sqlite(e))?;
-        let rows: Vec<(String, String)> = statement
-            .query_map([], |row| Ok((row.get(0)?, row.get(1)?)))
-            .map_err(|e| self.sqlite(e))?
-            .collect::<Result<_, _>>()
-            .map_err(|e| self.sqlite(e))?;
+        let rows = self.text_pairs(
+            "SELECT plans.id, samples.sample FROM samples JOIN plans ON plans.id = samples.plan_id
+             ORDER BY plans.axis, plans.iteration, plans.robot",
+            [],
+        )?;
         rows.into_iter()
             .map(|(id, text)| {
                 let plan = self
@@ -1136,6 +1124,21 @@ impl Store {
 
     /// Imported samples of `axis`: (robot, sample), ordered by robot and the origin's iteration.
     /// A version-1 store (opened read-only, so not migrated) has none.
+    /// The rows of a query of two text columns.
+    fn text_pairs(
+        &self,
+        sql: &str,
+        parameters: impl rusqlite::Params,
+    ) -> Result<Vec<(String, String)>, StoreError> {
+        let mut statement = self.connection.prepare(sql).map_err(|e| self.sqlite(e))?;
+        let rows = statement
+            .query_map(parameters, |row| Ok((row.get(0)?, row.get(1)?)))
+            .map_err(|e| self.sqlite(e))?
+            .collect::<Result<_, _>>()
+            .map_err(|e| self.sqlite(e));
+        rows
+    }
+
     /// The seconds each stored log spans (`LogReport::seconds_logged`), by plan or flight id, for
     /// the logs ingested since reports are kept (schema 4).
     pub fn logged_seconds(&self) -> Result<BTreeMap<String, f64>, StoreError> {
@@ -1144,17 +1147,10 @@ impl Store {
             return Ok(seconds);
         }
         for (table, key) in [("samples", "plan_id"), ("flight_samples", "flight_id")] {
-            let mut statement = self
-                .connection
-                .prepare(&format!(
-                    "SELECT {key}, report FROM {table} WHERE report IS NOT NULL"
-                ))
-                .map_err(|e| self.sqlite(e))?;
-            let rows: Vec<(String, String)> = statement
-                .query_map([], |row| Ok((row.get(0)?, row.get(1)?)))
-                .map_err(|e| self.sqlite(e))?
-                .collect::<Result<_, _>>()
-                .map_err(|e| self.sqlite(e))?;
+            let rows = self.text_pairs(
+                &format!("SELECT {key}, report FROM {table} WHERE report IS NOT NULL"),
+                [],
+            )?;
             for (id, text) in rows {
                 let report: crate::flight_log::LogReport =
                     serde_json::from_str(&text).map_err(|e| self.corrupt(&id, e))?;
@@ -1187,15 +1183,10 @@ impl Store {
         if self.version < 2 {
             return Ok(Vec::new());
         }
-        let mut statement = self
-            .connection
-            .prepare("SELECT robot, sample FROM imports WHERE axis = ?1 ORDER BY robot, iteration")
-            .map_err(|e| self.sqlite(e))?;
-        let rows: Vec<(String, String)> = statement
-            .query_map(params![axis], |row| Ok((row.get(0)?, row.get(1)?)))
-            .map_err(|e| self.sqlite(e))?
-            .collect::<Result<_, _>>()
-            .map_err(|e| self.sqlite(e))?;
+        let rows = self.text_pairs(
+            "SELECT robot, sample FROM imports WHERE axis = ?1 ORDER BY robot, iteration",
+            params![axis],
+        )?;
         rows.into_iter()
             .map(|(robot, text)| Ok((robot, self.read_sample("imports", &text)?)))
             .collect()

@@ -181,6 +181,37 @@ pub fn fly_experiment(dir: &std::path::Path, e: &serde_json::Value) -> PathBuf {
     log
 }
 
+/// A new study from `config` in a fresh directory: (directory, study file).
+#[allow(dead_code)]
+pub fn new_study(name: &str, config: &str) -> (PathBuf, PathBuf) {
+    let dir = temp_dir(name);
+    let toml = dir.join("study.toml");
+    std::fs::write(&toml, config).unwrap();
+    let db = dir.join("study.db");
+    shareguard()
+        .args(["study", "new", db.to_str().unwrap(), "--config"])
+        .arg(&toml)
+        .assert()
+        .success();
+    (dir, db)
+}
+
+/// Flies the multi-frequency flight `e` (an entry of `study next --json`) with `shareguard fly`
+/// as the JSON says (its `trajectory`, `--hold 0 --ramp FADE_S`, 0.02 s past its duration) and
+/// writes the log to `log`.
+#[allow(dead_code)]
+pub fn fly_flight(e: &serde_json::Value, seed: u64, log: &std::path::Path) {
+    let duration = e["duration_s"].as_f64().unwrap() + 0.02;
+    shareguard()
+        .args(["fly", e["robot"].as_str().unwrap()])
+        .args(["--trajectory", e["trajectory"].as_str().unwrap()])
+        .args(["--duration", &duration.to_string(), "--hold", "0"])
+        .args(["--ramp", &e["fade_s"].as_f64().unwrap().to_string()])
+        .args(["--seed", &seed.to_string(), "--out", log.to_str().unwrap()])
+        .assert()
+        .success();
+}
+
 /// `study ingest DB` of experiment `e`'s log, its axis' `fly` columns mapped, with `--json`.
 #[allow(dead_code)]
 pub fn ingest_arguments(db: &str, e: &serde_json::Value, log: &std::path::Path) -> Vec<String> {

@@ -107,6 +107,27 @@ fn quick_reproduction_is_complete_and_deterministic() {
     let csv = std::fs::read_to_string(dir.join("table2.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 25);
 
-    let (_, second) = run("reproduce-b");
-    assert!(first == second, "two runs with the same seed differ");
+    // The library call, in this process, is the same run: the same JSON, the same files (the
+    // report differing only in the folder it names and its timings).
+    let options = shareguard_reproduce::Options {
+        out: dir.clone(),
+        quick: true,
+        seed: 1,
+    };
+    let library = shareguard_reproduce::reproduce(&options, &shareguard_reproduce::Silent).unwrap();
+    let second = serde_json::to_string_pretty(&library.result).unwrap();
+    assert!(first.trim_end() == second, "the CLI and the library differ");
+    for (name, bytes) in &library.files {
+        let written = std::fs::read(dir.join(name)).unwrap();
+        if name.ends_with("report.md") {
+            let untimed = |text: &[u8]| -> String {
+                let text = String::from_utf8_lossy(text);
+                let end = text.find("## Wall time").unwrap_or(text.len());
+                text[..end].to_string()
+            };
+            assert_eq!(untimed(&written), untimed(bytes), "report.md");
+        } else if !name.ends_with("timings.json") {
+            assert!(&written == bytes, "{} differs", name.display());
+        }
+    }
 }

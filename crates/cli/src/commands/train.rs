@@ -11,6 +11,7 @@ use shareguard::limits::MAX_SIGNAL_SECONDS;
 use shareguard_inverse::{
     dataset, module_file, train_module, InverseError, InverseModule, TrainingPlan,
 };
+use shareguard_reproduce::module_json;
 
 use crate::commands::fly::{flight_error, robot_spec};
 use crate::error::{input, CliError, CliResult};
@@ -52,38 +53,6 @@ pub fn write_module(path: &Path, module: &InverseModule) -> CliResult<()> {
         crate::files::create_folder(dir)?;
     }
     crate::files::write_atomic(path, &module_file::to_bytes(module))
-}
-
-/// The per-axis summary of a module as JSON.
-pub fn module_json(module: &InverseModule) -> serde_json::Value {
-    let axes: serde_json::Map<String, serde_json::Value> = module
-        .axes
-        .iter()
-        .map(|a| {
-            (
-                a.axis.name().to_string(),
-                json!({
-                    "validation_rmse_m": a.validation_rmse_m,
-                    "train_rmse_m": a.train_rmse_m,
-                    "epochs": a.epochs,
-                    "best_epoch": a.best_epoch,
-                }),
-            )
-        })
-        .collect();
-    json!({
-        "robot": module.header.robot,
-        "description": module.header.description,
-        "training_seconds": module.header.training_seconds,
-        "seed": module.header.seed,
-        "hidden": module.header.hidden,
-        "window": {
-            "past": module.header.window.past,
-            "future": module.header.window.future,
-            "sample_period_s": module.header.sample_period_s(),
-        },
-        "axes": axes,
-    })
 }
 
 pub fn run(args: &TrainArgs) -> CliResult<()> {

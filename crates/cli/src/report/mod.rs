@@ -1,4 +1,3 @@
-//! Presentation: SVG plots, `reproduce`'s Markdown report.
+//! Presentation: SVG plots written to files.
 
-pub mod markdown;
 pub mod plots;

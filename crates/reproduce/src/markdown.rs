@@ -4,8 +4,8 @@ use std::fmt::Write as _;
 
 use serde_json::{json, Map, Value};
 
-use crate::commands::reproduce::{paper, ReproduceArgs, BAND, TRAJECTORY_S};
-use crate::format::significant;
+use crate::setup::{paper, Options, BAND, TRAJECTORY_S};
+use shareguard::text::significant;
 
 const SOURCES: [&str; 5] = ["s1", "s2", "s3", "s4", "s5"];
 const ROBOTS: [&str; 6] = ["t", "s1", "s2", "s3", "s4", "s5"];
@@ -417,12 +417,7 @@ pub fn certified_checks(table2: &Value) -> Vec<Check> {
 }
 
 /// The whole report.
-pub fn report(
-    r: &Value,
-    checks: &Checks,
-    timings: &[(String, f64)],
-    args: &ReproduceArgs,
-) -> String {
+pub fn report(r: &Value, checks: &Checks, timings: &[(String, f64)], args: &Options) -> String {
     let mut m = String::new();
     let _ = writeln!(
         m,

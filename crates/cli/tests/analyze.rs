@@ -236,3 +236,56 @@ fn theorem_violations_are_reported_then_exit_with_two() {
     let v: Value = serde_json::from_slice(&output.stdout).unwrap();
     assert_eq!(v["pairs"][0]["theorem1"]["applies"], false);
 }
+
+/// `analyze --trajectory FILE.csv`: a CSV sampled from an expression gives its ‖y_d‖₂ and bound
+/// (to the linear interpolation of 10 ms samples); a file of two axes is refused, exit 2.
+#[test]
+fn a_trajectory_csv_analyzes_as_its_expression() {
+    let dir = temp_dir("analyze-csv");
+    let mut csv = String::from("t,x\n");
+    for k in 0..2000 {
+        let t = k as f64 * 0.01;
+        csv.push_str(&format!("{t},{}\n", 0.25 * (1.087 * t).sin()));
+    }
+    let path = dir.join("sine.csv");
+    std::fs::write(&path, csv).unwrap();
+    let example = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/first_order.toml"
+    );
+    let last = |args: &[&str]| -> Value {
+        let out = shareguard()
+            .args(["analyze", example, "--json"])
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+        v["pairs"][0]["trajectories"]
+            .as_array()
+            .unwrap()
+            .last()
+            .unwrap()
+            .clone()
+    };
+    let from_file = last(&["--trajectory", path.to_str().unwrap()]);
+    let expression = last(&["--trajectory", "0.25*sin(1.087*t)", "--duration", "20"]);
+    assert_eq!(from_file["expression"], path.to_str().unwrap());
+    for key in ["desired_norm", "bound"] {
+        let (a, b) = (
+            from_file[key].as_f64().unwrap(),
+            expression[key].as_f64().unwrap(),
+        );
+        assert!((a - b).abs() <= 1e-4 * b, "{key}: {a} against {b}");
+    }
+    let two = dir.join("two.csv");
+    std::fs::write(&two, "t,x,y\n0,0,0\n0.01,0.1,0.2\n0.02,0.2,0.1\n").unwrap();
+    common::refused(
+        shareguard().args(["analyze", example, "--trajectory", two.to_str().unwrap()]),
+        &["two.csv", "axes x, y"],
+    );
+}

@@ -221,6 +221,24 @@ fn trajectories(
     }
     let mut trajectories = file.trajectories.clone();
     match (&args.trajectory, args.duration) {
+        (Some(path), duration) if path.trim().to_ascii_lowercase().ends_with(".csv") => {
+            if let Some(duration) = duration {
+                return input(format!(
+                    "--duration {}: a trajectory CSV's rows set its length; leave --duration out",
+                    number(duration)
+                ));
+            }
+            let path = path.trim();
+            let mut axes = crate::files::read_trajectory(std::path::Path::new(path), path)?;
+            if axes.len() != 1 {
+                let names: Vec<&str> = axes.iter().map(|a| a.axis.as_str()).collect();
+                return input(format!(
+                    "--trajectory {path}: it has the axes {}; analyze takes one (a file with `t` and one axis column)",
+                    names.join(", ")
+                ));
+            }
+            trajectories.push(axes.remove(0).into());
+        }
         (Some(expression), duration) => trajectories.push(
             SumOfSinusoids::parse(expression, duration.unwrap_or(DEFAULT_DURATION_S)).map_err(
                 |e| {

@@ -677,7 +677,13 @@ fn text_report(spec: &CertifySpec, path: &str, run: &Run) -> String {
                 significant(certified.bound, 5),
                 certified.kind.name(),
                 significant(c.certificate.bound, 5),
-                certified.reasons.join("; ")
+                // The verdict is already said: its reasons follow it without repeating it.
+                certified
+                    .reasons
+                    .iter()
+                    .map(|r| r.strip_prefix("not certified: ").unwrap_or(r))
+                    .collect::<Vec<_>>()
+                    .join("; ")
             );
         }
     }

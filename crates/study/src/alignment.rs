@@ -128,7 +128,10 @@ fn coarse_offset(time: &[f64], references: &[&[f64]], planned: &Planned) -> f64 
     let count = planned.count;
     let cells = (count * planned.axes.max(1)) as f64;
     let stride = (((early + late + 1) as f64 * cells / MAX_SEARCH_WORK).ceil() as i64).max(1);
-    let covered = count + early.max(0) as usize;
+    // The log's own samples on the plan's grid: beyond its last row nothing is covered (the
+    // resampling would hold its last value there).
+    let available = (span / dt).floor().max(0.0) as usize + 1;
+    let covered = (count + early.max(0) as usize).min(available);
     let logged: Vec<Vec<f64>> = references
         .iter()
         .map(|r| soundness::resample(time, r, time[0], dt, covered))
@@ -281,6 +284,28 @@ mod tests {
             assert!(
                 (found.offset_s - offset).abs() < 1e-6 && (found.rate - rate).abs() < 1e-7,
                 "{offset} {rate}: {found:?}"
+            );
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+
+        /// Any offset the search allows, any clock within 500 ppm and any steady log rate:
+        /// recovered to a microsecond and 0.1 ppm.
+        #[test]
+        fn recovers_any_offset_and_rate(
+            offset in -0.9f64..20.0,
+            ppm in -500.0f64..500.0,
+            step in 0.004f64..0.02,
+        ) {
+            let value = |_: usize, u: f64| sine(u);
+            let rate = 1.0 + ppm * 1e-6;
+            let (time, values) = log(offset, rate, step, offset.max(0.0) + 11.0);
+            let found = align(&time, &[&values], &planned(&value)).unwrap();
+            proptest::prop_assert!(
+                (found.offset_s - offset).abs() < 1e-6 && (found.rate - rate).abs() < 1e-7,
+                "{} {}: {:?}", offset, rate, found
             );
         }
     }

@@ -142,6 +142,35 @@ fn a_flyer_asking_to_fly_again_is_retried_and_one_refusing_its_input_stops_the_r
     let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(summary["retries"], summary["flights"]);
 
+    // Every first attempt writes a log cut short: refused (fly again), kept beside the study, and
+    // the flight flown again.
+    let db = new_study("run-cut");
+    let cut = format!(
+        "if [ \"$SHAREGUARD_ATTEMPT\" = 1 ]; then {} && head -n 200 \"$SHAREGUARD_LOG\" > \"$SHAREGUARD_LOG.cut\" && mv \"$SHAREGUARD_LOG.cut\" \"$SHAREGUARD_LOG\"; exit 0; fi; {}",
+        simulated(),
+        simulated()
+    );
+    let out = run(&db, &cut);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["retries"], summary["flights"]);
+    let folder = PathBuf::from(format!("{}.flights", db.display()));
+    let kept = std::fs::read_dir(&folder)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .contains(".refused-1.")
+        })
+        .count();
+    assert_eq!(kept as u64, summary["flights"].as_u64().unwrap());
+
     let db = new_study("run-refused");
     let out = run(&db, "exit 2");
     assert_eq!(out.status.code(), Some(2));

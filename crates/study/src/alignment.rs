@@ -22,7 +22,7 @@
 use serde::{Deserialize, Serialize};
 use shareguard::soundness;
 
-use crate::flight_log::LogError;
+use crate::flight_log::{median_step, LogError};
 
 /// The longest a log may run before its plan starts (s): a logger started by hand.
 pub const MAX_EARLY_START_S: f64 = 60.0;
@@ -94,15 +94,6 @@ pub fn align(
         return Err(LogError::NotCovered { start, end, span });
     }
     Ok(alignment)
-}
-
-fn median_step(time: &[f64]) -> f64 {
-    let mut steps: Vec<f64> = time.windows(2).map(|w| w[1] - w[0]).collect();
-    if steps.is_empty() {
-        return 0.0;
-    }
-    steps.sort_by(f64::total_cmp);
-    steps[steps.len() / 2]
 }
 
 /// A log whose steps and length are a thousand (or a million, a billion) times the plan's is in

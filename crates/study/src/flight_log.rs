@@ -352,8 +352,12 @@ fn check_steps(time: &[f64], lines: &[usize], bridge: bool) -> Result<Repairs, L
     Ok(repairs)
 }
 
-fn median_step(time: &[f64]) -> f64 {
+/// The median time step of a log (s); 0 for fewer than two rows.
+pub(crate) fn median_step(time: &[f64]) -> f64 {
     let mut steps: Vec<f64> = time.windows(2).map(|w| w[1] - w[0]).collect();
+    if steps.is_empty() {
+        return 0.0;
+    }
     steps.sort_by(f64::total_cmp);
     steps[steps.len() / 2]
 }

@@ -158,9 +158,14 @@ impl Runner<'_> {
         ) {
             Ok(_) => Ok(Attempt::Stored),
             Err(CliError::BadLog(reason)) => {
-                let kept = self
-                    .folder
-                    .join(format!("{}.refused-{attempt}.csv", flight.plan_id));
+                // Never over an earlier refused log: nothing measured is lost.
+                let kept = (attempt..)
+                    .map(|n| {
+                        self.folder
+                            .join(format!("{}.refused-{n}.csv", flight.plan_id))
+                    })
+                    .find(|path| !path.exists())
+                    .expect("a free name");
                 std::fs::rename(log, &kept).map_err(|e| {
                     CliError::Runtime(format!("{}: keeping the refused log: {e}", kept.display()))
                 })?;

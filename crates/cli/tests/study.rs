@@ -457,20 +457,7 @@ fn killed_ingests_lose_nothing_and_the_study_resumes_to_the_same_result() {
 fn a_multisine_study_flies_each_robot_once_per_iteration_and_matches_the_in_process_run() {
     use shareguard::estimator::{Design, FlightOptions};
     use shareguard::joint::{fit_joint, observe_joint, plan_joint_flight};
-    let mut config = String::from(
-        "target = \"t\"\nsources = [\"s1\"]\naxes = [\"x\", \"y\", \"z\"]\nband = [0.3, 2.5]\n\
-         amplitude = 0.25\nmin_amplitude = 0.02\nseed = 5\ndesign = \"multisine\"\n\n\
-         [duration]\nmin_settle_s = 3.0\nsettle_periods = 0.5\nperiods = 1.0\n\
-         min_window_s = 4.0\nsample_period_s = 0.01\n",
-    );
-    for robot in ["t", "s1"] {
-        for axis in ["x", "y", "z"] {
-            config.push_str(&format!(
-                "\n[envelope.{robot}.{axis}]\nmax_amplitude = 1.0\nmax_velocity = 2.0\n\
-                 max_acceleration = 8.0\nmax_duration_s = 120.0\n"
-            ));
-        }
-    }
+    let config = common::multisine_config(&["s1"]);
     let (dir, db) = new_study("multisine", &config);
     let db_arg = db.to_str().unwrap();
     let mut estimators: Vec<Estimator> = (0..3u64)

@@ -10,23 +10,9 @@ use bag_writer::{encode, log_time_after, stamp_after, write_bag, Channel, Kind, 
 use common::{json_of, shareguard};
 use serde_json::Value;
 
-const CONFIG: &str = "target = \"t\"\nsources = [\"s1\"]\naxes = [\"x\", \"y\", \"z\"]\n\
-    band = [0.3, 2.5]\namplitude = 0.25\nmin_amplitude = 0.02\nseed = 5\ndesign = \"multisine\"\n\n\
-    [duration]\nmin_settle_s = 3.0\nsettle_periods = 0.5\nperiods = 1.0\nmin_window_s = 4.0\n\
-    sample_period_s = 0.01\n";
-
-/// A new study of [`CONFIG`] with every envelope: (directory, study file).
+/// A three-axis study of t against s1: (directory, study file).
 fn new_study(name: &str) -> (std::path::PathBuf, String) {
-    let mut config = String::from(CONFIG);
-    for robot in ["t", "s1"] {
-        for axis in ["x", "y", "z"] {
-            config.push_str(&format!(
-                "\n[envelope.{robot}.{axis}]\nmax_amplitude = 1.0\nmax_velocity = 2.0\n\
-                 max_acceleration = 8.0\nmax_duration_s = 120.0\n"
-            ));
-        }
-    }
-    let (dir, db) = common::new_study(name, &config);
+    let (dir, db) = common::new_study(name, &common::multisine_config(&["s1"]));
     (dir, db.display().to_string())
 }
 

@@ -10,26 +10,8 @@ use std::path::{Path, PathBuf};
 use common::shareguard;
 use serde_json::Value;
 
-fn config() -> String {
-    let mut config = String::from(
-        "target = \"t\"\nsources = [\"s1\", \"s3\"]\naxes = [\"x\", \"y\", \"z\"]\nband = [0.3, 2.5]\n\
-         amplitude = 0.25\nmin_amplitude = 0.02\nseed = 5\ndesign = \"multisine\"\n\n\
-         [duration]\nmin_settle_s = 3.0\nsettle_periods = 0.5\nperiods = 1.0\n\
-         min_window_s = 4.0\nsample_period_s = 0.01\n",
-    );
-    for robot in ["t", "s1", "s3"] {
-        for axis in ["x", "y", "z"] {
-            config.push_str(&format!(
-                "\n[envelope.{robot}.{axis}]\nmax_amplitude = 1.0\nmax_velocity = 2.0\n\
-                 max_acceleration = 8.0\nmax_duration_s = 120.0\n"
-            ));
-        }
-    }
-    config
-}
-
 fn new_study(name: &str) -> PathBuf {
-    common::new_study(name, &config()).1
+    common::new_study(name, &common::multisine_config(&["s1", "s3"])).1
 }
 
 /// `sh examples/fly_simulated.sh`, the script named by its absolute path.
@@ -48,22 +30,32 @@ fn status(db: &Path) -> Value {
 }
 
 fn run(db: &Path, fly: &str) -> std::process::Output {
+    run_with(db, fly, &[])
+}
+
+fn run_with(db: &Path, fly: &str, extra: &[&str]) -> std::process::Output {
     shareguard()
         .args(["study", "run", db.to_str().unwrap(), "--fly", fly, "--json"])
+        .args(extra)
         .output()
         .unwrap()
+}
+
+/// The JSON summary of a run that succeeded.
+fn summary_of(out: &std::process::Output) -> Value {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
 }
 
 #[test]
 fn one_command_runs_a_three_axis_study_and_a_killed_run_resumes_to_the_same_estimates() {
     let whole = new_study("run-whole");
     let out = run(&whole, &simulated());
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let summary = summary_of(&out);
     assert_eq!(summary["done"], true);
     let finished = status(&whole);
     for axis in finished["axes"].as_array().unwrap() {
@@ -114,12 +106,7 @@ fn one_command_runs_a_three_axis_study_and_a_killed_run_resumes_to_the_same_esti
             .any(|a| a["finished"] != true),
         "the kill landed after the study ended: {interrupted}"
     );
-    let out = run(&killed, &simulated());
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    summary_of(&run(&killed, &simulated()));
     let resumed = status(&killed);
     assert_eq!(resumed["axes"], finished["axes"]);
     assert_eq!(resumed["robot_seconds"], finished["robot_seconds"]);
@@ -134,12 +121,7 @@ fn a_flyer_asking_to_fly_again_is_retried_and_one_refusing_its_input_stops_the_r
         simulated()
     );
     let out = run(&db, &flaky);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let summary = summary_of(&out);
     assert_eq!(summary["retries"], summary["flights"]);
 
     // Every first attempt writes a log cut short: refused (fly again), kept beside the study, and
@@ -151,12 +133,7 @@ fn a_flyer_asking_to_fly_again_is_retried_and_one_refusing_its_input_stops_the_r
         simulated()
     );
     let out = run(&db, &cut);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let summary = summary_of(&out);
     assert_eq!(summary["retries"], summary["flights"]);
     let folder = PathBuf::from(format!("{}.flights", db.display()));
     let kept = std::fs::read_dir(&folder)
@@ -181,19 +158,7 @@ fn a_flyer_asking_to_fly_again_is_retried_and_one_refusing_its_input_stops_the_r
         .unwrap()
         .contains("exit 2"));
     // A flyer that never writes an accepted log spends its retries and says "fly again" (3).
-    let out = shareguard()
-        .args([
-            "study",
-            "run",
-            db.to_str().unwrap(),
-            "--fly",
-            "exit 3",
-            "--retries",
-            "1",
-            "--json",
-        ])
-        .output()
-        .unwrap();
+    let out = run_with(&db, "exit 3", &["--retries", "1"]);
     assert_eq!(out.status.code(), Some(3));
     let error: Value = serde_json::from_slice(&out.stderr).unwrap();
     assert_eq!(error["error"]["kind"], "bad_log", "{error}");

@@ -8,26 +8,9 @@ mod common;
 use common::{json_of, shareguard};
 use serde_json::Value;
 
-const CONFIG: &str = "target = \"t\"\nsources = [\"s1\"]\naxes = [\"x\", \"y\", \"z\"]\n\
-    band = [0.3, 2.5]\namplitude = 0.25\nmin_amplitude = 0.02\nseed = 5\ndesign = \"multisine\"\n\n\
-    [duration]\nmin_settle_s = 3.0\nsample_period_s = 0.01\n";
-
-fn config() -> String {
-    let mut config = String::from(CONFIG);
-    for robot in ["t", "s1"] {
-        for axis in ["x", "y", "z"] {
-            config.push_str(&format!(
-                "\n[envelope.{robot}.{axis}]\nmax_amplitude = 1.0\nmax_velocity = 2.0\n\
-                 max_acceleration = 8.0\nmax_duration_s = 120.0\n"
-            ));
-        }
-    }
-    config
-}
-
 /// The target's first flight of a new study: its `study next` entry and its study file.
 fn first_flight(name: &str) -> (Value, String) {
-    let (_, db) = common::new_study(name, &config());
+    let (_, db) = common::new_study(name, &common::multisine_config(&["s1"]));
     let db = db.display().to_string();
     let next = json_of(shareguard().args(["study", "next", &db, "--json"]));
     let flight = next["experiments"]

@@ -76,8 +76,17 @@ impl ExperimentPlan {
     /// The sampled reference A sin(ω t_k).
     pub fn reference(&self) -> Vec<f64> {
         (0..self.sample_count())
-            .map(|k| self.amplitude * (self.omega_rad_s * k as f64 * self.sample_period_s).sin())
+            .map(|k| self.reference_at(k as f64 * self.sample_period_s))
             .collect()
+    }
+
+    /// The reference at any time t (s): A sin(ωt) from t = 0, the robot at rest (0) before.
+    pub fn reference_at(&self, t: f64) -> f64 {
+        if t < 0.0 {
+            0.0
+        } else {
+            self.amplitude * (self.omega_rad_s * t).sin()
+        }
     }
 }
 

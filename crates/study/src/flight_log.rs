@@ -488,13 +488,7 @@ impl FlightLog {
         }
         let count = plan.sample_count();
         let dt = plan.sample_period_s;
-        let value = |_: usize, u: f64| {
-            if u < 0.0 {
-                0.0
-            } else {
-                plan.amplitude * (plan.omega_rad_s * u).sin()
-            }
-        };
+        let value = |_: usize, u: f64| plan.reference_at(u);
         let planned = Planned {
             axes: 1,
             count,

@@ -862,6 +862,24 @@ impl Study {
                 estimates: estimator.estimates(),
             })
             .collect();
+        let (robot_seconds, lines) = self.seconds_and_lines()?;
+        Ok(Status {
+            axes,
+            robot_seconds,
+            samples: samples + lines,
+            imported: self.store.imported_count()?,
+        })
+    }
+
+    /// Seconds flown per robot, as [`Status::robot_seconds`] counts them, without rebuilding any
+    /// estimator.
+    pub fn robot_seconds(&self) -> Result<BTreeMap<String, f64>, StudyError> {
+        self.seconds_and_lines().map(|(seconds, _)| seconds)
+    }
+
+    /// Seconds flown per robot (what each stored log spans, its plan's duration for a log stored
+    /// before reports) and the fitted lines of the stored flights.
+    fn seconds_and_lines(&self) -> Result<(BTreeMap<String, f64>, usize), StudyError> {
         let mut robot_seconds: BTreeMap<String, f64> = self
             .config
             .robots()
@@ -878,12 +896,7 @@ impl Study {
         for (robot, seconds) in flown {
             *robot_seconds.entry(robot).or_default() += seconds;
         }
-        Ok(Status {
-            axes,
-            robot_seconds,
-            samples: samples + lines,
-            imported: self.store.imported_count()?,
-        })
+        Ok((robot_seconds, lines))
     }
 
     /// The spectrum of the source's logged output `z` (sampled like y_d) against `upper`, when the

@@ -42,8 +42,9 @@ pub struct RunArgs {
     /// Folder for the references and logs (default: STUDY.db.flights beside the study).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// How many times a flight is flown again after its log was refused or COMMAND exited 3.
-    #[arg(long, default_value_t = 3)]
+    /// How many times a flight is flown again after its log was refused or COMMAND exited 3
+    /// (0 … 100).
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(0..=100))]
     pub retries: u32,
     /// Unit of the logs' time column.
     #[arg(long, default_value = "s", value_parser = ["s", "ms", "us", "ns"])]
@@ -296,7 +297,7 @@ pub fn run(args: &RunArgs) -> CliResult<()> {
         if round.is_empty() {
             break;
         }
-        let seconds = opened.status().map_err(study_error)?.robot_seconds;
+        let seconds = opened.robot_seconds().map_err(study_error)?;
         let remaining: f64 = round.iter().map(|f| f.duration_s).sum();
         drop(opened);
         for flight in &round {

@@ -181,6 +181,29 @@ pub fn fly_experiment(dir: &std::path::Path, e: &serde_json::Value) -> PathBuf {
     log
 }
 
+/// The configuration of a three-axis study of the multi-frequency design, t against `sources`
+/// on W = [0.3, 2.5] rad/s with a 3 s settle, every robot in the same envelope.
+#[allow(dead_code)]
+pub fn multisine_config(sources: &[&str]) -> String {
+    let quoted: Vec<String> = sources.iter().map(|s| format!("\"{s}\"")).collect();
+    let mut config = format!(
+        "target = \"t\"\nsources = [{}]\naxes = [\"x\", \"y\", \"z\"]\nband = [0.3, 2.5]\n\
+         amplitude = 0.25\nmin_amplitude = 0.02\nseed = 5\ndesign = \"multisine\"\n\n\
+         [duration]\nmin_settle_s = 3.0\nsettle_periods = 0.5\nperiods = 1.0\n\
+         min_window_s = 4.0\nsample_period_s = 0.01\n",
+        quoted.join(", ")
+    );
+    for robot in std::iter::once("t").chain(sources.iter().copied()) {
+        for axis in ["x", "y", "z"] {
+            config.push_str(&format!(
+                "\n[envelope.{robot}.{axis}]\nmax_amplitude = 1.0\nmax_velocity = 2.0\n\
+                 max_acceleration = 8.0\nmax_duration_s = 120.0\n"
+            ));
+        }
+    }
+    config
+}
+
 /// A new study from `config` in a fresh directory: (directory, study file).
 #[allow(dead_code)]
 pub fn new_study(name: &str, config: &str) -> (PathBuf, PathBuf) {

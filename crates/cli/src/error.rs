@@ -59,13 +59,15 @@ pub fn input<T>(message: impl Into<String>) -> CliResult<T> {
     Err(CliError::Input(message.into()))
 }
 
-/// One error as the CLI prints it on stderr: `error: MESSAGE`, or with `--json` the object
+/// Prints one error on stderr: `plain` as it is, or with `--json` the object
 /// `{"error": {"kind": KIND, "message": MESSAGE, "exit_code": CODE}}` on one line.
-pub fn render(kind: &str, message: &str, exit_code: i32, json: bool) -> String {
+pub fn report(json: bool, kind: &str, exit_code: i32, message: &str, plain: &str) {
     if json {
-        serde_json::json!({ "error": { "kind": kind, "message": message, "exit_code": exit_code } })
-            .to_string()
+        let object = serde_json::json!({
+            "error": { "kind": kind, "message": message, "exit_code": exit_code }
+        });
+        eprintln!("{object}");
     } else {
-        format!("error: {message}")
+        eprintln!("{plain}");
     }
 }

@@ -63,14 +63,7 @@ fn main() {
             let message =
                 shareguard::text::clip(&message.join(" "), shareguard::text::MAX_MESSAGE_CHARS);
             let message = format!("{message} (see --help)");
-            if json {
-                eprintln!(
-                    "{}",
-                    error::render("bad_input", &message, error::EXIT_BAD_INPUT, true)
-                );
-            } else {
-                eprintln!("{message}");
-            }
+            error::report(json, "bad_input", error::EXIT_BAD_INPUT, &message, &message);
             std::process::exit(error::EXIT_BAD_INPUT);
         }
     };
@@ -87,24 +80,15 @@ fn main() {
             .unwrap_or_default();
         let first_line = payload.lines().next().unwrap_or("");
         let message = format!("internal error: {first_line}{location} (a bug in shareguard: please report it with the command)");
-        if json {
-            eprintln!(
-                "{}",
-                error::render("internal", &message, error::EXIT_INTERNAL, true)
-            );
-        } else {
-            eprintln!("{message}");
-        }
+        error::report(json, "internal", error::EXIT_INTERNAL, &message, &message);
     }));
     match std::panic::catch_unwind(|| run(cli)) {
         Ok(Ok(())) => {}
         Ok(Err(error)) => {
             // One line, whatever a message quotes: the contract of every command.
             let message = shareguard::text::clip(error.message(), MAX_ERROR_CHARS);
-            eprintln!(
-                "{}",
-                error::render(error.kind(), &message, error.exit_code(), json)
-            );
+            let plain = format!("error: {message}");
+            error::report(json, error.kind(), error.exit_code(), &message, &plain);
             std::process::exit(error.exit_code());
         }
         Err(_) => std::process::exit(error::EXIT_INTERNAL),

@@ -2,8 +2,8 @@
 //! bounded reader, outputs are written to a temporary name in the same folder and renamed into
 //! place, so a refused or interrupted command never leaves a half-written file.
 
-use std::io::{Read, Write};
-use std::path::{Path, PathBuf};
+use std::io::Read;
+use std::path::Path;
 
 use crate::error::{CliError, CliResult};
 
@@ -64,29 +64,11 @@ pub fn read_trajectory(path: &Path, name: &str) -> CliResult<Vec<shareguard::Sam
         .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))
 }
 
-/// Writes `bytes` to `path` atomically: a temporary file beside it, flushed to disk, then renamed
-/// over `path`. On any failure the temporary file is removed and `path` is left as it was.
+/// Writes `bytes` to `path` atomically ([`shareguard_reproduce::publish::write_atomic`]: a
+/// temporary file beside it, flushed, renamed over `path`; on failure `path` is left as it was).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> CliResult<()> {
-    let temporary = temporary_path(path);
-    let result = write_and_sync(&temporary, bytes).and_then(|()| std::fs::rename(&temporary, path));
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&temporary);
-        CliError::Runtime(format!("cannot write {}: {e}", path.display()))
-    })
-}
-
-fn write_and_sync(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let mut file = std::fs::File::create(path)?;
-    file.write_all(bytes)?;
-    file.sync_all()
-}
-
-fn temporary_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    path.with_file_name(format!(".{name}.{}.partial", std::process::id()))
+    shareguard_reproduce::publish::write_atomic(path, bytes)
+        .map_err(|e| CliError::Runtime(format!("cannot write {}: {e}", path.display())))
 }
 
 /// Creates an output folder (and its parents).
@@ -99,7 +81,7 @@ pub fn create_folder(path: &Path) -> CliResult<()> {
 mod tests {
     use super::*;
 
-    fn scratch(name: &str) -> PathBuf {
+    fn scratch(name: &str) -> std::path::PathBuf {
         let dir =
             std::env::temp_dir().join(format!("shareguard-files-{}-{name}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();

@@ -1,15 +1,21 @@
 //! The driver of Algorithm 1 against robots, and the certificates it yields (Theorem 1, Remark 1).
+//!
+//! Ask/tell: [`next_experiment`] is what the estimator asks to be flown by its design (one
+//! sinusoid, or one multi-frequency flight), [`observe_outputs`] fits the outputs logged on its
+//! samples and tells the estimator. [`run_design`] is that loop against simulated robots; a front
+//! end that flies real ones (Python, a study) makes the same two calls.
 
 use serde::Serialize;
 use shareguard_lti::two_norm;
 
 use crate::estimator::{
-    Design, Estimator, EstimatorError, FlightObservation, FlightPlan, SourceEstimate,
+    Design, Estimator, EstimatorError, FlightObservation, FlightPlan, Observation, SourceEstimate,
 };
-use crate::experiment::{fit_response, ExperimentPlan, FitError};
+use crate::experiment::{fit_response, ExperimentPlan, FitError, FrequencyResponseSample};
 use crate::multisine::fit_multisine;
 use crate::robot::{Robot, RobotError};
-use crate::{Certificate, Trajectory};
+use crate::soundness::{self, AxisEstimate, AxisEvidence, CertifiedVerdict, Evidence, Refusal};
+use crate::{Certificate, Trajectory, Verdict};
 
 /// Why a certification run stopped.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -28,61 +34,118 @@ pub enum DriverError {
     Estimator(#[from] EstimatorError),
     #[error("trajectory: {0}")]
     Trajectory(#[from] crate::TrajectoryError),
+    #[error("robot `{robot}`: {got} output samples, the experiment has {expected} (one per sample of its reference)")]
+    OutputLength {
+        robot: String,
+        expected: usize,
+        got: usize,
+    },
+    #[error("{expected} source output(s) expected (one per source), got {got}")]
+    SourceCount { expected: usize, got: usize },
 }
 
-/// Flies `plan` on `robot` and fits its response.
-fn measure(
-    robot: &mut dyn Robot,
-    plan: &ExperimentPlan,
-) -> Result<crate::experiment::FrequencyResponseSample, DriverError> {
-    let output = robot.run(&plan.reference(), plan.sample_period_s)?;
-    fit_response(plan, &output).map_err(|error| DriverError::Fit {
-        robot: robot.name().to_string(),
-        omega: plan.omega_rad_s,
-        error,
-    })
+/// One experiment the estimator asks for: a sinusoid (the paper's Algorithm 1) or a
+/// multi-frequency flight, by [`crate::estimator::EstimatorConfig::design`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub enum Experiment {
+    Sinusoid(ExperimentPlan),
+    Flight(FlightPlan),
 }
 
-/// Runs Algorithm 1 to the end: while the estimator suggests an experiment, fly it on the target
-/// and every source and tell the estimator. `progress` is called after each iteration.
-pub fn run_algorithm1(
-    estimator: &mut Estimator,
-    target: &mut dyn Robot,
-    sources: &mut [&mut dyn Robot],
-    progress: &mut dyn FnMut(&Estimator),
-) -> Result<(), DriverError> {
-    while let Some(plan) = estimator.suggest() {
-        let target_sample = measure(target, &plan)?;
-        let mut source_samples = Vec::with_capacity(sources.len());
-        for source in sources.iter_mut() {
-            source_samples.push(measure(&mut **source, &plan)?);
+impl Experiment {
+    /// The reference to fly, sampled every [`Self::sample_period_s`] from t = 0 (a flight's is faded
+    /// in over half its settle time).
+    pub fn reference(&self) -> Result<Vec<f64>, DriverError> {
+        match self {
+            Self::Sinusoid(plan) => Ok(plan.reference()),
+            Self::Flight(plan) => plan
+                .multisine()
+                .faded_reference(0, 0.5 * plan.settle_s)
+                .map_err(plan_error),
         }
-        estimator.observe(crate::estimator::Observation {
-            plan,
-            target: target_sample,
-            sources: source_samples,
-        })?;
-        progress(estimator);
     }
-    Ok(())
+
+    /// Δt of the reference and of the outputs to log, s.
+    pub fn sample_period_s(&self) -> f64 {
+        match self {
+            Self::Sinusoid(plan) => plan.sample_period_s,
+            Self::Flight(plan) => plan.sample_period_s,
+        }
+    }
+
+    /// The frequencies excited, rad/s (ascending).
+    pub fn frequencies_rad_s(&self) -> Vec<f64> {
+        match self {
+            Self::Sinusoid(plan) => vec![plan.omega_rad_s],
+            Self::Flight(plan) => plan.frequencies_rad_s().to_vec(),
+        }
+    }
+
+    /// Seconds each robot flies: settle + fit window.
+    pub fn duration_s(&self) -> f64 {
+        match self {
+            Self::Sinusoid(plan) => plan.duration_s(),
+            Self::Flight(plan) => plan.duration_s(),
+        }
+    }
+
+    /// Samples of the reference, and so of every output.
+    pub fn sample_count(&self) -> Result<usize, DriverError> {
+        match self {
+            Self::Sinusoid(plan) => Ok(plan.sample_count()),
+            Self::Flight(plan) => plan.multisine().sample_count().map_err(plan_error),
+        }
+    }
+
+    /// The fitted responses of one robot's `output` (logged on the reference's samples), one per
+    /// frequency of the experiment; `robot` names it in errors.
+    pub fn fit(
+        &self,
+        robot: &str,
+        output: &[f64],
+    ) -> Result<Vec<FrequencyResponseSample>, DriverError> {
+        let expected = self.sample_count()?;
+        if output.len() != expected {
+            return Err(DriverError::OutputLength {
+                robot: robot.to_string(),
+                expected,
+                got: output.len(),
+            });
+        }
+        match self {
+            Self::Sinusoid(plan) => fit_response(plan, output)
+                .map(|sample| vec![sample])
+                .map_err(|error| DriverError::Fit {
+                    robot: robot.to_string(),
+                    omega: plan.omega_rad_s,
+                    error,
+                }),
+            Self::Flight(plan) => fit_flight(robot, plan, output),
+        }
+    }
 }
 
-/// Flies one flight's plan on `robot` and fits every frequency of it.
-fn measure_flight(
-    robot: &mut dyn Robot,
+/// A flight plan that cannot be sampled (the estimator's own plans always can).
+fn plan_error(error: crate::multisine::PlanError) -> DriverError {
+    DriverError::Flight {
+        robot: "the plan".into(),
+        error: error.to_string(),
+    }
+}
+
+/// Every frequency of a one-axis flight fitted from its output, checked for linearity.
+fn fit_flight(
+    robot: &str,
     plan: &FlightPlan,
-) -> Result<Vec<crate::experiment::FrequencyResponseSample>, DriverError> {
+    output: &[f64],
+) -> Result<Vec<FrequencyResponseSample>, DriverError> {
     let multisine = plan.multisine();
-    let name = robot.name().to_string();
     let flight_error = |error: String| DriverError::Flight {
-        robot: name.clone(),
+        robot: robot.to_string(),
         error,
     };
-    let reference = multisine
-        .faded_reference(0, 0.5 * plan.settle_s)
-        .map_err(|e| flight_error(e.to_string()))?;
-    let output = robot.run(&reference, plan.sample_period_s)?;
-    let fit = fit_multisine(&multisine, &[output]).map_err(|e| flight_error(e.to_string()))?;
+    let fit =
+        fit_multisine(&multisine, &[output.to_vec()]).map_err(|e| flight_error(e.to_string()))?;
     fit.check_linear(&multisine)
         .map_err(|e| flight_error(e.to_string()))?;
     Ok(fit
@@ -93,42 +156,118 @@ fn measure_flight(
         .unwrap_or_default())
 }
 
-/// Runs the multi-frequency design to the end: while the estimator suggests a flight, fly it on
-/// the target and every source, fit every frequency and tell the estimator.
-pub fn run_flights(
+/// What the estimator asks to be flown next by its design, `None` once it has stopped.
+pub fn next_experiment(estimator: &Estimator) -> Option<Experiment> {
+    match estimator.config().design {
+        Design::Paper => estimator.suggest().map(Experiment::Sinusoid),
+        Design::Multisine => estimator.suggest_flight().map(Experiment::Flight),
+    }
+}
+
+/// Fits the target's and every source's output of `experiment` (each logged on its reference's
+/// samples; `names` = the target's then the sources' names, for errors) and tells the estimator.
+/// Nothing is changed when any output is refused.
+pub fn observe_outputs(
     estimator: &mut Estimator,
-    target: &mut dyn Robot,
-    sources: &mut [&mut dyn Robot],
-    progress: &mut dyn FnMut(&Estimator),
+    experiment: Experiment,
+    names: &[&str],
+    target: &[f64],
+    sources: &[&[f64]],
 ) -> Result<(), DriverError> {
-    while let Some(plan) = estimator.suggest_flight() {
-        let target_samples = measure_flight(target, &plan)?;
-        let mut source_samples = Vec::with_capacity(sources.len());
-        for source in sources.iter_mut() {
-            source_samples.push(measure_flight(&mut **source, &plan)?);
-        }
-        estimator.observe_flight(FlightObservation {
+    let expected = estimator.source_count();
+    if sources.len() != expected {
+        return Err(DriverError::SourceCount {
+            expected,
+            got: sources.len(),
+        });
+    }
+    let name = |i: usize| names.get(i).copied().unwrap_or("robot");
+    let target_samples = experiment.fit(name(0), target)?;
+    let mut source_samples = Vec::with_capacity(sources.len());
+    for (i, output) in sources.iter().enumerate() {
+        source_samples.push(experiment.fit(name(i + 1), output)?);
+    }
+    match experiment {
+        Experiment::Sinusoid(plan) => estimator.observe(Observation {
+            plan,
+            target: first(target_samples),
+            sources: source_samples.into_iter().map(first).collect(),
+        })?,
+        Experiment::Flight(plan) => estimator.observe_flight(FlightObservation {
             plan,
             target: target_samples,
             sources: source_samples,
-        })?;
-        progress(estimator);
+        })?,
     }
     Ok(())
 }
 
-/// The estimate by the estimator's own design: [`run_algorithm1`] for the paper's, [`run_flights`]
-/// for the multi-frequency one.
+/// The one sample of a sinusoid experiment's fit.
+fn first(samples: Vec<FrequencyResponseSample>) -> FrequencyResponseSample {
+    samples
+        .into_iter()
+        .next()
+        .expect("a sinusoid's fit has one sample")
+}
+
+/// Runs the estimator's design to the end: while it asks for an experiment, fly it on the target
+/// and every source and tell it the outputs. `progress` is called after each iteration.
 pub fn run_design(
     estimator: &mut Estimator,
     target: &mut dyn Robot,
     sources: &mut [&mut dyn Robot],
     progress: &mut dyn FnMut(&Estimator),
 ) -> Result<(), DriverError> {
-    match estimator.config().design {
-        Design::Paper => run_algorithm1(estimator, target, sources, progress),
-        Design::Multisine => run_flights(estimator, target, sources, progress),
+    run_asking(estimator, &next_experiment, target, sources, progress)
+}
+
+/// [`run_design`] with the paper's Algorithm 1 whatever the configured design: one sinusoid per
+/// iteration.
+pub fn run_algorithm1(
+    estimator: &mut Estimator,
+    target: &mut dyn Robot,
+    sources: &mut [&mut dyn Robot],
+    progress: &mut dyn FnMut(&Estimator),
+) -> Result<(), DriverError> {
+    let ask = |e: &Estimator| e.suggest().map(Experiment::Sinusoid);
+    run_asking(estimator, &ask, target, sources, progress)
+}
+
+/// [`run_design`] with the multi-frequency design whatever the configured one.
+pub fn run_flights(
+    estimator: &mut Estimator,
+    target: &mut dyn Robot,
+    sources: &mut [&mut dyn Robot],
+    progress: &mut dyn FnMut(&Estimator),
+) -> Result<(), DriverError> {
+    let ask = |e: &Estimator| e.suggest_flight().map(Experiment::Flight);
+    run_asking(estimator, &ask, target, sources, progress)
+}
+
+/// While `ask` gives an experiment: fly it on every robot and [`observe_outputs`].
+fn run_asking(
+    estimator: &mut Estimator,
+    ask: &dyn Fn(&Estimator) -> Option<Experiment>,
+    target: &mut dyn Robot,
+    sources: &mut [&mut dyn Robot],
+    progress: &mut dyn FnMut(&Estimator),
+) -> Result<(), DriverError> {
+    while let Some(experiment) = ask(estimator) {
+        let reference = experiment.reference()?;
+        let period = experiment.sample_period_s();
+        let target_output = target.run(&reference, period)?;
+        let mut outputs = Vec::with_capacity(sources.len());
+        for source in sources.iter_mut() {
+            outputs.push(source.run(&reference, period)?);
+        }
+        let mut names = vec![target.name().to_string()];
+        names.extend(sources.iter().map(|s| s.name().to_string()));
+        let names: Vec<&str> = names.iter().map(String::as_str).collect();
+        let outputs: Vec<&[f64]> = outputs.iter().map(Vec::as_slice).collect();
+        observe_outputs(estimator, experiment, &names, &target_output, &outputs)?;
+        progress(estimator);
     }
+    Ok(())
 }
 
 /// The certificate of one source's module on one desired trajectory.
@@ -174,6 +313,142 @@ pub fn certificates(
             certificate: Certificate::new(estimate.e_hat * desired_norm, baseline),
         })
         .collect()
+}
+
+/// One source's certificate on one desired trajectory of a SISO axis `y`: the paper's
+/// ē = Ê*‖y_d‖₂ against the target's baseline error ‖e_{t,b}‖₂ (when measured), and the verdict
+/// of [`soundness::certify`] with its every rule (convergence, y_d's energy outside W, the peak
+/// on W's edge, the spectral bound).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SourceCertificate {
+    pub trajectory: String,
+    pub source: String,
+    /// ‖y_d‖₂ = √(Σ y_d,k² Δt).
+    pub desired_norm: f64,
+    /// ē = Ê* ‖y_d‖₂, the paper's bound.
+    pub bound: f64,
+    pub baseline_error: Option<f64>,
+    /// ‖e_{t,b}‖₂ − ē, when the baseline is given.
+    pub margin: Option<f64>,
+    /// The certified verdict ([`CertifiedVerdict::verdict`]).
+    pub verdict: Verdict,
+    pub certified: CertifiedVerdict,
+}
+
+/// Why no certificate can be given on a trajectory.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum CertifyError {
+    #[error("no estimate of ‖E‖∞ yet: fly the estimator's experiments first")]
+    NoEstimate,
+    #[error("source `{source_name}`: the estimate of ‖E‖∞ is not finite (Ê* = {e_hat}): no certificate can be given")]
+    NotFinite { source_name: String, e_hat: String },
+    #[error("{0}")]
+    Trajectory(#[from] crate::TrajectoryError),
+    #[error("‖y_d‖₂ = {desired} or the baseline error {baseline} is not a finite number ≥ 0")]
+    Norms { desired: String, baseline: String },
+    /// y_d's spectrum on W cannot be computed (too short a sample period for W, …).
+    #[error("{0}")]
+    Spectrum(Refusal),
+    #[error("source `{source_name}`: {refusal}")]
+    Refused {
+        source_name: String,
+        refusal: Refusal,
+    },
+}
+
+/// Every source's estimate, named, each finite: the evidence of [`certify_trajectory`].
+pub fn finite_estimates(
+    estimator: &Estimator,
+    names: &[String],
+) -> Result<Vec<(usize, String, SourceEstimate)>, CertifyError> {
+    let mut estimates = Vec::new();
+    for (n, (name, estimate)) in names.iter().zip(estimator.estimates()).enumerate() {
+        let Some(estimate) = estimate else { continue };
+        let values = [
+            estimate.e_hat,
+            estimate.mean,
+            estimate.sigma,
+            estimate.omega_star_rad_s,
+        ];
+        if !values.iter().all(|v| v.is_finite()) {
+            return Err(CertifyError::NotFinite {
+                source_name: name.clone(),
+                e_hat: crate::settings::number(estimate.e_hat),
+            });
+        }
+        estimates.push((n, name.clone(), estimate));
+    }
+    if estimates.is_empty() {
+        return Err(CertifyError::NoEstimate);
+    }
+    Ok(estimates)
+}
+
+/// Every source's [`SourceCertificate`] on `trajectory` sampled every `sample_period` s, against
+/// `baseline_error` = ‖e_{t,b}‖₂ (`None`: not measured, nothing is guaranteed). The upper curve of
+/// each source's GP bounds |E(jω)| on W for the spectral rule; Ê* outside the GP's reach.
+pub fn certify_trajectory(
+    estimator: &Estimator,
+    names: &[String],
+    trajectory: &Trajectory,
+    sample_period: f64,
+    baseline_error: Option<f64>,
+) -> Result<Vec<SourceCertificate>, CertifyError> {
+    let estimates = finite_estimates(estimator, names)?;
+    let desired = trajectory.sample(sample_period)?;
+    let desired_norm = two_norm(&desired, sample_period);
+    let baseline_ok = baseline_error.is_none_or(|b| b.is_finite() && b >= 0.0);
+    if !(desired_norm.is_finite() && baseline_ok) {
+        return Err(CertifyError::Norms {
+            desired: crate::settings::number(desired_norm),
+            baseline: baseline_error.map_or("–".into(), crate::settings::number),
+        });
+    }
+    let band = estimator.config().band;
+    let converged = estimator.converged();
+    // y_d's spectrum once; each source's upper curve is applied to it.
+    let desired_spectrum = soundness::band_spectrum("y", &desired, sample_period, band)
+        .map_err(CertifyError::Spectrum)?;
+    let mut certified = Vec::with_capacity(estimates.len());
+    for (n, name, estimate) in estimates {
+        let spectrum = soundness::spectrum_against("y", &desired_spectrum, |omega| {
+            estimator.upper_band(n, omega).unwrap_or(estimate.e_hat)
+        })
+        .map_err(CertifyError::Spectrum)?;
+        let evidence = Evidence {
+            axes: vec![AxisEvidence {
+                // SISO: the one output is y, y_d its desired value.
+                axis: "y".into(),
+                desired_norm,
+                has_content: trajectory.has_content() && desired_norm > 0.0,
+                estimate: Some(AxisEstimate {
+                    e_hat: estimate.e_hat,
+                    omega_star_rad_s: estimate.omega_star_rad_s,
+                    converged,
+                }),
+                band,
+                module: None,
+                spectrum: Some(spectrum),
+            }],
+            baseline_error,
+        };
+        let verdict = soundness::certify(&evidence).map_err(|refusal| CertifyError::Refused {
+            source_name: name.clone(),
+            refusal,
+        })?;
+        let bound = estimate.e_hat * desired_norm;
+        certified.push(SourceCertificate {
+            trajectory: trajectory.name().to_string(),
+            source: name,
+            desired_norm,
+            bound,
+            baseline_error,
+            margin: baseline_error.map(|b| b - bound),
+            verdict: verdict.verdict,
+            certified: verdict,
+        });
+    }
+    Ok(certified)
 }
 
 #[cfg(test)]

@@ -208,6 +208,123 @@ pub fn fit_response(
     })
 }
 
+/// One frequency of [`fit_logged`]: Ĝ(jω) = Y(ω)/R(ω) with its standard error.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct LoggedResponse {
+    pub omega_rad_s: f64,
+    /// Ĝ(jω) as [re, im].
+    pub response: [f64; 2],
+    /// √E|Ĝ − G|², from the output's fit residual (the reference taken as exact).
+    pub standard_error: f64,
+    /// |R(ω)|, the reference's amplitude at ω.
+    pub reference_amplitude: f64,
+}
+
+/// Why a log's responses could not be fitted.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum LoggedFitError {
+    #[error("{what}: {got} samples; time, reference and output need one each, at least {needed}")]
+    Length {
+        what: &'static str,
+        got: usize,
+        needed: usize,
+    },
+    #[error("{what}[{index}] is not finite")]
+    NonFinite { what: &'static str, index: usize },
+    #[error("frequency {omega} rad/s: give finite frequencies > 0")]
+    Frequency { omega: f64 },
+    #[error("{frequencies} frequencies over {samples} samples is beyond the fit's work limit ({limit:e} regressor products): fit fewer frequencies or a shorter log")]
+    Work {
+        frequencies: usize,
+        samples: usize,
+        limit: f64,
+    },
+    #[error("the frequencies cannot be told apart in a log of {seconds} s (or two are equal): space them by more than 2π/T")]
+    Unresolved { seconds: f64 },
+    #[error("the reference has no content at ω = {omega} rad/s (|R| = {amplitude}): the response there cannot be measured")]
+    NoReference { omega: f64, amplitude: f64 },
+}
+
+/// The most regressor products (columns² × samples) one [`fit_logged`] may compute.
+pub const MAX_LOGGED_FIT_WORK: f64 = 4e9;
+
+/// Ĝ(jω_i) from a log of any excitation: the reference r and the output y (sampled at `time`, s,
+/// any spacing) are each regressed by least squares on [sin ω_i t, cos ω_i t]_i and a constant,
+/// r ≈ Σ a_i sin ω_i t + b_i cos ω_i t + c, so that R_i = a_i + j b_i (likewise Y_i) and
+/// Ĝ(jω_i) = Y_i/R_i. The standard error is √(σ²_y [(XᵀX)⁻¹_aa + (XᵀX)⁻¹_bb]) / |R_i|, σ²_y the
+/// output's residual variance. Transients and content at other frequencies count as noise: fit a
+/// log after the system has settled.
+pub fn fit_logged(
+    time: &[f64],
+    reference: &[f64],
+    output: &[f64],
+    frequencies: &[f64],
+) -> Result<Vec<LoggedResponse>, LoggedFitError> {
+    let columns = 2 * frequencies.len() + 1;
+    let needed = columns + 1;
+    for (what, values) in [("time", time), ("reference", reference), ("output", output)] {
+        if values.len() != time.len() || values.len() < needed {
+            return Err(LoggedFitError::Length {
+                what,
+                got: values.len(),
+                needed: needed.max(time.len()),
+            });
+        }
+        if let Some(index) = values.iter().position(|v| !v.is_finite()) {
+            return Err(LoggedFitError::NonFinite { what, index });
+        }
+    }
+    if let Some(&omega) = frequencies.iter().find(|w| !(w.is_finite() && **w > 0.0)) {
+        return Err(LoggedFitError::Frequency { omega });
+    }
+    let work = (columns * columns) as f64 * time.len() as f64;
+    if work > MAX_LOGGED_FIT_WORK {
+        return Err(LoggedFitError::Work {
+            frequencies: frequencies.len(),
+            samples: time.len(),
+            limit: MAX_LOGGED_FIT_WORK,
+        });
+    }
+    let mut regressors = Vec::with_capacity(columns);
+    for &omega in frequencies {
+        regressors.push(time.iter().map(|t| (omega * t).sin()).collect::<Vec<f64>>());
+        regressors.push(time.iter().map(|t| (omega * t).cos()).collect());
+    }
+    regressors.push(vec![1.0; time.len()]);
+    let seconds = time[time.len() - 1] - time[0];
+    let unresolved = || LoggedFitError::Unresolved { seconds };
+    let (r, reference_residual, _) =
+        least_squares(&regressors, reference).ok_or_else(unresolved)?;
+    let (y, residual, inverse) = least_squares(&regressors, output).ok_or_else(unresolved)?;
+    let variance = |residual: &[f64]| {
+        residual.iter().map(|e| e * e).sum::<f64>() / (time.len() - columns).max(1) as f64
+    };
+    let (residual_variance, reference_variance) =
+        (variance(&residual), variance(&reference_residual));
+    frequencies
+        .iter()
+        .enumerate()
+        .map(|(i, &omega)| {
+            let reference = Complex64::new(r[2 * i], r[2 * i + 1]);
+            let amplitude = reference.norm();
+            let spread = inverse[(2 * i, 2 * i)] + inverse[(2 * i + 1, 2 * i + 1)];
+            // R_i within ten of its own standard errors of 0 (content at other frequencies or
+            // noise in the reference): the ratio would be that content's, not the system's.
+            if !(amplitude > 10.0 * (reference_variance * spread).sqrt() && amplitude > 0.0) {
+                return Err(LoggedFitError::NoReference { omega, amplitude });
+            }
+            let response = Complex64::new(y[2 * i], y[2 * i + 1]) / reference;
+            let variance = residual_variance * spread;
+            Ok(LoggedResponse {
+                omega_rad_s: omega,
+                response: [response.re, response.im],
+                standard_error: variance.max(0.0).sqrt() / amplitude,
+                reference_amplitude: amplitude,
+            })
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -298,5 +415,36 @@ mod tests {
             .collect();
         let sample = fit_response(&plan, &y).unwrap();
         assert!(sample.harmonic_ratio > 0.05, "{}", sample.harmonic_ratio);
+    }
+
+    #[test]
+    fn a_logged_multisine_is_fitted_at_every_line() {
+        let g = TransferFunction::new(&[16.0], &[1.0, 2.4, 16.0], 0.02).unwrap();
+        let dt = 0.01;
+        let lines = [0.5, 1.3, 4.0];
+        let t: Vec<f64> = (0..6000).map(|k| k as f64 * dt).collect();
+        let mut y = vec![0.0; t.len()];
+        let mut r = vec![0.0; t.len()];
+        for (i, &w) in lines.iter().enumerate() {
+            let a = 0.3 + 0.1 * i as f64;
+            let response = sinusoid_response(&g, a, w, dt, t.len()).unwrap();
+            for k in 0..t.len() {
+                r[k] += a * (w * t[k]).sin();
+                y[k] += response[k];
+            }
+        }
+        // After 20 s the transient (e^{−1.2 t}) is below 1e-10.
+        let settled = 2000;
+        let fit = fit_logged(&t[settled..], &r[settled..], &y[settled..], &lines).unwrap();
+        for (sample, &w) in fit.iter().zip(&lines) {
+            let truth = g.frequency_response(w);
+            let error = (Complex64::new(sample.response[0], sample.response[1]) - truth).norm();
+            assert!(error < 1e-6 * truth.norm(), "ω = {w}: {error:e}");
+        }
+        let unexcited = fit_logged(&t[settled..], &r[settled..], &y[settled..], &[2.0]);
+        assert!(matches!(
+            unexcited.unwrap_err(),
+            LoggedFitError::NoReference { .. }
+        ));
     }
 }

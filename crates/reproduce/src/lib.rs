@@ -6,6 +6,7 @@
 //! summary; it writes nothing and prints nothing, so every front end shows the same run.
 
 pub mod markdown;
+pub mod publish;
 pub mod setup;
 
 pub use setup::{

@@ -6,20 +6,14 @@ use std::path::{Path, PathBuf};
 
 use serde_json::{json, Value};
 use shareguard::certify::{
-    baseline_error, certificates, run_design, DriverError, TrajectoryCertificate,
+    baseline_error, certify_trajectory, finite_estimates, run_design, CertifyError, DriverError,
+    SourceCertificate,
 };
-use shareguard::estimator::{
-    ConvergenceOptions, Design, Estimator, EstimatorConfig, EstimatorError, FlightOptions,
-    SourceEstimate,
-};
-use shareguard::experiment::DurationPolicy;
-use shareguard::limits::MAX_SIGNAL_SECONDS;
+use shareguard::estimator::{Design, Estimator, EstimatorConfig, EstimatorError, EstimatorOptions};
 use shareguard::names::check_name;
 use shareguard::robot::{LtiRobot, Robot, RobotError};
-use shareguard::settings::{check_noise_std, number, InvalidSetting, MAX_RUN_SAMPLES, MAX_SOURCES};
-use shareguard::soundness::{
-    self, AxisEstimate, AxisEvidence, CertifiedVerdict, Evidence, Verdict,
-};
+use shareguard::settings::{number, MAX_RUN_SAMPLES, MAX_SOURCES};
+use shareguard::soundness::Verdict;
 use shareguard_lti::{ErrorSystem, FrequencyResponse, TransferFunction};
 
 use crate::config::{CertifySpec, SystemsFile};
@@ -39,47 +33,8 @@ pub struct CertifyArgs {
     pub plot: Option<PathBuf>,
 }
 
-/// `[certify]`'s key for a field of [`EstimatorConfig`] as [`InvalidSetting`] names it: the one
-/// place that maps them.
-fn certify_key(field: &str) -> &str {
-    match field {
-        "convergence.relative_tolerance" => "relative_tolerance",
-        "convergence.consecutive" => "consecutive",
-        "convergence.min_iterations" => "min_iterations",
-        "convergence.max_iterations" => "max_iterations",
-        "duration.min_settle_s" => "min_settle",
-        "duration.settle_periods" => "settle_periods",
-        "duration.periods" => "periods",
-        "duration.min_window_s" => "min_window",
-        "duration.sample_period_s" => "sample_period",
-        // The longest experiment, at ω_min: the band's lower end and the duration keys set it.
-        "duration" => "band",
-        // band, amplitude, grid_points, noise_std: the same name.
-        other => other,
-    }
-}
-
-/// `FILE: [certify] KEY = VALUE: range` for a setting out of its range.
-fn setting_error(path: &str, config: &EstimatorConfig, error: InvalidSetting) -> CliError {
-    let key = certify_key(error.field);
-    if error.field == "duration" {
-        let (low, high) = config.band;
-        return CliError::Input(format!(
-            "{path}: [certify] {key} = [{}, {}]: the longest experiment (settle time plus fit window at ω_min = {} rad/s) would last {:.4e} s, beyond {MAX_SIGNAL_SECONDS} s: raise ω_min or lower min_settle, settle_periods, periods or min_window",
-            number(low),
-            number(high),
-            number(low),
-            config.duration.longest_duration_s(low)
-        ));
-    }
-    CliError::Input(format!(
-        "{path}: [certify] {key} = {}: {}",
-        error.value, error.expected
-    ))
-}
-
-/// The estimator's configuration from `[certify]`, every key checked by
-/// [`EstimatorConfig::validate`] (and the noise against the amplitude) before any work.
+/// The estimator's configuration from `[certify]`, every key checked before any work
+/// ([`EstimatorOptions::config`]).
 fn estimator_config(spec: &CertifySpec, path: &str) -> CliResult<EstimatorConfig> {
     let [low, high] = spec.band[..] else {
         return input(format!(
@@ -87,51 +42,24 @@ fn estimator_config(spec: &CertifySpec, path: &str) -> CliResult<EstimatorConfig
             spec.band.iter().map(|&v| number(v)).collect::<Vec<_>>().join(", ")
         ));
     };
-    let defaults = EstimatorConfig::default();
-    let convergence = ConvergenceOptions {
-        relative_tolerance: spec
-            .relative_tolerance
-            .unwrap_or(defaults.convergence.relative_tolerance),
-        consecutive: spec.consecutive.unwrap_or(defaults.convergence.consecutive),
-        min_iterations: spec
-            .min_iterations
-            .unwrap_or(defaults.convergence.min_iterations),
-        max_iterations: spec
-            .max_iterations
-            .unwrap_or(defaults.convergence.max_iterations),
+    let options = EstimatorOptions {
+        kernel: spec.kernel,
+        input: spec.input,
+        relative_tolerance: spec.relative_tolerance,
+        consecutive: spec.consecutive,
+        min_iterations: spec.min_iterations,
+        max_iterations: spec.max_iterations,
+        min_settle: spec.min_settle,
+        settle_periods: spec.settle_periods,
+        periods: spec.periods,
+        min_window: spec.min_window,
+        sample_period: spec.sample_period,
+        grid_points: spec.grid_points,
+        design: spec.design,
     };
-    let duration = DurationPolicy {
-        min_settle_s: spec.min_settle.unwrap_or(defaults.duration.min_settle_s),
-        settle_periods: spec
-            .settle_periods
-            .unwrap_or(defaults.duration.settle_periods),
-        periods: spec.periods.unwrap_or(defaults.duration.periods),
-        min_window_s: spec.min_window.unwrap_or(defaults.duration.min_window_s),
-        sample_period_s: spec
-            .sample_period
-            .unwrap_or(defaults.duration.sample_period_s),
-    };
-    let config = EstimatorConfig {
-        band: (low, high),
-        kernel: spec.kernel.unwrap_or(defaults.kernel),
-        transform: spec.input.unwrap_or(defaults.transform),
-        convergence,
-        duration,
-        amplitude: spec.amplitude,
-        fit: defaults.fit,
-        grid_points: spec.grid_points.unwrap_or(defaults.grid_points),
-        seed: spec.seed,
-        design: spec.design.unwrap_or(Design::Multisine),
-        flight: FlightOptions {
-            settle_s: duration.min_settle_s,
-            ..defaults.flight
-        },
-    };
-    config
-        .validate()
-        .and_then(|()| check_noise_std(spec.noise_std, spec.amplitude))
-        .map_err(|e| setting_error(path, &config, e))?;
-    Ok(config)
+    options
+        .config((low, high), spec.amplitude, spec.seed, spec.noise_std)
+        .map_err(|e| CliError::Input(format!("{path}: [certify] {e}")))
 }
 
 /// A name as messages quote it: at most 64 characters.
@@ -272,9 +200,8 @@ struct Run {
     target_seconds: f64,
     source_seconds: Vec<f64>,
     baseline_seconds: f64,
-    certificates: Vec<TrajectoryCertificate>,
-    /// The verdict of every certificate, in the same order ([`soundness::certify`]).
-    certified: Vec<CertifiedVerdict>,
+    /// Every trajectory's certificates, source by source.
+    certificates: Vec<SourceCertificate>,
     baselines: Vec<(String, f64, f64)>,
     truths: Vec<Option<f64>>,
 }
@@ -336,6 +263,9 @@ fn driver_error(error: DriverError, spec: &CertifySpec, path: &str) -> CliError 
         DriverError::Flight { robot, error } => CliError::Input(format!(
             "{path}: [systems.{robot}]: the multi-frequency flight gave no usable response ({error})"
         )),
+        DriverError::OutputLength { .. } | DriverError::SourceCount { .. } => {
+            CliError::Runtime(format!("{path}: Algorithm 1: {error}"))
+        }
         DriverError::Estimator(e) => {
             let Some(name) = e.source_index().and_then(|i| spec.sources.get(i)) else {
                 return CliError::Runtime(format!("{path}: Algorithm 1: {e}"));
@@ -406,23 +336,9 @@ fn certify(spec: &CertifySpec, checked: &Checked, file: &SystemsFile) -> CliResu
     }
     let target_seconds = target.seconds_flown();
     let source_seconds: Vec<f64> = sources.iter().map(|s| s.seconds_flown()).collect();
-    let estimates = named_estimates(spec, &estimator);
-    for (name, estimate) in &estimates {
-        let values = [
-            estimate.e_hat,
-            estimate.mean,
-            estimate.sigma,
-            estimate.omega_star_rad_s,
-        ];
-        if !values.iter().all(|v| v.is_finite()) {
-            return Err(CliError::Runtime(format!(
-                "{path}: [certify] source `{name}`: the estimate of ‖E‖∞ is not finite (Ê* = {}): no certificate can be given",
-                number(estimate.e_hat)
-            )));
-        }
-    }
-    let mut certificates_all = Vec::new();
-    let mut certified = Vec::new();
+    finite_estimates(&estimator, &spec.sources)
+        .map_err(|e| CliError::Runtime(format!("{path}: [certify] {e}")))?;
+    let mut certificates = Vec::new();
     let mut baselines = Vec::new();
     // Remark 1 with measurement noise on neither side: Ê* estimates |E| of the noiseless systems
     // (the noise only widens σ), so the baseline error it is compared with is that of the
@@ -430,15 +346,15 @@ fn certify(spec: &CertifySpec, checked: &Checked, file: &SystemsFile) -> CliResu
     // a guarantee easier (noise_std = 0.3 on a 20 s trajectory: +1.3 m·√s).
     let mut noiseless = LtiRobot::new(&spec.target, checked.target.clone(), 0.0, 0)
         .map_err(|e| CliError::Input(format!("{path}: [systems.{}]: {e}", spec.target)))?;
-    let converged = estimator.converged();
     for (i, trajectory) in file.trajectories.iter().enumerate() {
         let entry = i + 1;
+        let at_entry = format!(
+            "{path}: [[trajectories]] entry {entry} at [certify] sample_period = {} s",
+            number(sample_period)
+        );
         let (baseline, desired_norm) = baseline_error(&mut noiseless, trajectory, sample_period)
             .map_err(|e| match e {
-                DriverError::Trajectory(e) => CliError::Input(format!(
-                    "{path}: [[trajectories]] entry {entry} at [certify] sample_period = {} s: {e}",
-                    number(sample_period)
-                )),
+                DriverError::Trajectory(e) => CliError::Input(format!("{at_entry}: {e}")),
                 other => driver_error(other, spec, path),
             })?;
         if !(baseline.is_finite() && desired_norm.is_finite()) {
@@ -450,52 +366,24 @@ fn certify(spec: &CertifySpec, checked: &Checked, file: &SystemsFile) -> CliResu
             ));
         }
         baselines.push((trajectory.name().to_string(), desired_norm, baseline));
-        // Rule 5: the share of y_d (as flown, the same samples) outside W.
-        let flown = trajectory.sample(sample_period).map_err(|e| {
-            CliError::Input(format!(
-                "{path}: [[trajectories]] entry {entry} at [certify] sample_period = {} s: {e}",
-                number(sample_period)
-            ))
-        })?;
-        let spectrum_error = |e: soundness::Refusal| {
-            CliError::Input(format!(
+        let certified = certify_trajectory(
+            &estimator,
+            &spec.sources,
+            trajectory,
+            sample_period,
+            Some(baseline),
+        )
+        .map_err(|e| match e {
+            CertifyError::NotFinite { .. } | CertifyError::NoEstimate => {
+                CliError::Runtime(format!("{path}: [certify] {e}"))
+            }
+            CertifyError::Spectrum(e) => CliError::Input(format!(
                 "{path}: [[trajectories]] entry {entry}: {e}: lower [certify] band's ω_max or sample_period"
-            ))
-        };
-        // y_d's spectrum once; each source's U is applied to it.
-        let desired_spectrum =
-            soundness::band_spectrum("y", &flown, sample_period, (band_low, band_high))
-                .map_err(spectrum_error)?;
-        for (name, estimate) in &estimates {
-            let n = spec.sources.iter().position(|s| s == name).unwrap_or(0);
-            let spectrum = soundness::spectrum_against("y", &desired_spectrum, |omega| {
-                estimator.upper_band(n, omega).unwrap_or(estimate.e_hat)
-            })
-            .map_err(spectrum_error)?;
-            let evidence = Evidence {
-                axes: vec![AxisEvidence {
-                    // The systems are SISO: their one output is y (y_d its desired value).
-                    axis: "y".into(),
-                    desired_norm,
-                    has_content: trajectory.has_content() && desired_norm > 0.0,
-                    estimate: Some(AxisEstimate {
-                        e_hat: estimate.e_hat,
-                        omega_star_rad_s: estimate.omega_star_rad_s,
-                        converged,
-                    }),
-                    band: (band_low, band_high),
-                    module: None,
-                    spectrum: Some(spectrum),
-                }],
-                baseline_error: Some(baseline),
-            };
-            certified.push(soundness::certify(&evidence).map_err(|e| {
-                CliError::Input(format!(
-                    "{path}: [[trajectories]] entry {entry}, source `{name}`: {e}"
-                ))
-            })?);
-        }
-        certificates_all.extend(certificates(trajectory, desired_norm, baseline, &estimates));
+            )),
+            CertifyError::Trajectory(e) => CliError::Input(format!("{at_entry}: {e}")),
+            other => CliError::Input(format!("{path}: [[trajectories]] entry {entry}, {other}")),
+        })?;
+        certificates.extend(certified);
     }
     let truths = checked
         .sources
@@ -513,19 +401,10 @@ fn certify(spec: &CertifySpec, checked: &Checked, file: &SystemsFile) -> CliResu
         estimator,
         target_seconds,
         source_seconds,
-        certificates: certificates_all,
-        certified,
+        certificates,
         baselines,
         truths,
     })
-}
-
-fn named_estimates(spec: &CertifySpec, estimator: &Estimator) -> Vec<(String, SourceEstimate)> {
-    spec.sources
-        .iter()
-        .zip(estimator.estimates())
-        .filter_map(|(name, e)| Some((name.clone(), e?)))
-        .collect()
 }
 
 fn json_report(spec: &CertifySpec, path: &str, run: &Run) -> Value {
@@ -569,16 +448,7 @@ fn json_report(spec: &CertifySpec, path: &str, run: &Run) -> Value {
         "source_seconds": run.source_seconds.iter().sum::<f64>(),
         "sources": sources,
         "baseline_noise_std": 0.0,
-        "certificates": run.certificates.iter().zip(&run.certified).map(|(c, certified)| json!({
-            "trajectory": c.trajectory,
-            "source": c.source,
-            "desired_norm": c.desired_norm,
-            "bound": c.certificate.bound,
-            "baseline_error": c.certificate.baseline_error,
-            "margin": c.certificate.margin,
-            "verdict": certified.verdict,
-            "certified": certified,
-        })).collect::<Vec<_>>(),
+        "certificates": run.certificates,
     });
     if !converged {
         report["not_certified_because"] = json!(format!(
@@ -655,19 +525,19 @@ fn text_report(spec: &CertifySpec, path: &str, run: &Run) -> String {
             significant(*desired_norm, 5),
             significant(*baseline, 5)
         );
-        for (c, certified) in run
+        for c in run
             .certificates
             .iter()
-            .zip(&run.certified)
             .skip(i * per_trajectory)
             .take(per_trajectory)
         {
+            let certified = &c.certified;
             let verdict = match certified.verdict {
                 Verdict::NotCertified if !certified.converged => NOT_CONVERGED_VERDICT.to_string(),
                 Verdict::NotCertified => certified.verdict.to_string(),
                 verdict => format!(
                     "{verdict} (margin {})",
-                    significant(c.certificate.baseline_error - certified.bound, 4)
+                    significant(baseline - certified.bound, 4)
                 ),
             };
             let _ = writeln!(
@@ -676,7 +546,7 @@ fn text_report(spec: &CertifySpec, path: &str, run: &Run) -> String {
                 c.source,
                 significant(certified.bound, 5),
                 certified.kind.name(),
-                significant(c.certificate.bound, 5),
+                significant(c.bound, 5),
                 // The verdict is already said: its reasons follow it without repeating it.
                 certified
                     .reasons

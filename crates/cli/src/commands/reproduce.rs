@@ -1,7 +1,7 @@
 //! `shareguard reproduce`: the paper's Sec. V in simulation (`shareguard_reproduce`), its files
 //! written into DIR all at once, its JSON or text summary printed, its stages as progress bars.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use shareguard_reproduce::{reproduce, Options, Progress, ReproduceError};
 
@@ -63,58 +63,10 @@ impl Progress for Bars {
     }
 }
 
-/// The files of one run, by path relative to DIR, gathered before any is written.
-struct Outputs {
-    files: Vec<(PathBuf, Vec<u8>)>,
-}
-
-impl Outputs {
-    /// Writes every file into a staging folder inside `dir` (each through
-    /// [`crate::files::write_atomic`]), then renames them into place once all are written: a full
-    /// disk or any failed write leaves `dir` as it was, with no partial file.
-    fn publish(&self, dir: &Path) -> CliResult<()> {
-        crate::files::create_folder(dir)?;
-        let staging = dir.join(format!(".reproduce.{}.partial", std::process::id()));
-        let _ = std::fs::remove_dir_all(&staging);
-        let result = self
-            .stage(dir, &staging)
-            .and_then(|()| self.rename(dir, &staging));
-        let _ = std::fs::remove_dir_all(&staging);
-        result
-    }
-
-    fn stage(&self, dir: &Path, staging: &Path) -> CliResult<()> {
-        for (name, bytes) in &self.files {
-            let staged = staging.join(name);
-            let written = staged
-                .parent()
-                .map_or(Ok(()), crate::files::create_folder)
-                .and_then(|()| crate::files::write_atomic(&staged, bytes));
-            if let Err(e) = written {
-                // The staging path means nothing to the user: name the file of DIR instead.
-                let prefix = format!("cannot write {}: ", staged.display());
-                let reason = e.message().strip_prefix(&prefix).unwrap_or(e.message());
-                return Err(CliError::Runtime(format!(
-                    "cannot write {}: {reason} (nothing in {} was changed)",
-                    dir.join(name).display(),
-                    dir.display()
-                )));
-            }
-        }
-        Ok(())
-    }
-
-    fn rename(&self, dir: &Path, staging: &Path) -> CliResult<()> {
-        for (name, _) in &self.files {
-            let target = dir.join(name);
-            if let Some(parent) = target.parent() {
-                crate::files::create_folder(parent)?;
-            }
-            std::fs::rename(staging.join(name), &target).map_err(|e| {
-                CliError::Runtime(format!("cannot move {} into place: {e}", target.display()))
-            })?;
-        }
-        Ok(())
+fn error(e: ReproduceError) -> CliError {
+    match e {
+        ReproduceError::Input(m) => CliError::Input(m),
+        ReproduceError::Runtime(m) => CliError::Runtime(m),
     }
 }
 
@@ -129,14 +81,8 @@ pub fn run(args: &ReproduceArgs) -> CliResult<()> {
     let bars = Bars {
         current: std::sync::Mutex::new(None),
     };
-    let reproduction = reproduce(&options, &bars).map_err(|e| match e {
-        ReproduceError::Input(m) => CliError::Input(m),
-        ReproduceError::Runtime(m) => CliError::Runtime(m),
-    })?;
-    Outputs {
-        files: reproduction.files,
-    }
-    .publish(&args.out)?;
+    let reproduction = reproduce(&options, &bars).map_err(error)?;
+    reproduction.publish(&args.out).map_err(error)?;
     if args.json {
         let text = serde_json::to_string_pretty(&reproduction.result).expect("JSON");
         println!("{text}");

@@ -21,10 +21,12 @@ use shareguard_lti::hinf_norm::golden_section_maximum;
 use crate::experiment::{DurationPolicy, ExperimentPlan, FrequencyResponseSample};
 
 mod flight;
+mod options;
 pub use flight::{
     Design, FlightAssessment, FlightAssessor, FlightObservation, FlightOptions, FlightPlan,
     PICK_FRACTION,
 };
+pub use options::{option_key, EstimatorOptions, OptionError};
 
 /// Samples per source up to which every refit is a full hyperparameter search.
 const FULL_SEARCH_SAMPLES: usize = 6;
@@ -289,6 +291,11 @@ impl Estimator {
 
     pub fn observations(&self) -> &[Observation] {
         &self.observations
+    }
+
+    /// N, the number of sources estimated.
+    pub fn source_count(&self) -> usize {
+        self.source_count
     }
 
     /// Experiments observed: sinusoids of the paper's design and flights of the multi-frequency one.

@@ -20,6 +20,7 @@ from ._shareguard import (
     LogRejected,
     TransferFunction,
     __version__,
+    analyze,
     fit_response,
     reproduce,
 )
@@ -31,6 +32,7 @@ __all__ = [
     "LogRejected",
     "TransferFunction",
     "__version__",
+    "analyze",
     "fit_response",
     "reproduce",
 ]

@@ -30,10 +30,11 @@ use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
-use shareguard::estimator::{ConvergenceOptions, Estimator, EstimatorConfig, Observation};
+use shareguard::certify::{next_experiment, observe_outputs, Experiment};
+use shareguard::estimator::{ConvergenceOptions, Design, Estimator, EstimatorConfig, Observation};
 use shareguard::experiment::{DurationPolicy, FrequencyResponseSample};
 use shareguard_gp::GaussianProcess;
-use shareguard_lti::{Complex64, FrequencyResponse, TransferFunction};
+use shareguard_lti::{simulate, Complex64, FrequencyResponse, TransferFunction};
 
 const SEED: u64 = 20261216;
 const SAMPLES: usize = 20;
@@ -194,5 +195,69 @@ fn bench_substeps(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_iteration, bench_substeps);
+/// The time constants of the ask/tell case's five first-order sources, s (the Python benchmark
+/// `python/benches/observe.py` uses the same).
+const ASK_TELL_TAUS: [f64; 5] = [0.05, 0.2, 0.4, 0.7, 1.0];
+
+/// The ask/tell case: what Python's `Estimator.observe` calls ([`observe_outputs`]: the fit of
+/// every output, then `Estimator::observe`), N = 5, the paper's design with 19 experiments already
+/// observed, on noise-free outputs simulated by the library (`TransferFunction::simulate` from
+/// Python gives the same samples). Returns the estimator, the 20th experiment and its outputs
+/// (target first).
+fn ask_tell_setup() -> (Estimator, Experiment, Vec<Vec<f64>>) {
+    let config = EstimatorConfig {
+        design: Design::Paper,
+        convergence: ConvergenceOptions {
+            min_iterations: 100,
+            max_iterations: 100,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let target = first_order(TAU_TARGET);
+    let sources: Vec<TransferFunction> = ASK_TELL_TAUS.iter().map(|&t| first_order(t)).collect();
+    let mut estimator = Estimator::new(config, sources.len()).expect("estimator");
+    let names = ["target", "s1", "s2", "s3", "s4", "s5"];
+    loop {
+        let experiment = next_experiment(&estimator).expect("not stopped before 100");
+        let reference = experiment.reference().expect("reference");
+        let dt = experiment.sample_period_s();
+        let outputs: Vec<Vec<f64>> = std::iter::once(&target)
+            .chain(&sources)
+            .map(|g| simulate(g, &reference, dt).expect("simulation"))
+            .collect();
+        if estimator.iterations() == SAMPLES - 1 {
+            return (estimator, experiment, outputs);
+        }
+        let sources: Vec<&[f64]> = outputs[1..].iter().map(Vec::as_slice).collect();
+        observe_outputs(&mut estimator, experiment, &names, &outputs[0], &sources)
+            .expect("observe");
+    }
+}
+
+fn bench_ask_tell(c: &mut Criterion) {
+    let mut group = c.benchmark_group("ask_tell_20th");
+    group
+        .sample_size(50)
+        .warm_up_time(Duration::from_secs(2))
+        .measurement_time(Duration::from_secs(10));
+    let mut state: Option<(Estimator, Experiment, Vec<Vec<f64>>)> = None;
+    let names = ["target", "s1", "s2", "s3", "s4", "s5"];
+    group.bench_function("n5", |b| {
+        let (before, experiment, outputs) = state.get_or_insert_with(ask_tell_setup);
+        b.iter_batched(
+            || (before.clone(), experiment.clone()),
+            |(mut estimator, experiment)| {
+                let sources: Vec<&[f64]> = outputs[1..].iter().map(Vec::as_slice).collect();
+                observe_outputs(&mut estimator, experiment, &names, &outputs[0], &sources)
+                    .expect("observe");
+                estimator
+            },
+            BatchSize::LargeInput,
+        )
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_iteration, bench_substeps, bench_ask_tell);
 criterion_main!(benches);

@@ -5,6 +5,7 @@
 //! guaranteed positive when that bound is below the target's baseline error ‖(G_t − 1) y_d‖₂.
 
 pub mod analysis;
+pub mod analysis_report;
 pub mod bound;
 pub mod certify;
 pub mod csv;
@@ -26,6 +27,9 @@ pub mod text;
 pub mod trajectory;
 
 pub use analysis::{analyze_pair, PairAnalysis, PairOptions, SystemSummary, TrajectoryCheck};
+pub use analysis_report::{
+    analyze_systems, AnalyzeError, AnalyzeField, AnalyzeReport, AnalyzeRequest, PairReport,
+};
 pub use bound::{Certificate, Verdict};
 pub use sampled_trajectory::SampledTrajectory;
 pub use trajectory::{SinusoidTerm, SumOfSinusoids, Trajectory, TrajectoryError};

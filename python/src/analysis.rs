@@ -29,7 +29,9 @@ fn trajectory(value: &Bound<'_, PyAny>, name: &str) -> PyResult<Trajectory> {
             let (first, second) = (pair.get_item(0)?, pair.get_item(1)?);
             if let Ok(expression) = first.cast::<PyString>() {
                 let duration: f64 = second.extract().map_err(|_| {
-                    input(format!("{name}: (expression, duration) needs the duration in s"))
+                    input(format!(
+                        "{name}: (expression, duration) needs the duration in s"
+                    ))
                 })?;
                 return parse(&expression.to_cow()?, duration);
             }
@@ -63,7 +65,11 @@ pub fn analyze<'py>(
     trajectories: Option<&Bound<'py, PyAny>>,
     sample_period: f64,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let mut request = AnalyzeRequest::new("target", system(target, "target")?, named_systems(sources, "sources")?);
+    let mut request = AnalyzeRequest::new(
+        "target",
+        system(target, "target")?,
+        named_systems(sources, "sources")?,
+    );
     request.band = band;
     request.pade_order = pade_order;
     request.sample_period = sample_period;
@@ -74,9 +80,11 @@ pub fn analyze<'py>(
                 .push(trajectory(&item?, &format!("trajectories[{i}]"))?);
         }
     }
-    let report = py.detach(|| analyze_systems(&request)).map_err(|e| match e {
-        AnalyzeError::Analysis { .. } => runtime(format!("analyze: {e}")),
-        other => input(format!("analyze: {other}")),
-    })?;
+    let report = py
+        .detach(|| analyze_systems(&request))
+        .map_err(|e| match e {
+            AnalyzeError::Analysis { .. } => runtime(format!("analyze: {e}")),
+            other => input(format!("analyze: {other}")),
+        })?;
     to_python(py, &report.to_json())
 }

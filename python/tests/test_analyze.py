@@ -52,7 +52,14 @@ def test_the_norm_is_python_controls_linfnorm_of_the_pade_model(report):
         expected, _ = control.linfnorm(error_system_pade(TARGET, source, 3))
         assert pair["hinf_norm"]["status"] == "finite"
         assert pair["hinf_norm"]["value"] == pytest.approx(expected, rel=1e-6)
-        reverse, _ = control.linfnorm(error_system_pade(source, TARGET, 3))
+        reverse_system = error_system_pade(source, TARGET, 3)
+        num, den = control.tfdata(reverse_system)
+        if len(np.trim_zeros(num[0][0], "f")) > len(np.trim_zeros(den[0][0], "f")):
+            # The target's inverse on a source of lower relative degree: E is improper, ‖E‖∞ = ∞.
+            assert pair["reverse_hinf_norm"]["status"] == "infinite"
+            assert pair["asymmetry_ratio"] is None
+            continue
+        reverse, _ = control.linfnorm(reverse_system)
         assert pair["reverse_hinf_norm"]["value"] == pytest.approx(reverse, rel=1e-6)
         assert pair["asymmetry_ratio"] == pytest.approx(expected / reverse, rel=1e-6)
 
@@ -96,7 +103,10 @@ def test_trajectories_are_certified_in_every_form():
     assert len(checks) == 3
     assert checks[0]["desired_norm"] == pytest.approx(checks[2]["desired_norm"], rel=1e-6)
     for check in checks:
-        assert check["error_norm"] <= check["bound"] * (1 + 1e-9)
+        # Theorem 1 on the simulated error of the exact inverse: ‖e‖₂ ≤ ‖E‖∞ ‖y_d‖₂.
+        assert check["theorem_applies"]
+        assert check["exact_inverse_error"] <= check["bound"] * (1 + 1e-9)
+        assert check["bound"] == pytest.approx(check["error_norm"] * check["desired_norm"], rel=1e-12)
 
 
 @pytest.mark.parametrize(

@@ -43,6 +43,7 @@ def setup():
 
 def main(samples: int = 50) -> None:
     estimator, experiment, target_output, outputs = setup()
+    print(f"ask/tell N = 5: the 20th experiment at ω = {experiment.frequencies_rad_s[0]:.6f} rad/s")
     copies = [estimator.copy() for _ in range(samples + 5)]
     times = []
     for copy in copies:

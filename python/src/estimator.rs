@@ -11,6 +11,7 @@ use shareguard::certify::{
 };
 use shareguard::estimator::{Design, Estimator, EstimatorError, EstimatorOptions};
 use shareguard::names::{check_name, first_repeated};
+use shareguard::settings::MAX_SOURCES;
 use shareguard::{SampledTrajectory, Trajectory};
 
 use crate::convert::{array, finite_floats, serialised, to_json, to_python, type_name};
@@ -111,6 +112,12 @@ fn source_names(sources: &Bound<'_, PyAny>) -> PyResult<Vec<String>> {
     })?;
     if names.is_empty() {
         return Err(input("sources: give at least one source name"));
+    }
+    if names.len() > MAX_SOURCES {
+        return Err(input(format!(
+            "sources: {} names; give at most {MAX_SOURCES} (each iteration refits one Gaussian process per source)",
+            names.len()
+        )));
     }
     for name in &names {
         check_name(name).map_err(|e| input(format!("sources: {e}")))?;

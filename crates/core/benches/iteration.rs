@@ -227,6 +227,10 @@ fn ask_tell_setup() -> (Estimator, Experiment, Vec<Vec<f64>>) {
             .map(|g| simulate(g, &reference, dt).expect("simulation"))
             .collect();
         if estimator.iterations() == SAMPLES - 1 {
+            eprintln!(
+                "ask/tell N = 5: the 20th experiment at ω = {:.6} rad/s",
+                experiment.frequencies_rad_s()[0]
+            );
             return (estimator, experiment, outputs);
         }
         let sources: Vec<&[f64]> = outputs[1..].iter().map(Vec::as_slice).collect();

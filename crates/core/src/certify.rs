@@ -6,14 +6,14 @@
 //! end that flies real ones (Python, a study) makes the same two calls.
 
 use serde::Serialize;
-use shareguard_lti::two_norm;
+use shareguard_lti::{two_norm, ErrorSystem, TransferFunction};
 
 use crate::estimator::{
     Design, Estimator, EstimatorError, FlightObservation, FlightPlan, Observation, SourceEstimate,
 };
 use crate::experiment::{fit_response, ExperimentPlan, FitError, FrequencyResponseSample};
 use crate::multisine::fit_multisine;
-use crate::robot::{Robot, RobotError};
+use crate::robot::{LtiRobot, Robot, RobotError};
 use crate::soundness::{self, AxisEstimate, AxisEvidence, CertifiedVerdict, Evidence, Refusal};
 use crate::{Certificate, Trajectory, Verdict};
 
@@ -451,6 +451,153 @@ pub fn certify_trajectory(
     Ok(certified)
 }
 
+/// The seed of simulated robot `index` (0 the target, n the n-th source) in a run seeded `seed`.
+pub fn robot_seed(seed: u64, index: u64) -> u64 {
+    seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (index + 1).wrapping_mul(0xBF58_476D_1CE4_E5B9)
+}
+
+/// Robots simulated from known models: each an [`LtiRobot`] with Gaussian output noise of
+/// `noise_std` seeded from `seed` ([`robot_seed`]).
+pub struct SimulatedFleet<'a> {
+    pub target: (&'a str, &'a TransferFunction),
+    pub sources: Vec<(&'a str, &'a TransferFunction)>,
+    pub noise_std: f64,
+    pub seed: u64,
+}
+
+/// One trajectory's norms on the noiseless target: ‖y_d‖₂ and the baseline error ‖e_{t,b}‖₂.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TrajectoryBaseline {
+    pub trajectory: String,
+    pub desired_norm: f64,
+    pub baseline_error: f64,
+}
+
+/// A certification run on a [`SimulatedFleet`].
+pub struct SimulatedCertification {
+    pub estimator: Estimator,
+    pub target_seconds: f64,
+    pub source_seconds: Vec<f64>,
+    /// Seconds the noiseless target flew for the baselines.
+    pub baseline_seconds: f64,
+    /// Every trajectory's certificates, source by source, trajectory after trajectory.
+    pub certificates: Vec<SourceCertificate>,
+    pub baselines: Vec<TrajectoryBaseline>,
+    /// sup_W |E_{t,s}(jω)| of each source from the models (for comparison only: the estimate never
+    /// sees them), `None` where it is not finite.
+    pub truths: Vec<Option<f64>>,
+}
+
+/// Why a simulated certification stopped; `entry` counts trajectories from 1.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SimulationError {
+    #[error(transparent)]
+    Driver(#[from] DriverError),
+    #[error("{0}")]
+    Estimate(CertifyError),
+    #[error("trajectory {entry}: {error}")]
+    Trajectory {
+        entry: usize,
+        error: crate::TrajectoryError,
+    },
+    #[error("trajectory {entry}: its norms on the target are not finite (‖y_d‖₂ = {desired}, ‖e_t,b‖₂ = {baseline}): lower its amplitudes")]
+    Norms {
+        entry: usize,
+        desired: String,
+        baseline: String,
+    },
+    #[error("trajectory {entry}: {error}")]
+    Certificate { entry: usize, error: CertifyError },
+}
+
+/// Algorithm 1 by `estimator`'s design on `fleet`, then every source's certificate on every
+/// trajectory against the baseline of the noiseless target (Remark 1 with noise on neither side:
+/// Ê* estimates |E| of the noiseless systems, so a baseline flown in noise, larger by about
+/// noise_std·√T, would make a guarantee easier). `progress` is called after each iteration.
+pub fn certify_simulated(
+    mut estimator: Estimator,
+    fleet: &SimulatedFleet<'_>,
+    trajectories: &[Trajectory],
+    progress: &mut dyn FnMut(&Estimator),
+) -> Result<SimulatedCertification, SimulationError> {
+    let robot = |(name, system): (&str, &TransferFunction), index: u64| {
+        LtiRobot::new(
+            name,
+            system.clone(),
+            fleet.noise_std,
+            robot_seed(fleet.seed, index),
+        )
+        .map_err(|e| SimulationError::Driver(e.into()))
+    };
+    let mut target = robot(fleet.target, 0)?;
+    let mut sources = Vec::with_capacity(fleet.sources.len());
+    for (i, &source) in fleet.sources.iter().enumerate() {
+        sources.push(robot(source, i as u64 + 1)?);
+    }
+    {
+        let mut robots: Vec<&mut dyn Robot> =
+            sources.iter_mut().map(|r| r as &mut dyn Robot).collect();
+        run_design(&mut estimator, &mut target, &mut robots, progress)?;
+    }
+    let names: Vec<String> = fleet.sources.iter().map(|(n, _)| n.to_string()).collect();
+    finite_estimates(&estimator, &names).map_err(SimulationError::Estimate)?;
+    let sample_period = estimator.config().duration.sample_period_s;
+    let mut noiseless = LtiRobot::new(fleet.target.0, fleet.target.1.clone(), 0.0, 0)
+        .map_err(|e| SimulationError::Driver(e.into()))?;
+    let mut certificates = Vec::new();
+    let mut baselines = Vec::with_capacity(trajectories.len());
+    for (i, trajectory) in trajectories.iter().enumerate() {
+        let entry = i + 1;
+        let (baseline, desired_norm) = baseline_error(&mut noiseless, trajectory, sample_period)
+            .map_err(|e| match e {
+                DriverError::Trajectory(error) => SimulationError::Trajectory { entry, error },
+                other => other.into(),
+            })?;
+        if !(baseline.is_finite() && desired_norm.is_finite()) {
+            return Err(SimulationError::Norms {
+                entry,
+                desired: crate::settings::number(desired_norm),
+                baseline: crate::settings::number(baseline),
+            });
+        }
+        baselines.push(TrajectoryBaseline {
+            trajectory: trajectory.name().to_string(),
+            desired_norm,
+            baseline_error: baseline,
+        });
+        let certified = certify_trajectory(
+            &estimator,
+            &names,
+            trajectory,
+            sample_period,
+            Some(baseline),
+        )
+        .map_err(|error| SimulationError::Certificate { entry, error })?;
+        certificates.extend(certified);
+    }
+    let band = estimator.config().band;
+    let truths = fleet
+        .sources
+        .iter()
+        .map(|(_, source)| {
+            ErrorSystem::new(fleet.target.1, source)
+                .and_then(|e| e.band_supremum(band.0, band.1))
+                .ok()
+                .map(|b| b.value)
+                .filter(|v| v.is_finite())
+        })
+        .collect();
+    Ok(SimulatedCertification {
+        baseline_seconds: noiseless.seconds_flown(),
+        target_seconds: target.seconds_flown(),
+        source_seconds: sources.iter().map(|s| s.seconds_flown()).collect(),
+        estimator,
+        certificates,
+        baselines,
+        truths,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -536,5 +683,44 @@ mod tests {
         let c = certificates(&trajectory, norm, baseline, &[("s".into(), estimate)]);
         assert_eq!(c.len(), 1);
         assert!((c[0].certificate.bound - estimate.e_hat * norm).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_simulated_certification_certifies_every_trajectory_against_the_noiseless_baseline() {
+        let target = TransferFunction::new(&[16.0], &[1.0, 2.4, 16.0], 0.02).unwrap();
+        let twin = TransferFunction::new(&[16.0], &[1.0, 2.4, 16.0], 0.0).unwrap();
+        let lag = TransferFunction::new(&[4.0], &[1.0, 3.2, 4.0], 0.1).unwrap();
+        let fleet = SimulatedFleet {
+            target: ("t", &target),
+            sources: vec![("twin", &twin), ("lag", &lag)],
+            noise_std: 0.01,
+            seed: 3,
+        };
+        let trajectories: Vec<Trajectory> = ["0.25*sin(1.087*t)", "0.1*sin(3*t)"]
+            .iter()
+            .map(|e| crate::SumOfSinusoids::parse(e, 20.0).unwrap().into())
+            .collect();
+        let estimator = Estimator::new(EstimatorConfig::default(), 2).unwrap();
+        let mut calls = 0;
+        let run = certify_simulated(estimator, &fleet, &trajectories, &mut |_| calls += 1).unwrap();
+        assert!(run.estimator.converged());
+        assert_eq!(calls, run.estimator.iterations());
+        assert_eq!(run.certificates.len(), 4);
+        assert_eq!(run.baselines.len(), 2);
+        // Each trajectory flown once on the noiseless target: 2 × 20 s.
+        assert!(
+            (run.baseline_seconds - 40.0).abs() < 0.1,
+            "{}",
+            run.baseline_seconds
+        );
+        for (k, c) in run.certificates.iter().enumerate() {
+            let baseline = &run.baselines[k / 2];
+            assert_eq!(c.trajectory, baseline.trajectory);
+            assert_eq!(c.baseline_error, Some(baseline.baseline_error));
+        }
+        // The twin (the target less its latency) is certified, the lag is not.
+        assert_eq!(run.certificates[0].verdict, Verdict::GuaranteedPositive);
+        assert_eq!(run.certificates[1].verdict, Verdict::NotGuaranteed);
+        assert!(run.truths.iter().all(|t| t.is_some()));
     }
 }

@@ -6,12 +6,12 @@ use std::path::{Path, PathBuf};
 
 use serde_json::{json, Value};
 use shareguard::certify::{
-    baseline_error, certify_trajectory, finite_estimates, run_design, CertifyError, DriverError,
-    SourceCertificate,
+    certify_simulated, CertifyError, DriverError, SimulatedCertification, SimulatedFleet,
+    SimulationError,
 };
 use shareguard::estimator::{Design, Estimator, EstimatorConfig, EstimatorError, EstimatorOptions};
 use shareguard::names::check_name;
-use shareguard::robot::{LtiRobot, Robot, RobotError};
+use shareguard::robot::RobotError;
 use shareguard::settings::{number, MAX_RUN_SAMPLES, MAX_SOURCES};
 use shareguard::soundness::Verdict;
 use shareguard_lti::{ErrorSystem, FrequencyResponse, TransferFunction};
@@ -190,22 +190,6 @@ fn check(spec: &CertifySpec, file: &SystemsFile, plot: bool) -> CliResult<Checke
     })
 }
 
-/// The seed of robot `index` (0 the target) in a run seeded `seed`.
-fn robot_seed(seed: u64, index: u64) -> u64 {
-    seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (index + 1).wrapping_mul(0xBF58_476D_1CE4_E5B9)
-}
-
-struct Run {
-    estimator: Estimator,
-    target_seconds: f64,
-    source_seconds: Vec<f64>,
-    baseline_seconds: f64,
-    /// Every trajectory's certificates, source by source.
-    certificates: Vec<SourceCertificate>,
-    baselines: Vec<(String, f64, f64)>,
-    truths: Vec<Option<f64>>,
-}
-
 /// The verdict of every certificate of a run that did not converge: no guarantee is given.
 const NOT_CONVERGED_VERDICT: &str = "not certified (Algorithm 1 did not converge)";
 
@@ -291,123 +275,88 @@ fn driver_error(error: DriverError, spec: &CertifySpec, path: &str) -> CliError 
     }
 }
 
-fn certify(spec: &CertifySpec, checked: &Checked, file: &SystemsFile) -> CliResult<Run> {
+fn certify(
+    spec: &CertifySpec,
+    checked: &Checked,
+    file: &SystemsFile,
+) -> CliResult<SimulatedCertification> {
     let path = &file.path;
     let config = checked.config.clone();
-    let robot = |name: &str, system: &TransferFunction, index: u64| {
-        LtiRobot::new(
-            name,
-            system.clone(),
-            spec.noise_std,
-            robot_seed(spec.seed, index),
-        )
-        .map_err(|e| CliError::Input(format!("{path}: [certify] noise_std: {e}")))
-    };
-    let mut target = robot(&spec.target, &checked.target, 0)?;
-    let mut sources = Vec::new();
-    for (i, (name, system)) in spec.sources.iter().zip(&checked.sources).enumerate() {
-        sources.push(robot(name, system, i as u64 + 1)?);
-    }
-    let (band_low, band_high) = config.band;
     let sample_period = config.duration.sample_period_s;
     let max_iterations = config.convergence.max_iterations;
-    let mut estimator = Estimator::new(config, sources.len())
+    let estimator = Estimator::new(config, checked.sources.len())
         .map_err(|e| CliError::Input(format!("{path}: [certify]: {e}")))?;
+    let fleet = SimulatedFleet {
+        target: (&spec.target, &checked.target),
+        sources: spec
+            .sources
+            .iter()
+            .map(String::as_str)
+            .zip(&checked.sources)
+            .collect(),
+        noise_std: spec.noise_std,
+        seed: spec.seed,
+    };
     let progress = indicatif::ProgressBar::new(max_iterations as u64);
     if let Ok(style) =
         indicatif::ProgressStyle::with_template("Algorithm 1 {bar:30} {pos}/{len} iterations {msg}")
     {
         progress.set_style(style);
     }
-    {
-        let mut refs: Vec<&mut dyn Robot> =
-            sources.iter_mut().map(|r| r as &mut dyn Robot).collect();
-        let result = run_design(&mut estimator, &mut target, &mut refs, &mut |e| {
-            progress.set_position(e.iterations() as u64);
-            let last = e
-                .observations()
-                .last()
-                .map(|o| o.plan.omega_rad_s)
-                .unwrap_or(0.0);
-            progress.set_message(format!("(last ω = {last:.3} rad/s)"));
-        });
-        progress.finish_and_clear();
-        result.map_err(|e| driver_error(e, spec, path))?;
-    }
-    let target_seconds = target.seconds_flown();
-    let source_seconds: Vec<f64> = sources.iter().map(|s| s.seconds_flown()).collect();
-    finite_estimates(&estimator, &spec.sources)
-        .map_err(|e| CliError::Runtime(format!("{path}: [certify] {e}")))?;
-    let mut certificates = Vec::new();
-    let mut baselines = Vec::new();
-    // Remark 1 with measurement noise on neither side: Ê* estimates |E| of the noiseless systems
-    // (the noise only widens σ), so the baseline error it is compared with is that of the
-    // noiseless target too. A baseline measured in noise would add ~noise_std·√T to it and make
-    // a guarantee easier (noise_std = 0.3 on a 20 s trajectory: +1.3 m·√s).
-    let mut noiseless = LtiRobot::new(&spec.target, checked.target.clone(), 0.0, 0)
-        .map_err(|e| CliError::Input(format!("{path}: [systems.{}]: {e}", spec.target)))?;
-    for (i, trajectory) in file.trajectories.iter().enumerate() {
-        let entry = i + 1;
-        let at_entry = format!(
+    let result = certify_simulated(estimator, &fleet, &file.trajectories, &mut |e| {
+        progress.set_position(e.iterations() as u64);
+        let last = e
+            .observations()
+            .last()
+            .map(|o| o.plan.omega_rad_s)
+            .unwrap_or(0.0);
+        progress.set_message(format!("(last ω = {last:.3} rad/s)"));
+    });
+    progress.finish_and_clear();
+    result.map_err(|e| simulation_error(e, spec, path, sample_period))
+}
+
+/// A simulated run's failure as the file's key or entry.
+fn simulation_error(
+    error: SimulationError,
+    spec: &CertifySpec,
+    path: &str,
+    sample_period: f64,
+) -> CliError {
+    let at_entry = |entry: usize| {
+        format!(
             "{path}: [[trajectories]] entry {entry} at [certify] sample_period = {} s",
             number(sample_period)
-        );
-        let (baseline, desired_norm) = baseline_error(&mut noiseless, trajectory, sample_period)
-            .map_err(|e| match e {
-                DriverError::Trajectory(e) => CliError::Input(format!("{at_entry}: {e}")),
-                other => driver_error(other, spec, path),
-            })?;
-        if !(baseline.is_finite() && desired_norm.is_finite()) {
-            return input(format!(
-                "{path}: [[trajectories]] entry {entry}: flown on [systems.{}] its norms are not finite (‖y_d‖₂ = {}, ‖e_t,b‖₂ = {}): lower its amplitudes",
-                spec.target,
-                number(desired_norm),
-                number(baseline)
-            ));
-        }
-        baselines.push((trajectory.name().to_string(), desired_norm, baseline));
-        let certified = certify_trajectory(
-            &estimator,
-            &spec.sources,
-            trajectory,
-            sample_period,
-            Some(baseline),
         )
-        .map_err(|e| match e {
+    };
+    match error {
+        SimulationError::Driver(e) => driver_error(e, spec, path),
+        SimulationError::Estimate(e) => CliError::Runtime(format!("{path}: [certify] {e}")),
+        SimulationError::Trajectory { entry, error } => {
+            CliError::Input(format!("{}: {error}", at_entry(entry)))
+        }
+        SimulationError::Norms {
+            entry,
+            desired,
+            baseline,
+        } => CliError::Input(format!(
+            "{path}: [[trajectories]] entry {entry}: flown on [systems.{}] its norms are not finite (‖y_d‖₂ = {desired}, ‖e_t,b‖₂ = {baseline}): lower its amplitudes",
+            spec.target
+        )),
+        SimulationError::Certificate { entry, error } => match error {
             CertifyError::NotFinite { .. } | CertifyError::NoEstimate => {
-                CliError::Runtime(format!("{path}: [certify] {e}"))
+                CliError::Runtime(format!("{path}: [certify] {error}"))
             }
             CertifyError::Spectrum(e) => CliError::Input(format!(
                 "{path}: [[trajectories]] entry {entry}: {e}: lower [certify] band's ω_max or sample_period"
             )),
-            CertifyError::Trajectory(e) => CliError::Input(format!("{at_entry}: {e}")),
+            CertifyError::Trajectory(e) => CliError::Input(format!("{}: {e}", at_entry(entry))),
             other => CliError::Input(format!("{path}: [[trajectories]] entry {entry}, {other}")),
-        })?;
-        certificates.extend(certified);
+        },
     }
-    let truths = checked
-        .sources
-        .iter()
-        .map(|s| {
-            ErrorSystem::new(&checked.target, s)
-                .and_then(|e| e.band_supremum(band_low, band_high))
-                .ok()
-                .map(|b| b.value)
-                .filter(|v| v.is_finite())
-        })
-        .collect();
-    Ok(Run {
-        baseline_seconds: noiseless.seconds_flown(),
-        estimator,
-        target_seconds,
-        source_seconds,
-        certificates,
-        baselines,
-        truths,
-    })
 }
 
-fn json_report(spec: &CertifySpec, path: &str, run: &Run) -> Value {
+fn json_report(spec: &CertifySpec, path: &str, run: &SimulatedCertification) -> Value {
     let estimates = run.estimator.estimates();
     let sources: Vec<Value> = spec
         .sources
@@ -459,7 +408,7 @@ fn json_report(spec: &CertifySpec, path: &str, run: &Run) -> Value {
     report
 }
 
-fn text_report(spec: &CertifySpec, path: &str, run: &Run) -> String {
+fn text_report(spec: &CertifySpec, path: &str, run: &SimulatedCertification) -> String {
     let mut out = String::new();
     let e = &run.estimator;
     let _ = writeln!(
@@ -517,13 +466,15 @@ fn text_report(spec: &CertifySpec, path: &str, run: &Run) -> String {
     }
     // One certificate per source with an estimate, trajectory after trajectory.
     let per_trajectory = run.certificates.len() / run.baselines.len().max(1);
-    for (i, (expression, desired_norm, baseline)) in run.baselines.iter().enumerate() {
+    for (i, b) in run.baselines.iter().enumerate() {
+        let baseline = b.baseline_error;
         let _ = writeln!(out);
         let _ = writeln!(
             out,
-            "trajectory `{expression}`: ‖y_d‖₂ = {}, baseline ‖e_t,b‖₂ = {} (flown on the target without measurement noise)",
-            significant(*desired_norm, 5),
-            significant(*baseline, 5)
+            "trajectory `{}`: ‖y_d‖₂ = {}, baseline ‖e_t,b‖₂ = {} (flown on the target without measurement noise)",
+            b.trajectory,
+            significant(b.desired_norm, 5),
+            significant(baseline, 5)
         );
         for c in run
             .certificates
@@ -569,7 +520,7 @@ fn text_report(spec: &CertifySpec, path: &str, run: &Run) -> String {
 fn write_plots(
     dir: &Path,
     spec: &CertifySpec,
-    run: &Run,
+    run: &SimulatedCertification,
     target: &TransferFunction,
     sources: &[TransferFunction],
 ) -> CliResult<()> {

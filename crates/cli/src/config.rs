@@ -48,7 +48,10 @@ pub struct AnalyzeSpec {
     pub sample_period: Option<f64>,
 }
 
-/// `[certify]`: Algorithm 1 on simulated robots (the systems plus measurement noise).
+/// `[certify]`: Algorithm 1 on simulated robots (the systems plus measurement noise). Its optional
+/// keys are [`shareguard::estimator::EstimatorOptions`]'s, spelled out here rather than
+/// `#[serde(flatten)]`ed: with flatten, serde accepts unknown keys silently (measured), and a
+/// misspelt key must be refused with its line.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CertifySpec {

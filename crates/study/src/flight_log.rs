@@ -379,7 +379,7 @@ pub struct TrackingLog {
     pub outputs: Vec<Vec<f64>>,
 }
 
-/// Reads a [`TrackingLog`] for `axes`: norms are sums of squares times the median time step.
+/// Reads a [`TrackingLog`] for `axes` ([`TrackingLog::new`] on its columns).
 pub fn tracking_log(text: &str, axes: &[String]) -> Result<TrackingLog, LogError> {
     let mut names = vec!["t".to_string()];
     for axis in axes {
@@ -387,43 +387,60 @@ pub fn tracking_log(text: &str, axes: &[String]) -> Result<TrackingLog, LogError
         names.push(format!("{axis}_a"));
     }
     let refs: Vec<&str> = names.iter().map(String::as_str).collect();
-    let mut columns = read_columns(text, &refs)?;
-    let dt = median_step(&columns[0]);
-    // Scaled by the largest |value|, so that only a norm beyond f64 overflows.
-    let norm = |values: &[f64]| {
-        let largest = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        if largest == 0.0 {
-            return 0.0;
-        }
-        largest * (values.iter().map(|v| (v / largest).powi(2)).sum::<f64>() * dt).sqrt()
-    };
-    let mut errors = Vec::with_capacity(axes.len());
-    let mut desired_norms = Vec::with_capacity(axes.len());
-    for (axis, pair) in axes.iter().zip(columns[1..].chunks(2)) {
-        let error: Vec<f64> = pair[0].iter().zip(&pair[1]).map(|(d, a)| a - d).collect();
-        for (values, suffix, out) in [
-            (&error, "a", &mut errors),
-            (&pair[0], "d", &mut desired_norms),
-        ] {
-            let value = norm(values);
-            if !value.is_finite() {
-                return Err(LogError::Overflow {
-                    column: format!("{axis}_{suffix}"),
-                });
-            }
-            out.push(value);
-        }
+    let mut columns = read_columns(text, &refs)?.into_iter();
+    let time = columns.next().unwrap_or_default();
+    let (mut desired, mut outputs) = (Vec::new(), Vec::new());
+    while let (Some(d), Some(a)) = (columns.next(), columns.next()) {
+        desired.push(d);
+        outputs.push(a);
     }
-    let time = std::mem::take(&mut columns[0]);
-    let outputs = columns.iter().skip(2).step_by(2).cloned().collect();
-    let desired = columns.into_iter().skip(1).step_by(2).collect();
-    Ok(TrackingLog {
-        time,
-        desired,
-        errors,
-        desired_norms,
-        outputs,
-    })
+    TrackingLog::new(axes, time, desired, outputs)
+}
+
+impl TrackingLog {
+    /// The log of `axes` flown at `time` (s): per axis y_d (`desired`) and y_a (`outputs`), each
+    /// with one sample per time. Norms are sums of squares times the median time step, scaled
+    /// by the largest |value| so that only a norm beyond f64 overflows (refused, naming the
+    /// column as `AXIS_a` for an error, `AXIS_d` for y_d).
+    pub fn new(
+        axes: &[String],
+        time: Vec<f64>,
+        desired: Vec<Vec<f64>>,
+        outputs: Vec<Vec<f64>>,
+    ) -> Result<Self, LogError> {
+        let dt = median_step(&time);
+        let norm = |values: &[f64]| {
+            let largest = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            if largest == 0.0 {
+                return 0.0;
+            }
+            largest * (values.iter().map(|v| (v / largest).powi(2)).sum::<f64>() * dt).sqrt()
+        };
+        let mut errors = Vec::with_capacity(axes.len());
+        let mut desired_norms = Vec::with_capacity(axes.len());
+        for ((axis, d), a) in axes.iter().zip(&desired).zip(&outputs) {
+            let error: Vec<f64> = d.iter().zip(a).map(|(d, a)| a - d).collect();
+            for (values, suffix, out) in [
+                (error.as_slice(), "a", &mut errors),
+                (d.as_slice(), "d", &mut desired_norms),
+            ] {
+                let value = norm(values);
+                if !value.is_finite() {
+                    return Err(LogError::Overflow {
+                        column: format!("{axis}_{suffix}"),
+                    });
+                }
+                out.push(value);
+            }
+        }
+        Ok(Self {
+            time,
+            desired,
+            errors,
+            desired_norms,
+            outputs,
+        })
+    }
 }
 
 /// ‖y_a − y_d‖₂ and ‖y_d‖₂ per axis from a log of a robot flying y_d ([`tracking_log`]'s

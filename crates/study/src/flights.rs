@@ -235,6 +235,12 @@ impl Study {
             .ok_or_else(|| plan_error("the flight's plan is missing"))
     }
 
+    /// Every axis' reference of the flight stored under `plan_id` (the study's axes in order),
+    /// as [`references`] samples them: what the robot flies, every `sample_period_s` from t = 0.
+    pub fn flight_references(&self, plan_id: &str) -> Result<Vec<Vec<f64>>, StudyError> {
+        references(&self.robot_flight_of(plan_id)?)
+    }
+
     /// The fitted lines of the flights whose logs are in, and the seconds each robot flew in them
     /// (what its log spans, `logged`; the flight's duration for a log ingested before reports).
     pub(crate) fn flight_totals(

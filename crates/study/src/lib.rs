@@ -7,6 +7,8 @@ pub mod alignment;
 pub mod envelope;
 pub mod flight_log;
 pub mod flights;
+pub mod ingest;
+pub mod report;
 pub mod store;
 pub mod study;
 pub use shareguard::text;
@@ -16,12 +18,14 @@ pub use flight_log::{
     tracking_errors, Columns, FlightLog, LogError, LogReport, ReadOptions, Repairs, TimeUnit,
 };
 pub use flights::{AxisLines, FlightLogFormat, NextFlight, RobotFlight};
+pub use ingest::{LogColumns, FLIGHT_TEMPLATES};
+pub use report::{certify_json, next_json, BaselineError};
 /// The SQLite binding the store uses, for tools and tests that inspect a study file.
 pub use rusqlite;
 pub use store::{
     FlightSamples, Ingested, Store, StoreError, StoredFlight, StoredPlan, APPLICATION_ID,
 };
 pub use study::{
-    AxisBound, AxisStatus, IngestOutcome, NextExperiment, SourceResidual, Status, Study,
+    AxisBound, AxisStatus, ErrorKind, IngestOutcome, NextExperiment, SourceResidual, Status, Study,
     StudyCertificate, StudyConfig, StudyError,
 };

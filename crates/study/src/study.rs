@@ -22,7 +22,7 @@ use shareguard::soundness::{
 use shareguard::spectral::BandSpectrum;
 use shareguard::Certificate;
 
-use shareguard::limits::MAX_ITERATIONS;
+use shareguard::limits::{checked_sample_count, LimitError, MAX_ITERATIONS};
 use shareguard::names::{check_name, MAX_NAME_LENGTH};
 
 use crate::envelope::{Envelope, EnvelopeError};
@@ -144,6 +144,34 @@ pub enum StudyError {
     Estimator { axis: String, error: EstimatorError },
     #[error("{0}")]
     Usage(String),
+}
+
+/// What kind of failure a [`StudyError`] is, as every front end reports it (the CLI's exit codes,
+/// Python's exceptions).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ErrorKind {
+    /// The input is at fault (a configuration, an argument, a file that is not a study or a log
+    /// of the plan): fix it and run again.
+    Input,
+    /// A flight log refused as a flight fault (cut short, a long gap, not the planned reference,
+    /// not linear): fly that experiment again.
+    BadLog,
+    /// The machine failed: I/O, a full disk, a lock held too long.
+    Io,
+    /// The numerics failed (an estimator's fit).
+    Numerics,
+}
+
+impl StudyError {
+    /// The kind of this failure.
+    pub fn kind(&self) -> ErrorKind {
+        match self {
+            Self::Estimator { .. } => ErrorKind::Numerics,
+            Self::Store(store) if store.is_io() => ErrorKind::Io,
+            Self::Log { error, .. } if error.is_flight_fault() => ErrorKind::BadLog,
+            _ => ErrorKind::Input,
+        }
+    }
 }
 
 impl StudyConfig {
@@ -342,6 +370,15 @@ impl NextExperiment {
             periods: self.periods,
             sample_period_s: self.sample_period_s,
         }
+    }
+
+    /// The reference to fly, A sin(ωt) (the axis' unit), sampled every `sample_period_s` from
+    /// t = 0 up to and including the first sample at or past the plan's duration.
+    pub fn reference(&self, sample_period_s: f64) -> Result<Vec<f64>, LimitError> {
+        let count = checked_sample_count(self.duration_s, sample_period_s)? + 1;
+        Ok((0..count)
+            .map(|k| self.amplitude * (self.omega_rad_s * (k as f64 * sample_period_s)).sin())
+            .collect())
     }
 }
 
@@ -542,6 +579,11 @@ impl Study {
 
     pub fn store(&self) -> &Store {
         &self.store
+    }
+
+    /// The study's file, as it was opened.
+    pub fn path(&self) -> &Path {
+        &self.path
     }
 
     pub(crate) fn store_mut(&mut self) -> &mut Store {

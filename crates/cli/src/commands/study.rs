@@ -12,12 +12,12 @@ use shareguard::limits::{checked_sample_count, MAX_SIGNAL_SAMPLES, MIN_SAMPLE_PE
 use shareguard::settings::MIN_SAMPLES_PER_PERIOD;
 use shareguard::soundness::{check_logged_trajectory, resample, BoundKind, Verdict};
 use shareguard_study::flight_log::tracking_log;
-use shareguard_study::flights::references;
-use shareguard_study::study::{baseline_without_noise, DesiredAxis};
+use shareguard_study::study::DesiredAxis;
 use shareguard_study::text::{number, quote};
 use shareguard_study::{
-    Columns, FlightLogFormat, IngestOutcome, Ingested, NextExperiment, NextFlight, ReadOptions,
-    SourceResidual, Study, StudyError, TimeUnit,
+    certify_json, next_json, BaselineError, ErrorKind, IngestOutcome, Ingested, LogColumns,
+    NextExperiment, NextFlight, ReadOptions, SourceResidual, Study, StudyError, TimeUnit,
+    FLIGHT_TEMPLATES,
 };
 
 use crate::commands::fly;
@@ -131,73 +131,11 @@ pub enum StudyCommand {
 /// Exit 1 for a failure of the machine (disk full, I/O, a lock held too long) or of the
 /// numerics, 3 for a refused flight log (fly again), 2 for bad input.
 pub(crate) fn study_error(error: StudyError) -> CliError {
-    match &error {
-        StudyError::Estimator { .. } => CliError::Runtime(error.to_string()),
-        StudyError::Store(store) if store.is_io() => CliError::Runtime(error.to_string()),
-        StudyError::Log { error: log, .. } if log.is_flight_fault() => {
-            CliError::BadLog(error.to_string())
-        }
-        _ => CliError::Input(error.to_string()),
+    match error.kind() {
+        ErrorKind::Io | ErrorKind::Numerics => CliError::Runtime(error.to_string()),
+        ErrorKind::BadLog => CliError::BadLog(error.to_string()),
+        ErrorKind::Input => CliError::Input(error.to_string()),
     }
-}
-
-/// The columns a log's roles are read from, as the user named them (`None`: the design's default).
-pub(crate) struct LogColumns<'a> {
-    pub time: &'a str,
-    pub reference: Option<&'a str>,
-    pub output: Option<&'a str>,
-}
-
-/// Checks and fits a log of `plan` flown by `robot` and stores it: a flight of the multisine
-/// design through `{axis}` column templates, a single sinusoid through its three columns.
-pub(crate) fn ingest_log(
-    opened: &mut Study,
-    robot: &str,
-    plan: &str,
-    log_name: &str,
-    content: &str,
-    roles: &LogColumns,
-    options: ReadOptions,
-) -> CliResult<IngestOutcome> {
-    if opened.config.design == Design::Multisine {
-        let templates = (
-            roles.reference.unwrap_or("{axis}_r"),
-            roles.output.unwrap_or("{axis}_a"),
-        );
-        for (flag, template) in [
-            ("--reference-column", templates.0),
-            ("--output-column", templates.1),
-        ] {
-            if !template.contains("{axis}") {
-                return Err(CliError::Input(format!(
-                    "{flag} `{template}`: a flight carries every axis; name the columns with `{{axis}}` in them, e.g. `{{axis}}_r`"
-                )));
-            }
-        }
-        let columns = |axis: &str| {
-            (
-                templates.0.replace("{axis}", axis),
-                templates.1.replace("{axis}", axis),
-            )
-        };
-        let format = FlightLogFormat {
-            time: roles.time,
-            columns: &columns,
-            options,
-        };
-        opened.ingest_flight(robot, plan, log_name, content, &format)
-    } else {
-        let columns = Columns {
-            time: roles.time.to_string(),
-            reference: roles.reference.unwrap_or("reference").to_string(),
-            output: roles.output.unwrap_or("output").to_string(),
-        };
-        columns
-            .check()
-            .map_err(|e| CliError::Input(e.to_string()))?;
-        opened.ingest(robot, plan, log_name, content, &columns, options)
-    }
-    .map_err(study_error)
 }
 
 /// What an ingest did, the log's reading and every fitted line: |Ĝ|, phase (deg), standard error,
@@ -206,38 +144,7 @@ fn print_ingest(study: &Path, plan: &str, robot: &str, outcome: &IngestOutcome, 
     let stored = matches!(outcome.ingested, Ingested::Stored);
     let report = &outcome.report;
     if json {
-        let axes: Vec<serde_json::Value> = outcome
-            .axes
-            .iter()
-            .enumerate()
-            .map(|(a, (axis, samples))| {
-                let content = outcome.content.get(a).copied().flatten();
-                let lines: Vec<serde_json::Value> = samples
-                    .iter()
-                    .map(|s| {
-                        let g = s.response();
-                        json!({
-                            "omega_rad_s": s.omega_rad_s,
-                            "response": s.response,
-                            "gain": g.norm(),
-                            "phase_deg": g.arg().to_degrees(),
-                            "standard_error": s.standard_error,
-                            "harmonic_ratio": s.harmonic_ratio,
-                        })
-                    })
-                    .collect();
-                json!({
-                    "axis": axis,
-                    "samples": lines,
-                    "intermodulation_ratio": content.map(|c| c.intermodulation_ratio),
-                    "cross_axis_ratio": content.map(|c| c.cross_axis_ratio),
-                })
-            })
-            .collect();
-        println!(
-            "{}",
-            json!({ "plan": plan, "robot": robot, "stored": stored, "log": report, "axes": axes })
-        );
+        println!("{}", outcome.json(plan, robot));
         return;
     }
     if stored {
@@ -308,7 +215,7 @@ fn read_bag(
         }
         let axes: Vec<&str> = study.config.axes.iter().map(String::as_str).collect();
         let text = shareguard_bag::read_bag(&bytes, reference, output, &axes).map_err(bag_error)?;
-        return Ok((text, ("{axis}_r".into(), "{axis}_a".into())));
+        return Ok((text, (FLIGHT_TEMPLATES.0.into(), FLIGHT_TEMPLATES.1.into())));
     }
     let axis = study
         .store()
@@ -374,22 +281,7 @@ pub fn run(args: &StudyArgs) -> CliResult<()> {
             let created =
                 Study::create(study, &config.display().to_string(), &text).map_err(study_error)?;
             if *json {
-                let c = &created.config;
-                let version = created
-                    .store()
-                    .schema_version()
-                    .map_err(|e| study_error(e.into()))?;
-                println!(
-                    "{}",
-                    json!({
-                        "study": study,
-                        "target": c.target,
-                        "sources": c.sources,
-                        "axes": c.axes,
-                        "band_rad_s": [c.band.0, c.band.1],
-                        "schema_version": version,
-                    })
-                );
+                println!("{}", created.description().map_err(study_error)?);
                 return Ok(());
             }
             println!(
@@ -455,15 +347,9 @@ pub fn run(args: &StudyArgs) -> CliResult<()> {
                     output: output_column.as_deref(),
                 },
             };
-            let outcome = ingest_log(
-                &mut opened,
-                robot,
-                plan,
-                &log_name,
-                &content,
-                &roles,
-                options,
-            )?;
+            let outcome = opened
+                .ingest_log(robot, plan, &log_name, &content, &roles, options)
+                .map_err(study_error)?;
             print_ingest(study, plan, robot, &outcome, *json);
             Ok(())
         }
@@ -573,28 +459,14 @@ fn print_nothing_or_json<T: serde::Serialize>(
     files: &[String],
     json: bool,
 ) {
-    if !json {
+    if json {
+        println!("{}", next_json(planned, files));
+    } else {
         println!(
             "{}: nothing to fly: every axis has finished (see `shareguard study status`)",
             study.display()
         );
-        return;
     }
-    let list: Vec<serde_json::Value> = planned
-        .iter()
-        .enumerate()
-        .map(|(i, item)| {
-            let mut v = serde_json::to_value(item).expect("serialisable");
-            if let Some(file) = files.get(i) {
-                v["reference_csv"] = json!(file);
-            }
-            v
-        })
-        .collect();
-    println!(
-        "{}",
-        json!({ "experiments": list, "done": planned.is_empty() })
-    );
 }
 
 /// `study next` of a multisine study: one flight per robot carrying every axis; `--out DIR`
@@ -660,14 +532,13 @@ fn next_flights(
 
 /// The reference of a single-sinusoid experiment as CSV: `t` and `column`, A sin(ωt) every `dt` s.
 pub(crate) fn experiment_csv(e: &NextExperiment, dt: f64, column: &str) -> CliResult<String> {
-    let count = checked_sample_count(e.duration_s, dt)
-        .map_err(|error| CliError::Input(format!("--rate: plan `{}`: {error}", e.plan_id)))?
-        + 1;
-    let mut csv = String::with_capacity(count * 32);
+    let reference = e
+        .reference(dt)
+        .map_err(|error| CliError::Input(format!("--rate: plan `{}`: {error}", e.plan_id)))?;
+    let mut csv = String::with_capacity(reference.len() * 32);
     let _ = writeln!(csv, "t,{column}");
-    for k in 0..count {
-        let t = k as f64 * dt;
-        let _ = writeln!(csv, "{t},{}", e.amplitude * (e.omega_rad_s * t).sin());
+    for (k, value) in reference.iter().enumerate() {
+        let _ = writeln!(csv, "{},{value}", k as f64 * dt);
     }
     Ok(csv)
 }
@@ -675,10 +546,9 @@ pub(crate) fn experiment_csv(e: &NextExperiment, dt: f64, column: &str) -> CliRe
 /// A flight's references as CSV: `t` and one column per axis of the study (the faded
 /// references, zeros for an axis the flight leaves out).
 pub(crate) fn flight_csv(opened: &Study, flight: &NextFlight) -> CliResult<String> {
-    let share = opened
-        .robot_flight_of(&flight.plan_id)
+    let references = opened
+        .flight_references(&flight.plan_id)
         .map_err(study_error)?;
-    let references = references(&share).map_err(study_error)?;
     let mut csv = String::with_capacity(references[0].len() * 48);
     csv.push('t');
     for axis in &opened.config.axes {
@@ -699,35 +569,7 @@ fn status(study: &Path, json: bool) -> CliResult<()> {
     let opened = Study::open_read_only(study).map_err(study_error)?;
     let status = opened.status().map_err(study_error)?;
     if json {
-        let axes: Vec<serde_json::Value> = status
-            .axes
-            .iter()
-            .map(|a| {
-                let sources: Vec<serde_json::Value> = opened
-                    .config
-                    .sources
-                    .iter()
-                    .zip(&a.estimates)
-                    .map(|(name, e)| json!({ "name": name, "estimate": e }))
-                    .collect();
-                json!({
-                    "axis": a.axis,
-                    "iterations": a.iterations,
-                    "converged": a.converged,
-                    "finished": a.finished,
-                    "sources": sources,
-                })
-            })
-            .collect();
-        println!(
-            "{}",
-            json!({
-                "axes": axes,
-                "robot_seconds": status.robot_seconds,
-                "samples": status.samples,
-                "imported": status.imported,
-            })
-        );
+        println!("{}", status.json(&opened.config.sources));
         return Ok(());
     }
     println!(
@@ -832,15 +674,12 @@ fn certify(
     };
     // Remark 1 with noise on neither side: the baseline log's noise energy comes off.
     let noise_std = opened.target_noise_std().map_err(study_error)?;
-    let (measured_baseline, baseline) = match baseline_log {
+    let baseline = match baseline_log {
         Some(path) => {
             let (errors, seconds, _) = log_errors(path, "--baseline-log")?;
-            (
-                Some(errors.iter().fold(0.0, |sum: f64, e| sum.hypot(*e))),
-                Some(baseline_without_noise(&errors, &noise_std, seconds)),
-            )
+            Some(BaselineError::new(&errors, &noise_std, seconds))
         }
-        None => (None, None),
+        None => None,
     };
     let mut residuals = std::collections::BTreeMap::new();
     for spec in source_residuals {
@@ -863,15 +702,14 @@ fn certify(
         }
     }
     let certificates = opened
-        .certify_trajectory(&trajectory_axes, baseline, &residuals)
+        .certify_trajectory(
+            &trajectory_axes,
+            baseline.map(|b| b.without_noise),
+            &residuals,
+        )
         .map_err(study_error)?;
     if json {
-        let mut out = json!({
-            "baseline_error": baseline,
-            "baseline_error_measured": measured_baseline,
-            "baseline_noise_std": noise_std,
-            "certificates": certificates,
-        });
+        let mut out = certify_json(&certificates, baseline, &noise_std);
         trajectory.add_to(&mut out);
         println!("{out}");
         return Ok(());
@@ -886,13 +724,13 @@ fn certify(
             .map(|(d, a)| format!("{a} {}", significant(*d, 5)))
             .collect::<Vec<_>>()
             .join(", "),
-        match (baseline, measured_baseline) {
-            (Some(e), Some(m)) => format!(
+        match baseline {
+            Some(b) => format!(
                 ", baseline ‖e_t,b‖₂ = {} ({} as logged, less its noise)",
-                significant(e, 5),
-                significant(m, 5)
+                significant(b.without_noise, 5),
+                significant(b.measured, 5)
             ),
-            _ => ", no baseline log (bounds only)".into(),
+            None => ", no baseline log (bounds only)".into(),
         }
     );
     for c in &certificates {

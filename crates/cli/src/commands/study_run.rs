@@ -25,9 +25,9 @@ use std::process::{Command, Stdio};
 
 use serde_json::json;
 use shareguard::estimator::Design;
-use shareguard_study::{ReadOptions, Study};
+use shareguard_study::{LogColumns, ReadOptions, Study, FLIGHT_TEMPLATES};
 
-use crate::commands::study::{experiment_csv, flight_csv, ingest_log, study_error, LogColumns};
+use crate::commands::study::{experiment_csv, flight_csv, study_error};
 use crate::error::{CliError, CliResult, EXIT_BAD_INPUT, EXIT_BAD_LOG};
 use crate::files;
 use crate::format::significant;
@@ -88,7 +88,7 @@ fn pending(opened: &Study) -> CliResult<Vec<Pending>> {
                     duration_s: f.duration_s,
                     fade_s: f.fade_s,
                     sample_period_s: f.sample_period_s,
-                    columns: ("{axis}_r".into(), "{axis}_a".into()),
+                    columns: (FLIGHT_TEMPLATES.0.into(), FLIGHT_TEMPLATES.1.into()),
                 })
             })
             .collect();
@@ -148,15 +148,17 @@ impl Runner<'_> {
             output: Some(&flight.columns.1),
         };
         let name = log.display().to_string();
-        match ingest_log(
-            &mut opened,
-            &flight.robot,
-            &flight.plan_id,
-            &name,
-            &content,
-            &roles,
-            self.options,
-        ) {
+        let outcome = opened
+            .ingest_log(
+                &flight.robot,
+                &flight.plan_id,
+                &name,
+                &content,
+                &roles,
+                self.options,
+            )
+            .map_err(study_error);
+        match outcome {
             Ok(_) => Ok(Attempt::Stored),
             Err(CliError::BadLog(reason)) => {
                 // Never over an earlier refused log: nothing measured is lost.

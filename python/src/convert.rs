@@ -85,7 +85,10 @@ pub fn to_python<'py>(py: Python<'py>, value: &Value) -> PyResult<Bound<'py, PyA
 }
 
 /// A serialisable library value as Python (through its JSON form, the same as `--json`'s).
-pub fn serialised<'py, T: serde::Serialize>(py: Python<'py>, value: &T) -> PyResult<Bound<'py, PyAny>> {
+pub fn serialised<'py, T: serde::Serialize>(
+    py: Python<'py>,
+    value: &T,
+) -> PyResult<Bound<'py, PyAny>> {
     let json = serde_json::to_value(value)
         .map_err(|e| crate::errors::runtime(format!("cannot convert the result: {e}")))?;
     to_python(py, &json)
@@ -107,7 +110,9 @@ pub fn to_json(value: &Bound<'_, PyAny>, name: &str) -> PyResult<Value> {
         if let Ok(u) = value.extract::<u64>() {
             return Ok(Value::from(u));
         }
-        return Err(input(format!("{name}: the integer {value} is out of range")));
+        return Err(input(format!(
+            "{name}: the integer {value} is out of range"
+        )));
     }
     if let Ok(f) = value.extract::<f64>() {
         if value.is_instance_of::<PyFloat>() || value.hasattr("__float__")? {
@@ -123,7 +128,10 @@ pub fn to_json(value: &Bound<'_, PyAny>, name: &str) -> PyResult<Value> {
         let mut map = serde_json::Map::new();
         for (key, item) in dict.iter() {
             let key: String = key.extract().map_err(|_| {
-                input(format!("{name}: every key must be a string, got {}", type_name(&key)))
+                input(format!(
+                    "{name}: every key must be a string, got {}",
+                    type_name(&key)
+                ))
             })?;
             let item = to_json(&item, &format!("{name}[{key:?}]"))?;
             map.insert(key, item);

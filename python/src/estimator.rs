@@ -353,10 +353,7 @@ impl PyEstimator {
 }
 
 /// y_d sampled at `t` (uniform from 0) as a trajectory, and its sample period.
-fn desired_trajectory(
-    t: &Bound<'_, PyAny>,
-    y_d: &Bound<'_, PyAny>,
-) -> PyResult<(Trajectory, f64)> {
+fn desired_trajectory(t: &Bound<'_, PyAny>, y_d: &Bound<'_, PyAny>) -> PyResult<(Trajectory, f64)> {
     let times = finite_floats(t, "t")?;
     let values = finite_floats(y_d, "y_d")?;
     if times.len() != values.len() {

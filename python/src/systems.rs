@@ -11,7 +11,12 @@ use crate::errors::input;
 
 /// A continuous-time SISO transfer function with delay (the library's, the one `analyze` and
 /// `certify` read from `[systems.NAME]`).
-#[pyclass(name = "TransferFunction", module = "shareguard", frozen, from_py_object)]
+#[pyclass(
+    name = "TransferFunction",
+    module = "shareguard",
+    frozen,
+    from_py_object
+)]
 #[derive(Clone)]
 pub struct PyTransferFunction {
     pub inner: TransferFunction,
@@ -161,7 +166,9 @@ pub fn system(value: &Bound<'_, PyAny>, name: &str) -> PyResult<TransferFunction
     if let Ok(pair) = value.cast::<PyTuple>() {
         if pair.len() == 2 {
             let delay: f64 = pair.get_item(1)?.extract().map_err(|_| {
-                input(format!("{name}: a (system, delay) pair needs the delay in seconds as a number"))
+                input(format!(
+                    "{name}: a (system, delay) pair needs the delay in seconds as a number"
+                ))
             })?;
             let inner = pair.get_item(0)?;
             if let Ok(tf) = inner.extract::<PyTransferFunction>() {

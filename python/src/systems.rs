@@ -197,6 +197,7 @@ pub fn system(value: &Bound<'_, PyAny>, name: &str) -> PyResult<TransferFunction
 }
 
 /// A dict name → system, in its order.
+#[expect(dead_code, reason = "for `analyze`, whose binding is not written yet")]
 pub fn named_systems(
     value: &Bound<'_, PyAny>,
     name: &str,

@@ -10,6 +10,7 @@ mod errors;
 mod estimator;
 mod fit;
 mod reproduction;
+mod study;
 mod systems;
 
 #[pymodule]
@@ -18,6 +19,7 @@ fn _shareguard(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add_class::<systems::PyTransferFunction>()?;
     module.add_class::<estimator::PyEstimator>()?;
     module.add_class::<estimator::PyExperiment>()?;
+    module.add_class::<study::PyStudy>()?;
     module.add_function(wrap_pyfunction!(fit::fit_response, module)?)?;
     module.add_function(wrap_pyfunction!(reproduction::reproduce, module)?)?;
     module.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -17,8 +17,14 @@ from conftest import ROOT, fly, run_cli
 
 # Per robot and axis: a python-control system and its delay (s).
 ROBOTS = {
-    "t": {"x": (control.tf([16.0], [1.0, 2.4, 16.0]), 0.02), "y": (control.tf([9.0], [1.0, 3.0, 9.0]), 0.0)},
-    "s1": {"x": (control.tf([4.0], [1.0, 3.2, 4.0]), 0.1), "y": (control.tf([1.0], [0.2, 1.0]), 0.05)},
+    "t": {
+        "x": (control.tf([16.0], [1.0, 2.4, 16.0]), 0.02),
+        "y": (control.tf([9.0], [1.0, 3.0, 9.0]), 0.0),
+    },
+    "s1": {
+        "x": (control.tf([4.0], [1.0, 3.2, 4.0]), 0.1),
+        "y": (control.tf([1.0], [0.2, 1.0]), 0.05),
+    },
 }
 # Standard deviation of the measurement noise added to every logged output, m.
 NOISE_STD = 1e-3
@@ -45,7 +51,12 @@ def paper_config():
         "min_amplitude": 0.05,
         "seed": 5,
         "convergence": {"max_iterations": 6},
-        "duration": {"min_settle_s": 3.0, "settle_periods": 0.5, "periods": 1.0, "min_window_s": 4.0},
+        "duration": {
+            "min_settle_s": 3.0,
+            "settle_periods": 0.5,
+            "periods": 1.0,
+            "min_window_s": 4.0,
+        },
         "envelope": envelopes(["x"]),
     }
 
@@ -81,7 +92,10 @@ def flown(study, item, rng):
     """The log of `item` (an entry of `study.next()`): t, the reference flown, the output."""
     time, reference = item["time"], item["reference"]
     if isinstance(reference, dict):
-        output = {axis: measured(item["robot"], axis, time, r, rng) for axis, r in reference.items()}
+        output = {
+            axis: measured(item["robot"], axis, time, values, rng)
+            for axis, values in reference.items()
+        }
     else:
         output = measured(item["robot"], item["axis"], time, reference, rng)
     return time, reference, output
@@ -156,20 +170,20 @@ def test_a_study_driven_from_python_is_the_clis_study(request, name):
     assert status == cli_json("study", "status", str(study.path))
     assert cli_json("study", "next", str(study.path)) == {"experiments": [], "done": True}
     assert all(axis["finished"] for axis in status["axes"])
-    assert all(source["estimate"] is not None for axis in status["axes"] for source in axis["sources"])
+    estimates = [source["estimate"] for axis in status["axes"] for source in axis["sources"]]
+    assert None not in estimates
     assert set(status["robot_seconds"]) == {"t", "s1"}
+    # Every iteration is one log per robot: a sinusoid on the one axis, or a flight of them all.
+    assert logs == 2 * status["axes"][0]["iterations"]
     if study.design == "paper":
-        # One sample per log; two robots per iteration.
         assert status["samples"] == logs
-        assert logs == 2 * status["axes"][0]["iterations"]
-    else:
-        assert logs == 2 * status["axes"][0]["iterations"]
 
 
 def test_create_takes_toml_text_and_describes_the_study_as_the_cli(tmp_path):
     text = (ROOT / "examples" / "study.toml").read_text()
     study = sg.Study.create(str(tmp_path / "python.db"), text)
-    created = cli_json("study", "new", str(tmp_path / "cli.db"), "--config", str(ROOT / "examples" / "study.toml"))
+    config = str(ROOT / "examples" / "study.toml")
+    created = cli_json("study", "new", str(tmp_path / "cli.db"), "--config", config)
     description = study.describe()
     assert description["study"] == str(tmp_path / "python.db")
     assert {k: v for k, v in description.items() if k != "study"} == {
@@ -208,7 +222,7 @@ def test_a_refused_log_raises_and_changes_nothing(tmp_path):
     half = len(time) // 2
     with pytest.raises(sg.LogRejected, match="fly the whole plan"):
         study.ingest(item["robot"], item["plan_id"], time[:half], reference[:half], output[:half])
-    with pytest.raises(sg.InputError, match="no plan `x-0-nope`|no plan"):
+    with pytest.raises(sg.InputError, match="no plan `x-0-nope`"):
         study.ingest(item["robot"], "x-0-nope", time, reference, output)
     other = "s1" if item["robot"] == "t" else "t"
     with pytest.raises(sg.InputError, match=f"not `{other}`"):
@@ -221,7 +235,8 @@ def test_a_refused_log_raises_and_changes_nothing(tmp_path):
     assert (db.read_bytes(), study.status()) == before
     # The refused flight flown again in full is stored once; the same log again changes nothing.
     assert study.ingest(item["robot"], item["plan_id"], time, reference, output)["stored"] is True
-    assert study.ingest(item["robot"], item["plan_id"], time, {"x": reference}, output)["stored"] is False
+    again = study.ingest(item["robot"], item["plan_id"], time, {"x": reference}, output)
+    assert again["stored"] is False
     assert study.status()["samples"] == 1
     assert study.status() == cli_json("study", "status", str(db))
 
@@ -235,7 +250,8 @@ def test_a_multisine_log_needs_every_axis(tmp_path):
     with pytest.raises(sg.InputError, match="no `y`"):
         study.ingest(item["robot"], item["plan_id"], time, {"x": reference["x"]}, output)
     with pytest.raises(sg.InputError, match="`z` is not an axis"):
-        study.ingest(item["robot"], item["plan_id"], time, {**reference, "z": reference["x"]}, output)
+        extra = {**reference, "z": reference["x"]}
+        study.ingest(item["robot"], item["plan_id"], time, extra, output)
     wrong = {axis: 1.2 * values for axis, values in reference.items()}
     with pytest.raises(sg.LogRejected, match="not the planned one"):
         study.ingest(item["robot"], item["plan_id"], time, wrong, output)
@@ -268,7 +284,8 @@ def test_certify_from_python_is_study_certify(paper_study, tmp_path):
         "--duration", "20", "--hold", "0", "--ramp", "0", "--baseline-log", str(log),
     )
     report = study.certify(time, y_d, baseline_output=baseline)
-    assert set(report) == {"baseline_error", "baseline_error_measured", "baseline_noise_std", "certificates"}
+    keys = {"baseline_error", "baseline_error_measured", "baseline_noise_std", "certificates"}
+    assert set(report) == keys
     assert report == approx_json({key: cli[key] for key in report})
     # The measured baseline loses the target's noise; y_d as a dict is the same trajectory.
     assert report["baseline_error"] < report["baseline_error_measured"]
@@ -283,7 +300,7 @@ def test_certify_refuses_what_the_study_cannot_certify(paper_study):
     study, _ = paper_study
     time = np.arange(1000) * 0.01
     y_d = 0.2 * np.sin(1.1 * time)
-    with pytest.raises(sg.InputError, match="axis `?z`?|z"):
+    with pytest.raises(sg.InputError, match="axis z: the trajectory moves along it"):
         study.certify(time, {"x": y_d, "z": y_d})
     with pytest.raises(sg.InputError, match="uniform"):
         study.certify(np.r_[time[:-1], 20.0], y_d)

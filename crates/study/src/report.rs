@@ -147,3 +147,47 @@ pub fn certify_json(
         "certificates": certificates,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::flight_log::LogError;
+    use crate::store::StoreError;
+    use crate::study::ErrorKind;
+
+    #[test]
+    fn next_json_names_the_written_files_and_says_when_done() {
+        let planned = [json!({ "plan_id": "a" }), json!({ "plan_id": "b" })];
+        let listed = next_json(&planned, &["a.csv".to_string()]);
+        assert_eq!(listed["done"], false);
+        assert_eq!(listed["experiments"][0]["reference_csv"], "a.csv");
+        assert!(listed["experiments"][1].get("reference_csv").is_none());
+        assert_eq!(
+            next_json::<Value>(&[], &[]),
+            json!({ "experiments": [], "done": true })
+        );
+    }
+
+    #[test]
+    fn the_baseline_is_measured_over_every_axis_and_loses_its_noise() {
+        let baseline = BaselineError::new(&[3.0, 4.0], &[Some(0.1), None], 100.0);
+        assert_eq!(baseline.measured, 5.0);
+        assert_eq!(baseline.without_noise, (9.0f64 - 1.0 + 16.0).sqrt());
+    }
+
+    #[test]
+    fn errors_have_the_kind_a_front_end_reports() {
+        let log = |error| StudyError::Log {
+            path: "log.csv".into(),
+            error,
+        };
+        assert_eq!(log(LogError::Fit("cut".into())).kind(), ErrorKind::BadLog);
+        assert_eq!(log(LogError::Empty("t".into())).kind(), ErrorKind::Input);
+        let io = StoreError::Io {
+            path: "study.db".into(),
+            message: "disk full".into(),
+        };
+        assert_eq!(StudyError::from(io).kind(), ErrorKind::Io);
+        assert_eq!(StudyError::Usage("no".into()).kind(), ErrorKind::Input);
+    }
+}

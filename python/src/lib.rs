@@ -11,6 +11,7 @@ mod errors;
 mod estimator;
 mod fit;
 mod reproduction;
+mod study;
 mod systems;
 
 #[pymodule]
@@ -19,6 +20,7 @@ fn _shareguard(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add_class::<systems::PyTransferFunction>()?;
     module.add_class::<estimator::PyEstimator>()?;
     module.add_class::<estimator::PyExperiment>()?;
+    module.add_class::<study::PyStudy>()?;
     module.add_function(wrap_pyfunction!(analysis::analyze, module)?)?;
     module.add_function(wrap_pyfunction!(fit::fit_response, module)?)?;
     module.add_function(wrap_pyfunction!(reproduction::reproduce, module)?)?;

@@ -121,13 +121,31 @@ class Estimator:
     def __copy__(self) -> "Estimator": ...
 
 class Study:
-    """The study store of `shareguard study`: plans, logs and certificates on real robots."""
+    """The study store of `shareguard study` (SQLite): plans, logs and certificates on real
+    robots. Each call reopens the file, as each CLI command does, so Python and the CLI can take
+    turns on one store."""
 
     @staticmethod
-    def create(path: PathLike, config: Union[str, Mapping[str, Any]]) -> "Study": ...
+    def create(path: PathLike, config: Union[str, Mapping[str, Any]]) -> "Study":
+        """A new store at `path` from a config dict or TOML text (`study new`)."""
     @staticmethod
     def open(path: PathLike) -> "Study": ...
-    def next(self) -> list[dict[str, Any]]: ...
+    @property
+    def path(self) -> "os.PathLike[str]": ...
+    @property
+    def target(self) -> str: ...
+    @property
+    def sources(self) -> list[str]: ...
+    @property
+    def axes(self) -> list[str]: ...
+    @property
+    def design(self) -> str:
+        """"paper" (one sinusoid per axis and robot) or "multisine" (one flight per robot)."""
+    def describe(self) -> dict[str, Any]:
+        """The dict of `study new --json`."""
+    def next(self) -> list[dict[str, Any]]:
+        """`study next --json`'s items, each with `time` (s) and `reference` (an array, or a dict
+        axis → array for a multisine flight); an empty list once every axis has finished."""
     def ingest(
         self,
         robot: str,
@@ -135,15 +153,21 @@ class Study:
         t: ArrayLike,
         reference: Union[ArrayLike, Mapping[str, ArrayLike]],
         output: Union[ArrayLike, Mapping[str, ArrayLike]],
-    ) -> dict[str, Any]: ...
-    def status(self) -> dict[str, Any]: ...
+    ) -> dict[str, Any]:
+        """A log of `plan_id` flown by `robot` (the dict of `study ingest --json`); raises
+        LogRejected for a log to fly again, and nothing is stored then."""
+    def status(self) -> dict[str, Any]:
+        """The dict of `study status --json`."""
     def certify(
         self,
         t: ArrayLike,
         y_d: Union[ArrayLike, Mapping[str, ArrayLike]],
         baseline_output: Optional[Union[ArrayLike, Mapping[str, ArrayLike]]] = None,
-    ) -> dict[str, Any]: ...
-    def import_from(self, path: PathLike, robot: str) -> int: ...
+    ) -> dict[str, Any]:
+        """Certificates on y_d(t) (`study certify --json`'s keys); `baseline_output` is the
+        target's logged output flying y_d without a module, its noise energy taken off."""
+    def import_from(self, path: PathLike, robot: str) -> int:
+        """Imports `robot`'s samples from another study's store; returns how many."""
 
 def fit_response(
     t: ArrayLike, reference: ArrayLike, output: ArrayLike, frequencies_rad_s: ArrayLike

@@ -8,7 +8,7 @@ use serde_json::Value;
 
 use crate::errors::input;
 
-/// The most samples one array may carry (the library's signal limit: 2·10⁷).
+/// The most samples one array may carry (the library's signal limit, 2·10⁶).
 const MAX_ARRAY_SAMPLES: usize = shareguard::limits::MAX_SIGNAL_SAMPLES;
 
 /// `value` as a vector of floats: a 1-D numpy array or a sequence of numbers; `name` is the

@@ -45,6 +45,7 @@ impl PyExperiment {
         array(py, self.reference.clone())
     }
 
+    /// The frequencies the reference excites, rad/s (ascending).
     #[getter]
     fn frequencies_rad_s<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         array(py, self.experiment.frequencies_rad_s())
@@ -56,6 +57,7 @@ impl PyExperiment {
         self.experiment.duration_s()
     }
 
+    /// Δt of the reference and of the outputs to log, s.
     #[getter]
     fn sample_period_s(&self) -> f64 {
         self.experiment.sample_period_s()

@@ -106,11 +106,13 @@ impl PyStudy {
         &self.path
     }
 
+    /// The target robot's name (whose tracking a shared module should improve).
     #[getter]
     fn target(&self) -> &str {
         &self.config.target
     }
 
+    /// The source robots' names, in the study's order.
     #[getter]
     fn sources(&self) -> Vec<String> {
         self.config.sources.clone()

@@ -103,11 +103,13 @@ impl PyTransferFunction {
         Ok(crate::convert::array(py, y))
     }
 
+    /// The poles of the rational part (rad/s, complex).
     #[getter]
     fn poles<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<NumpyComplex>> {
         complex_array(py, self.inner.poles())
     }
 
+    /// The zeros of the rational part (rad/s, complex).
     #[getter]
     fn zeros<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<NumpyComplex>> {
         complex_array(py, self.inner.zeros())

@@ -3,8 +3,8 @@
 //! opens the file as the CLI's command of the same name does, so Python and the CLI can take
 //! turns on one study. The dicts are the CLI's `--json` objects (the study crate builds both).
 
+use shareguard::csv::columns_text;
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use numpy::PyArray1;
@@ -337,7 +337,7 @@ impl PyStudy {
                 columns.push(output);
             }
             return Ok(LogText {
-                content: csv_text(&header, &columns),
+                content: columns_text(&header, &columns),
                 columns: FLIGHT_TEMPLATES,
                 axis: None,
             });
@@ -353,7 +353,7 @@ impl PyStudy {
         }
         let header = ["t", SINUSOID_COLUMNS.0, SINUSOID_COLUMNS.1].map(String::from);
         Ok(LogText {
-            content: csv_text(&header, &[time, reference.as_slice(), output.as_slice()]),
+            content: columns_text(&header, &[time, reference.as_slice(), output.as_slice()]),
             columns: SINUSOID_COLUMNS,
             axis: reference_axis.or(output_axis),
         })
@@ -561,25 +561,6 @@ fn single_axis(
             "{name}: a sinusoid's plan flies one axis: give one array (or a dict of that axis alone)"
         ))),
     }
-}
-
-/// CSV text: a header row of `header`, then one row per sample of the (equally long) `columns`,
-/// every number written so that it reads back exactly.
-fn csv_text(header: &[String], columns: &[&[f64]]) -> String {
-    let rows = columns.first().map_or(0, |c| c.len());
-    let mut text = String::with_capacity((rows + 1) * 24 * columns.len());
-    text.push_str(&header.join(","));
-    text.push('\n');
-    for k in 0..rows {
-        for (i, column) in columns.iter().enumerate() {
-            if i > 0 {
-                text.push(',');
-            }
-            let _ = write!(text, "{}", column[k]);
-        }
-        text.push('\n');
-    }
-    text
 }
 
 /// Refuses a sinusoid's log given for another axis than its plan's (an unknown plan is left to

@@ -1,6 +1,7 @@
 //! CSV text with a header row, read into columns of finite numbers: the one reader behind sampled
 //! trajectories ([`crate::sampled_trajectory`]) and the study's flight logs
-//! (`shareguard_study::flight_log`). Text in, numbers out: the caller reads the file.
+//! (`shareguard_study::flight_log`). Text in, numbers out: the caller reads the file. And the one
+//! writer of numeric columns ([`columns_text`]), for references and logs the front ends write.
 //!
 //! The rules: a leading byte-order mark, blank lines, spaces around fields and a trailing `\r`
 //! (CRLF files) are ignored; a field may be quoted, `"…"`, with `""` for a quote inside; the
@@ -166,6 +167,27 @@ pub fn read_columns(text: &str, names: &[&str]) -> Result<Columns, CsvError> {
     })
 }
 
+/// `columns` (each as long as the first) as CSV text under `header`: one row per sample, each
+/// value in Rust's shortest round-trip form, so [`read_columns`] gives back the same numbers.
+pub fn columns_text<S: AsRef<str>>(header: &[S], columns: &[&[f64]]) -> String {
+    use std::fmt::Write as _;
+    let rows = columns.first().map_or(0, |c| c.len());
+    let mut text = String::with_capacity((rows + 1) * 24 * columns.len().max(1));
+    let names: Vec<&str> = header.iter().map(AsRef::as_ref).collect();
+    text.push_str(&names.join(","));
+    text.push('\n');
+    for k in 0..rows {
+        for (i, column) in columns.iter().enumerate() {
+            if i > 0 {
+                text.push(',');
+            }
+            let _ = write!(text, "{}", column[k]);
+        }
+        text.push('\n');
+    }
+    text
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -214,5 +236,16 @@ mod tests {
             read_columns("t\n0\n", &["t", "x"]),
             Err(CsvError::MissingColumn { .. })
         ));
+    }
+
+    #[test]
+    fn written_columns_read_back_to_the_same_numbers() {
+        let time = [0.0, 0.1, 0.2];
+        let values = [1.0 / 3.0, -2.5e-300, 7.0];
+        let text = columns_text(&["t", "y"], &[&time, &values]);
+        assert!(text.starts_with("t,y\n"));
+        let read = read_columns(&text, &["t", "y"]).unwrap();
+        assert_eq!(read.columns[0], time);
+        assert_eq!(read.columns[1], values);
     }
 }

@@ -3,10 +3,10 @@
 //! `ingest` takes a flight log back, `status` shows the estimates. Every command rebuilds the
 //! estimator from the stored samples.
 
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use serde_json::json;
+use shareguard::csv::columns_text;
 use shareguard::estimator::Design;
 use shareguard::limits::{checked_sample_count, MAX_SIGNAL_SAMPLES, MIN_SAMPLE_PERIOD_S};
 use shareguard::settings::MIN_SAMPLES_PER_PERIOD;
@@ -535,12 +535,8 @@ pub(crate) fn experiment_csv(e: &NextExperiment, dt: f64, column: &str) -> CliRe
     let reference = e
         .reference(dt)
         .map_err(|error| CliError::Input(format!("--rate: plan `{}`: {error}", e.plan_id)))?;
-    let mut csv = String::with_capacity(reference.len() * 32);
-    let _ = writeln!(csv, "t,{column}");
-    for (k, value) in reference.iter().enumerate() {
-        let _ = writeln!(csv, "{},{value}", k as f64 * dt);
-    }
-    Ok(csv)
+    let time = sample_times(reference.len(), dt);
+    Ok(columns_text(&["t", column], &[&time, &reference]))
 }
 
 /// A flight's references as CSV: `t` and one column per axis of the study (the faded
@@ -549,20 +545,19 @@ pub(crate) fn flight_csv(opened: &Study, flight: &NextFlight) -> CliResult<Strin
     let references = opened
         .flight_references(&flight.plan_id)
         .map_err(study_error)?;
-    let mut csv = String::with_capacity(references[0].len() * 48);
-    csv.push('t');
-    for axis in &opened.config.axes {
-        let _ = write!(csv, ",{axis}");
-    }
-    csv.push('\n');
-    for k in 0..references[0].len() {
-        let _ = write!(csv, "{}", k as f64 * flight.sample_period_s);
-        for axis in &references {
-            let _ = write!(csv, ",{}", axis[k]);
-        }
-        csv.push('\n');
-    }
-    Ok(csv)
+    let time = sample_times(references[0].len(), flight.sample_period_s);
+    let header: Vec<&str> = std::iter::once("t")
+        .chain(opened.config.axes.iter().map(String::as_str))
+        .collect();
+    let columns: Vec<&[f64]> = std::iter::once(time.as_slice())
+        .chain(references.iter().map(Vec::as_slice))
+        .collect();
+    Ok(columns_text(&header, &columns))
+}
+
+/// t_k = k·Δt for `count` samples, s.
+fn sample_times(count: usize, dt: f64) -> Vec<f64> {
+    (0..count).map(|k| k as f64 * dt).collect()
 }
 
 fn status(study: &Path, json: bool) -> CliResult<()> {

@@ -154,3 +154,24 @@ pub fn to_json(value: &Bound<'_, PyAny>, name: &str) -> PyResult<Value> {
         type_name(value)
     )))
 }
+
+/// Δt of uniformly sampled `times` (from 0, every step within 10⁻⁶ Δt of the mean).
+pub fn uniform_period(times: &[f64], name: &str) -> PyResult<f64> {
+    if times.len() < 2 || times[0] != 0.0 {
+        return Err(input(format!(
+            "{name}: give at least two times, starting at 0"
+        )));
+    }
+    let dt = times[times.len() - 1] / (times.len() - 1) as f64;
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(input(format!("{name}: the times must increase")));
+    }
+    for (k, &time) in times.iter().enumerate() {
+        if (time - k as f64 * dt).abs() > 1e-6 * dt {
+            return Err(input(format!(
+                "{name}[{k}] = {time}: the times must be uniform (t_k = k·Δt, Δt = {dt}); resample first"
+            )));
+        }
+    }
+    Ok(dt)
+}

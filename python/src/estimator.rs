@@ -14,7 +14,9 @@ use shareguard::names::{check_name, first_repeated};
 use shareguard::settings::MAX_SOURCES;
 use shareguard::{SampledTrajectory, Trajectory};
 
-use crate::convert::{array, finite_floats, serialised, to_json, to_python, type_name};
+use crate::convert::{
+    array, finite_floats, serialised, to_json, to_python, type_name, uniform_period,
+};
 use crate::errors::{input, log_rejected, runtime};
 
 /// One experiment to fly on the target and on every source: `reference` sampled at `time`
@@ -377,25 +379,4 @@ fn desired_trajectory(t: &Bound<'_, PyAny>, y_d: &Bound<'_, PyAny>) -> PyResult<
         input("t: the times must start at 0 and increase, with at least two samples")
     })?;
     Ok((Trajectory::Sampled(trajectory), sample_period))
-}
-
-/// Δt of uniformly sampled `times` (from 0, every step within 10⁻⁶ Δt of the mean).
-pub fn uniform_period(times: &[f64], name: &str) -> PyResult<f64> {
-    if times.len() < 2 || times[0] != 0.0 {
-        return Err(input(format!(
-            "{name}: give at least two times, starting at 0"
-        )));
-    }
-    let dt = times[times.len() - 1] / (times.len() - 1) as f64;
-    if !(dt.is_finite() && dt > 0.0) {
-        return Err(input(format!("{name}: the times must increase")));
-    }
-    for (k, &time) in times.iter().enumerate() {
-        if (time - k as f64 * dt).abs() > 1e-6 * dt {
-            return Err(input(format!(
-                "{name}[{k}] = {time}: the times must be uniform (t_k = k·Δt, Δt = {dt}); resample first"
-            )));
-        }
-    }
-    Ok(dt)
 }

@@ -19,9 +19,8 @@ use shareguard_study::{
     StudyError, FLIGHT_TEMPLATES,
 };
 
-use crate::convert::{array, finite_floats, to_json, to_python, type_name};
+use crate::convert::{array, finite_floats, to_json, to_python, type_name, uniform_period};
 use crate::errors::{input, io, log_rejected, runtime};
-use crate::estimator::uniform_period;
 
 /// A study's failure as the exception of its kind, with the library's message.
 fn study_error(error: StudyError) -> PyErr {

@@ -117,6 +117,8 @@ def test_trajectories_are_certified_in_every_form():
         {"sample_period": -1.0},
         {"trajectories": ["sin("]},
         {"trajectories": [42]},
+        # 1 100 trajectories of 1 000 s at 1 ms on one source: 1.1e9 samples, beyond the run limit.
+        {"trajectories": [("sin(t)", 1000.0)] * 1100},
     ],
 )
 def test_bad_settings_raise_input_error(kwargs):

@@ -15,6 +15,7 @@ use crate::analysis::{analyze_pair, Direction, NormOutcome, PairAnalysis, PairOp
 use crate::example1::{example1, time_constant, Example1};
 use crate::limits::{MAX_FREQUENCY_RAD_S, MIN_FREQUENCY_RAD_S, MIN_SAMPLE_PERIOD_S};
 use crate::names::MAX_NAME_LENGTH;
+use crate::settings::MAX_RUN_SAMPLES;
 use crate::text::{clip, number, quote};
 use crate::{SumOfSinusoids, Trajectory, TrajectoryError};
 
@@ -77,6 +78,7 @@ impl AnalyzeRequest {
         }
         check_sample_period(self.sample_period)?;
         check_trajectory_samples(&self.trajectories, self.sample_period)?;
+        check_run_samples(&self.trajectories, self.sample_period, self.sources.len())?;
         match self.sources.iter().find(|(_, system)| system.is_zero()) {
             Some((name, _)) => Err(AnalyzeError::ZeroSource { name: name.clone() }),
             None => Ok(()),
@@ -140,6 +142,8 @@ pub enum AnalyzeError {
         trajectory: String,
         reason: TrajectoryError,
     },
+    /// Every trajectory simulated on every pair would exceed [`MAX_RUN_SAMPLES`] samples.
+    Work { sample_period: f64, samples: f64 },
     /// The analysis of a valid pair failed.
     Analysis {
         source: String,
@@ -158,7 +162,7 @@ impl AnalyzeError {
             | Self::ZeroSource { .. } => Some(AnalyzeField::Sources),
             Self::PadeOrder { .. } => Some(AnalyzeField::PadeOrder),
             Self::Band { .. } => Some(AnalyzeField::Band),
-            Self::SamplePeriod { .. } | Self::TrajectorySamples { .. } => {
+            Self::SamplePeriod { .. } | Self::TrajectorySamples { .. } | Self::Work { .. } => {
                 Some(AnalyzeField::SamplePeriod)
             }
             Self::Analysis { .. } => None,
@@ -206,6 +210,13 @@ impl AnalyzeError {
                 number(*sample_period),
                 number(*duration_s),
                 quote(trajectory)
+            ),
+            Self::Work {
+                sample_period,
+                samples,
+            } => format!(
+                " = {}: the trajectories on every source would simulate {samples:.3e} samples, beyond the limit of {MAX_RUN_SAMPLES:e}: raise the sample period, shorten or drop trajectories, or list fewer sources",
+                number(*sample_period)
             ),
             Self::Analysis { reason, .. } => format!(": {reason}"),
         }
@@ -284,6 +295,27 @@ pub fn check_trajectory_samples(
                 reason,
             }
         })?;
+    }
+    Ok(())
+}
+
+/// Σ samples of the trajectories × sources within [`MAX_RUN_SAMPLES`] (each trajectory's count
+/// already checked by [`check_trajectory_samples`]).
+pub fn check_run_samples(
+    trajectories: &[Trajectory],
+    sample_period: f64,
+    sources: usize,
+) -> Result<(), AnalyzeError> {
+    let per_source: f64 = trajectories
+        .iter()
+        .map(|t| t.sample_count(sample_period).map_or(0.0, |n| n as f64))
+        .sum();
+    let samples = per_source * sources as f64;
+    if samples > MAX_RUN_SAMPLES {
+        return Err(AnalyzeError::Work {
+            sample_period,
+            samples,
+        });
     }
     Ok(())
 }
@@ -788,5 +820,16 @@ mod tests {
         let example = report.pairs[0].example1.as_ref().unwrap();
         assert_eq!(example.len(), 1, "the sin(t) probe without trajectories");
         assert!((example[0].closed_form_ratio - 0.6).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_whole_run_is_bounded_before_any_simulation() {
+        let long: Vec<Trajectory> = (0..1100)
+            .map(|_| SumOfSinusoids::parse("sin(t)", 1000.0).unwrap().into())
+            .collect();
+        let error = check_run_samples(&long, 1e-3, 1).unwrap_err();
+        assert!(matches!(error, AnalyzeError::Work { .. }), "{error}");
+        assert_eq!(error.field(), Some(AnalyzeField::SamplePeriod));
+        assert!(check_run_samples(&long[..2], 1e-3, 64).is_ok());
     }
 }

@@ -77,6 +77,7 @@ fn observations(sources: usize) -> Vec<Observation> {
             standard_error: STANDARD_ERROR,
             harmonic_ratio: 0.0,
             fitted_samples: window,
+            local: None,
         }
     };
     omegas

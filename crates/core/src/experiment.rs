@@ -102,11 +102,113 @@ pub struct FrequencyResponseSample {
     pub harmonic_ratio: f64,
     /// Samples in the fit window.
     pub fitted_samples: usize,
+    /// The fit's residual at the free lines around ω, where a multi-frequency fit has them (see
+    /// [`LocalResidual`]); `None` for a single sinusoid's fit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub local: Option<LocalResidual>,
 }
 
 impl FrequencyResponseSample {
     pub fn response(&self) -> Complex64 {
         Complex64::new(self.response[0], self.response[1])
+    }
+
+    /// The same measurement against a reference `factor` times the one it was fitted against:
+    /// Ĝ/factor, every error and local residual scaled alike.
+    pub fn rescaled(mut self, factor: Complex64) -> Self {
+        let g = self.response() / factor;
+        self.response = [g.re, g.im];
+        self.standard_error /= factor.norm();
+        if let Some(local) = self.local.as_mut() {
+            local.white_standard_error /= factor.norm();
+            for line in local.responses.iter_mut() {
+                let d = Complex64::new(line[0], line[1]) / factor;
+                *line = [d.re, d.im];
+            }
+        }
+        self
+    }
+}
+
+/// Lines of a multi-frequency fit's window around each fitted frequency whose residual is kept
+/// (see [`LocalResidual`]).
+pub const LOCAL_LINES: usize = 4;
+
+/// The residual of a multi-frequency fit at the [`LOCAL_LINES`] lines 2πj/T nearest a fitted
+/// frequency ω that the flight does not excite, each expressed as a response: D_j = c_j/(A e^{jφ})
+/// with c_j the residual's sinusoid at line j and A e^{jφ} the reference's line at ω. Under white
+/// noise E|D_j|² equals E|Ĝ − G|²; a transient not yet settled, distortion products or another
+/// axis' coupling raise the D_j near the lines they bias (Pintelon and Schoukens' local estimate
+/// from a single period). Two robots that flew the same plan have the same lines, so the error of
+/// a combination Ĝ_t − R·Ĝ_s can be judged from D_t,j − R·D_s,j, in which what the robots share
+/// cancels ([`paired_standard_error`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LocalResidual {
+    /// √E|Ĝ − G|² under white noise: σ̂ through the regression, in Ĝ's units.
+    pub white_standard_error: f64,
+    /// The lines' frequencies, rad/s; the first `count` are used.
+    pub omegas_rad_s: [f64; LOCAL_LINES],
+    /// D_j as [re, im], in Ĝ's units.
+    pub responses: [[f64; 2]; LOCAL_LINES],
+    pub count: usize,
+}
+
+impl LocalResidual {
+    /// The mean of |D_t,j − ratio·D_s,j|² over the lines (E|Ĝ_t − ratio·Ĝ_s − (G_t − ratio·G_s)|²
+    /// as the lines estimate it) and its white-noise value, or `None` unless both fits kept the
+    /// same lines.
+    fn paired_variances(&self, source: &Self, ratio: Complex64) -> Option<(f64, f64)> {
+        let count = self.count.min(LOCAL_LINES);
+        let same_lines = count > 0
+            && count == source.count
+            && self.omegas_rad_s[..count]
+                .iter()
+                .zip(&source.omegas_rad_s[..count])
+                .all(|(a, b)| (a - b).abs() <= 1e-9 * a.abs().max(1.0));
+        if !same_lines {
+            return None;
+        }
+        let local = self.responses[..count]
+            .iter()
+            .zip(&source.responses[..count])
+            .map(|(t, s)| {
+                (Complex64::new(t[0], t[1]) - ratio * Complex64::new(s[0], s[1])).norm_sqr()
+            })
+            .sum::<f64>()
+            / count as f64;
+        let white = self.white_standard_error.powi(2)
+            + ratio.norm_sqr() * source.white_standard_error.powi(2);
+        Some((local, white))
+    }
+}
+
+/// The local content replaces the white-noise variance of a fitted response when it exceeds it
+/// by this factor: the 99th percentile of χ²₈/8, the ratio's law under white noise with
+/// [`LOCAL_LINES`] = 4 lines (8 coefficients), so white noise alone trips it on 1 % of lines.
+pub const LOCAL_SIGNIFICANCE: f64 = 2.51;
+
+/// √E|Ĝ_t − R·Ĝ_s − (G_t − R·G_s)|² for R = `ratio`, the error of the numerator of
+/// Ĝ_s⁻¹Ĝ_t − 1 = (Ĝ_t − Ĝ_s)/Ĝ_s at R = Ĝ_t/Ĝ_s. Where both samples keep the same local lines
+/// (two robots that flew one plan), it is judged from the pair's own residual combination
+/// D_t,j − R·D_s,j: the larger of its mean square and white noise when it exceeds white noise by
+/// [`LOCAL_SIGNIFICANCE`], white noise otherwise; so a transient or distortion product the two
+/// robots share, which cancels in the ratio, does not count against it, and one they do not
+/// share does. Otherwise √(σ_t² + |R|²σ_s²) from each sample's own standard error.
+pub fn paired_standard_error(
+    target: &FrequencyResponseSample,
+    source: &FrequencyResponseSample,
+    ratio: Complex64,
+) -> f64 {
+    let paired = target
+        .local
+        .as_ref()
+        .zip(source.local.as_ref())
+        .and_then(|(t, s)| t.paired_variances(s, ratio));
+    match paired {
+        Some((local, white)) if local > LOCAL_SIGNIFICANCE * white => local.sqrt(),
+        Some((_, white)) => white.sqrt(),
+        None => (target.standard_error.powi(2) + ratio.norm_sqr() * source.standard_error.powi(2))
+            .sqrt(),
     }
 }
 
@@ -205,6 +307,7 @@ pub fn fit_response(
             f64::INFINITY
         },
         fitted_samples: y.len(),
+        local: None,
     })
 }
 

@@ -436,6 +436,7 @@ mod tests {
             standard_error: 1e-4,
             harmonic_ratio: 0.0,
             fitted_samples: 1000,
+            local: None,
         };
         let mut estimators = estimators();
         let mut flights = 0;

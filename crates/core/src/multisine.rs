@@ -42,7 +42,8 @@ use std::f64::consts::PI;
 
 use serde::{Deserialize, Serialize};
 
-use crate::experiment::FrequencyResponseSample;
+use crate::experiment::{FrequencyResponseSample, LocalResidual};
+pub use crate::experiment::{LOCAL_LINES, LOCAL_SIGNIFICANCE};
 use crate::limits::{self, LimitError};
 use crate::text::number;
 
@@ -822,8 +823,9 @@ fn regress(design: &Design, solver: &Solver, y: &[f64]) -> (Vec<f64>, Vec<f64>, 
     (coefficients.iter().copied().collect(), residual, variance)
 }
 
-/// |c|² of the sinusoid at ω fitted alone to the residual (0 if its 2×2 regression is singular).
-fn residual_content(times: &[f64], residual: &[f64], omega: f64) -> f64 {
+/// c = a + jb of the sinusoid a sin ωt + b cos ωt fitted alone to the residual (0 if its 2×2
+/// regression is singular).
+fn residual_sinusoid(times: &[f64], residual: &[f64], omega: f64) -> nalgebra::Complex<f64> {
     let (mut ss, mut sc, mut cc, mut rs, mut rc) = (0.0, 0.0, 0.0, 0.0, 0.0);
     for (&t, &r) in times.iter().zip(residual) {
         let (s, c) = (omega * t).sin_cos();
@@ -835,11 +837,17 @@ fn residual_content(times: &[f64], residual: &[f64], omega: f64) -> f64 {
     }
     let determinant = ss * cc - sc * sc;
     if determinant.is_nan() || determinant <= 1e-12 * ss.max(cc).powi(2) {
-        return 0.0;
+        return nalgebra::Complex::new(0.0, 0.0);
     }
-    let a = (cc * rs - sc * rc) / determinant;
-    let b = (ss * rc - sc * rs) / determinant;
-    a * a + b * b
+    nalgebra::Complex::new(
+        (cc * rs - sc * rc) / determinant,
+        (ss * rc - sc * rs) / determinant,
+    )
+}
+
+/// |c|² of [`residual_sinusoid`].
+fn residual_content(times: &[f64], residual: &[f64], omega: f64) -> f64 {
+    residual_sinusoid(times, residual, omega).norm_sqr()
 }
 
 fn fit_axis(
@@ -851,7 +859,7 @@ fn fit_axis(
 ) -> AxisFit {
     let (c, residual, variance) = regress(design, solver, y);
     let frequencies = plan.frequencies();
-    let local = local_residual_content(plan, design, &residual);
+    let local = local_residuals(plan, design, &residual);
     let response_of = |column: usize, f: &FrequencyRef| {
         let excitation = &plan.axes[f.axis];
         let (amplitude, phase) = (
@@ -863,9 +871,23 @@ fn fit_axis(
         let white = variance
             * (solver.inverse[(2 * column, 2 * column)]
                 + solver.inverse[(2 * column + 1, 2 * column + 1)]);
-        let colored = local[column] > LOCAL_SIGNIFICANCE * white;
-        let se = if colored { local[column] } else { white }.sqrt() / amplitude.abs();
-        ([g.re, g.im], se)
+        let lines = &local[column];
+        let content =
+            lines.iter().map(|(_, c)| c.norm_sqr()).sum::<f64>() / lines.len().max(1) as f64;
+        let colored = content > LOCAL_SIGNIFICANCE * white;
+        let se = if colored { content } else { white }.sqrt() / amplitude.abs();
+        let mut kept = LocalResidual {
+            white_standard_error: white.sqrt() / amplitude.abs(),
+            omegas_rad_s: [0.0; LOCAL_LINES],
+            responses: [[0.0; 2]; LOCAL_LINES],
+            count: lines.len().min(LOCAL_LINES),
+        };
+        for (j, (omega, c)) in lines.iter().take(LOCAL_LINES).enumerate() {
+            let d = c * rotation;
+            kept.omegas_rad_s[j] = *omega;
+            kept.responses[j] = [d.re, d.im];
+        }
+        ([g.re, g.im], se, (kept.count > 0).then_some(kept))
     };
     let amplitude_sq = |column: usize| c[2 * column].powi(2) + c[2 * column + 1].powi(2);
     let own = &plan.axes[axis].frequencies_rad_s;
@@ -877,7 +899,7 @@ fn fit_axis(
     let (mut samples, mut cross_axis) = (Vec::new(), Vec::new());
     let (mut own_energy, mut cross_energy) = (0.0, 0.0);
     for (column, f) in frequencies.iter().enumerate() {
-        let (response, standard_error) = response_of(column, f);
+        let (response, standard_error, local) = response_of(column, f);
         if f.axis == axis {
             let fundamental = amplitude_sq(column);
             own_energy += fundamental;
@@ -888,6 +910,7 @@ fn fit_axis(
                 standard_error,
                 harmonic_ratio: ratio(harmonic, fundamental),
                 fitted_samples: y.len(),
+                local,
             });
         } else {
             cross_energy += amplitude_sq(column);
@@ -909,22 +932,18 @@ fn fit_axis(
     }
 }
 
-/// Lines of the window weighed around each frequency by [`local_residual_content`].
-pub const LOCAL_LINES: usize = 4;
-
-/// The local content replaces the white-noise variance of a fitted response when it exceeds it
-/// by this factor: the 99th percentile of χ²₈/8, the ratio's law under white noise with
-/// [`LOCAL_LINES`] = 4 lines (8 coefficients), so white noise alone trips it on 1 % of lines.
-pub const LOCAL_SIGNIFICANCE: f64 = 2.51;
-
-/// Per frequency of the flight (in [`MultisinePlan::frequencies`]' order): the mean |c|² of the
-/// residual's sinusoids at the [`LOCAL_LINES`] lines 2πj/T nearest it that the flight does not
-/// excite (below the Nyquist frequency). Under white noise of variance σ² each is about
-/// 4σ²/n, the variance of a fitted coefficient pair; a transient not yet settled or distortion
-/// leaking over the window raises the lines near the ones it biases, so a fitted response's
-/// variance is taken as the larger of the two (Pintelon and Schoukens' local noise estimate,
-/// from a single period).
-fn local_residual_content(plan: &MultisinePlan, design: &Design, residual: &[f64]) -> Vec<f64> {
+/// Per frequency of the flight (in [`MultisinePlan::frequencies`]' order): the residual's
+/// sinusoids c_j at the [`LOCAL_LINES`] lines ω_j = 2πj/T nearest it that the flight does not
+/// excite (below the Nyquist frequency), as (ω_j, c_j). Under white noise of variance σ² each
+/// E|c_j|² is about 4σ²/n, the variance of a fitted coefficient pair; a transient not yet settled
+/// or distortion leaking over the window raises the lines near the ones it biases, so a fitted
+/// response's variance is taken as the larger of the two (Pintelon and Schoukens' local noise
+/// estimate, from a single period; see [`LocalResidual`]).
+fn local_residuals(
+    plan: &MultisinePlan,
+    design: &Design,
+    residual: &[f64],
+) -> Vec<Vec<(f64, nalgebra::Complex<f64>)>> {
     let delta = plan.resolution_rad_s();
     let highest = PI / plan.sample_period_s - delta;
     let excited = |omega: f64| {
@@ -939,15 +958,13 @@ fn local_residual_content(plan: &MultisinePlan, design: &Design, residual: &[f64
         .iter()
         .map(|&omega| {
             let centre = (omega / delta).round() as i64;
-            let chosen = nearest_free_lines(centre, last, &|j| excited(j as f64 * delta));
-            if chosen.is_empty() {
-                return 0.0;
-            }
-            chosen
+            nearest_free_lines(centre, last, &|j| excited(j as f64 * delta))
                 .iter()
-                .map(|&j| residual_content(&design.times, residual, j as f64 * delta))
-                .sum::<f64>()
-                / chosen.len() as f64
+                .map(|&j| {
+                    let line = j as f64 * delta;
+                    (line, residual_sinusoid(&design.times, residual, line))
+                })
+                .collect()
         })
         .collect()
 }

@@ -16,7 +16,10 @@ use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
-use shareguard::experiment::{fit_response, DurationPolicy};
+use shareguard::estimator::objective;
+use shareguard::experiment::{
+    fit_response, paired_standard_error, DurationPolicy, FrequencyResponseSample,
+};
 use shareguard::multisine::{
     fit_multisine, fit_multisine_with, schroeder_phases, AxisExcitation, MultisineFitError,
     MultisineFitOptions, MultisinePlan, PlanError, Product, ResponseCheckError, MAX_CONTENT_RATIO,
@@ -870,5 +873,126 @@ fn the_standard_error_covers_an_unsettled_transient() {
     assert!(
         worst > 3.0 * white,
         "worst {worst:.2e}, white se {white:.2e}"
+    );
+}
+
+/// Two robots fly one plan (G_t = 1.02·G_s, so E = 0.02 at every line; their own start settled)
+/// with a slow disturbance d(t) in the fit window (a transient not settled). When both carry it in the ratio of their
+/// responses (1.02·d on the target, d on the source) it cancels in Ĝ_s⁻¹Ĝ_t − 1, and the pair's
+/// standard error (`estimator::objective`, from D_t,j − R·D_s,j at the shared local lines) stays
+/// within twice white noise while each robot's own standard error (the local content of d) is
+/// many times larger; when only the target carries it, the pair's standard error rises to the
+/// separate one. In both cases the error of |Ê| lies within 3 of the pair's standard errors.
+#[test]
+fn a_transient_the_pair_shares_cancels_in_its_standard_error_and_a_lone_one_does_not() {
+    let gs = TransferFunction::new(&[4.0], &[1.0, 2.0, 4.0], 0.0).unwrap();
+    let ratio = 1.02;
+    let window = 1000.0 * 0.01;
+    let delta = 2.0 * PI / window;
+    let lines: Vec<f64> = [3.0, 5.0, 12.0, 16.0].iter().map(|m| m * delta).collect();
+    let excitation = AxisExcitation::schroeder(lines.clone(), vec![0.25; lines.len()]);
+    let plan = plan_of(vec![excitation.clone()], 8.0, window);
+    let count = plan.sample_count().unwrap();
+    let disturbance: Vec<f64> = (0..count)
+        .map(|k| {
+            let t = k as f64 * 0.01;
+            0.02 * (-0.3 * t).exp() * (1.3 * t + 0.4).sin()
+        })
+        .collect();
+    let steady = exact_response(&gs, &excitation, 0.01, count);
+    let noise = Normal::new(0.0, 1e-4).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let mut output = |gain: f64, carried: f64| -> Vec<f64> {
+        (0..count)
+            .map(|k| gain * steady[k] + carried * disturbance[k] + noise.sample(&mut rng))
+            .collect()
+    };
+    for (target_carries, source_carries) in [(ratio, 1.0), (1.0, 0.0)] {
+        let shared = source_carries > 0.0;
+        let target = fit_multisine(&plan, &[output(ratio, target_carries)]).unwrap();
+        let source = fit_multisine(&plan, &[output(1.0, source_carries)]).unwrap();
+        for (t, s) in target.axes[0].samples.iter().zip(&source.axes[0].samples) {
+            let (value, paired) = objective(t, s);
+            let g = s.response().norm();
+            let r = (t.response() / s.response()).norm();
+            let separate = (t.standard_error.powi(2) + (r * s.standard_error).powi(2)).sqrt() / g;
+            let local = t.local.unwrap();
+            let white = (local.white_standard_error.powi(2)
+                + (r * s.local.unwrap().white_standard_error).powi(2))
+            .sqrt()
+                / g;
+            let error = (value - (ratio - 1.0)).abs();
+            assert!(
+                error <= 3.0 * paired,
+                "{:.2}: error {error:.2e}, se {paired:.2e}",
+                t.omega_rad_s
+            );
+            if shared {
+                assert!(
+                    paired <= 2.0 * white,
+                    "{:.2}: {paired:.2e} vs white {white:.2e}",
+                    t.omega_rad_s
+                );
+            } else {
+                assert!(
+                    paired >= 0.8 * separate,
+                    "{:.2}: {paired:.2e} vs {separate:.2e}",
+                    t.omega_rad_s
+                );
+            }
+        }
+        if shared {
+            let inflated = target.axes[0]
+                .samples
+                .iter()
+                .filter(|t| t.standard_error > 3.0 * t.local.unwrap().white_standard_error)
+                .count();
+            assert!(
+                inflated >= 2,
+                "the disturbance must show in the robots' own errors"
+            );
+        }
+    }
+}
+
+/// Without local lines on both sides (a sinusoid's fit, or fits of different plans), the pair's
+/// standard error is √(σ_t² + |R|²σ_s²)/|Ĝ_s| from each sample's own.
+#[test]
+fn the_pair_standard_error_falls_back_to_the_separate_one() {
+    let sample = |re: f64, se: f64| FrequencyResponseSample {
+        omega_rad_s: 1.0,
+        response: [re, 0.0],
+        standard_error: se,
+        harmonic_ratio: 0.0,
+        fitted_samples: 100,
+        local: None,
+    };
+    let (t, s) = (sample(1.1, 0.002), sample(1.0, 0.001));
+    let (value, std) = objective(&t, &s);
+    assert!((value - 0.1).abs() < 1e-12);
+    let expected = (0.002f64.powi(2) + (1.1 * 0.001f64).powi(2)).sqrt();
+    assert!((std - expected).abs() < 1e-15, "{std} vs {expected}");
+    let plan = |settle: f64| {
+        let delta = 2.0 * PI / 5.0;
+        plan_of(
+            vec![AxisExcitation::schroeder(vec![2.0 * delta], vec![0.25])],
+            settle,
+            5.0,
+        )
+    };
+    let fitted = |plan: &MultisinePlan, window_lines: f64| {
+        let count = plan.sample_count().unwrap();
+        let y: Vec<f64> = (0..count)
+            .map(|k| (k as f64 * 0.01 * window_lines).sin() * 0.1 + 1e-3 * ((k * 7919) % 13) as f64)
+            .collect();
+        fit_multisine(plan, &[y]).unwrap().axes[0].samples[0]
+    };
+    let a = fitted(&plan(1.0), 2.0 * 2.0 * PI / 5.0);
+    let mut b = a;
+    b.local.as_mut().unwrap().omegas_rad_s[0] += 0.5;
+    let ratio = a.response() / b.response();
+    assert_eq!(
+        paired_standard_error(&a, &b, ratio),
+        (a.standard_error.powi(2) + ratio.norm_sqr() * b.standard_error.powi(2)).sqrt()
     );
 }

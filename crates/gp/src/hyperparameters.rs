@@ -1,5 +1,6 @@
-//! Hyperparameters by maximum marginal likelihood: L-BFGS (argmin) on ln θ mapped into the bounds by a
-//! logistic function, from a data-driven start and seeded random starts; the best evaluated point wins.
+//! Hyperparameters by maximum marginal likelihood (or, with a [`NoisePrior`], maximum a posteriori):
+//! L-BFGS (argmin) on ln θ mapped into the bounds by a logistic function, from a data-driven start
+//! and seeded random starts; the best evaluated point wins.
 
 use std::cell::RefCell;
 
@@ -59,6 +60,35 @@ pub struct FitOptions {
     pub cost_tolerance: f64,
     /// … or the gradient norm (in the logistic coordinates) falls below this.
     pub gradient_tolerance: f64,
+    /// A log-normal prior on σ_n²; `None`: the likelihood alone.
+    #[serde(default)]
+    pub noise_prior: Option<NoisePrior>,
+}
+
+/// ln σ_n² ~ N(ln `median`, `log_std`²): the search maximises ln p(y | θ) + ln p(σ_n²) (up to a
+/// constant). Where each sample's noise is measured and σ_n² scales those measurements, the data
+/// alone often leave σ_n² undetermined (a flat likelihood over a decade with a few samples); the
+/// prior then keeps it at the measurements' own scale, and data that call for another scale
+/// outweigh it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NoisePrior {
+    pub median: f64,
+    pub log_std: f64,
+}
+
+impl NoisePrior {
+    /// ln p(σ_n²) + const and its derivative in ln σ_n².
+    fn log_density(&self, log_noise: f64) -> (f64, f64) {
+        let z = (log_noise - self.median.ln()) / self.log_std;
+        (-0.5 * z * z, -z / self.log_std)
+    }
+
+    fn is_valid(&self) -> bool {
+        self.median.is_finite()
+            && self.median > 0.0
+            && self.log_std.is_finite()
+            && self.log_std > 0.0
+    }
 }
 
 impl Default for FitOptions {
@@ -74,6 +104,7 @@ impl Default for FitOptions {
             evaluations_per_run: 150,
             cost_tolerance: 1e-12,
             gradient_tolerance: 1.5e-8,
+            noise_prior: None,
         }
     }
 }
@@ -82,6 +113,7 @@ impl Default for FitOptions {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Fit {
     pub hyperparameters: Hyperparameters,
+    /// ln p(y | θ), plus ln p(σ_n²) (up to a constant) with a [`NoisePrior`].
     pub log_marginal_likelihood: f64,
     /// Likelihood evaluations the search made (screening and climbs).
     pub evaluations: usize,
@@ -106,6 +138,7 @@ struct Problem<'a> {
     evaluations: std::cell::Cell<usize>,
     /// The last point evaluated, with ln p and its gradient.
     last: RefCell<Option<Evaluation>>,
+    noise_prior: Option<NoisePrior>,
 }
 
 fn logistic(z: f64) -> f64 {
@@ -140,8 +173,15 @@ impl Problem<'_> {
         let hp = Hyperparameters::from_log(theta);
         self.evaluations.set(self.evaluations.get() + 1);
         let (lml, _) = self.likelihood.borrow_mut().evaluate(&hp, false).ok()?;
+        let lml = lml + self.prior(theta).0;
         self.record(hp, lml);
         lml.is_finite().then_some(lml)
+    }
+
+    /// ln p(σ_n²) and its derivative in ln σ_n² (0 without a prior).
+    fn prior(&self, theta: [f64; 3]) -> (f64, f64) {
+        self.noise_prior
+            .map_or((0.0, 0.0), |p| p.log_density(theta[2]))
     }
 
     fn record(&self, hp: Hyperparameters, lml: f64) {
@@ -193,7 +233,10 @@ impl Problem<'_> {
         let hp = Hyperparameters::from_log(theta);
         self.evaluations.set(self.evaluations.get() + 1);
         let (lml, g) = self.likelihood.borrow_mut().evaluate(&hp, true)?;
-        let g = g.expect("asked for the gradient");
+        let mut g = g.expect("asked for the gradient");
+        let (prior, slope) = self.prior(theta);
+        let lml = lml + prior;
+        g[2] += slope;
         self.record(hp, lml);
         let mut gz = [0.0; 3];
         for k in 0..3 {
@@ -267,7 +310,7 @@ pub fn fit_hyperparameters_weighted(
     options: &FitOptions,
 ) -> Result<Fit, GpError> {
     check_training_data(inputs, outputs, noise_weights)?;
-    if !bounds.is_valid() {
+    if !bounds.is_valid() || options.noise_prior.is_some_and(|p| !p.is_valid()) {
         return Err(GpError::InvalidHyperparameters {
             amplitude: bounds.amplitude.0,
             length_scale: bounds.length_scale.0,
@@ -283,6 +326,7 @@ pub fn fit_hyperparameters_weighted(
         run_best: RefCell::new(None),
         evaluations: std::cell::Cell::new(0),
         last: RefCell::new(None),
+        noise_prior: options.noise_prior,
     };
     let n = outputs.len() as f64;
     let variance = centred.iter().map(|y| y * y).sum::<f64>() / n;
@@ -439,5 +483,98 @@ mod tests {
         assert_eq!(a, b);
         assert!(a.hyperparameters.length_scale > 0.3 && a.hyperparameters.length_scale < 10.0);
         assert!(a.hyperparameters.noise_variance < 1e-2);
+    }
+
+    /// Noise scale c (σᵢ² = c·wᵢ) and the GP's fit on `inputs`, with the measured variances
+    /// `weights`, within c ∈ [0.1, 10], with or without the log-normal prior.
+    fn noise_scale(inputs: &[f64], outputs: &[f64], weights: &[f64], prior: bool) -> Fit {
+        let spread = outputs.iter().map(|y| y * y).sum::<f64>() / outputs.len() as f64;
+        let bounds = Bounds {
+            amplitude: (1e-3 * spread, 1e3 * spread),
+            length_scale: (0.05, 30.0),
+            noise_variance: (0.1, 10.0),
+        };
+        let options = FitOptions {
+            noise_prior: prior.then_some(NoisePrior {
+                median: 1.0,
+                log_std: 0.5,
+            }),
+            ..FitOptions::default()
+        };
+        let mean = outputs.iter().sum::<f64>() / outputs.len() as f64;
+        fit_hyperparameters_weighted(
+            Kernel::Matern52,
+            mean,
+            inputs,
+            outputs,
+            weights,
+            &bounds,
+            &options,
+        )
+        .unwrap()
+    }
+
+    /// Four samples of a smooth curve with measured standard errors: the likelihood is nearly flat
+    /// in c over its decade, so maximum likelihood puts c anywhere (here at an edge); with the
+    /// prior c stays within a factor 1.5 of 1. Exact samples (c = 0 would be right) are the
+    /// likelihood's extreme case: it goes to the lower bound, the prior keeps c near 1.
+    #[test]
+    fn the_noise_prior_holds_an_undetermined_scale_at_the_measured_one() {
+        let x = [0.625, 1.249, 1.874, 2.498];
+        let y = [0.0046, 0.0202, 0.0426, 0.0740];
+        let w = [0.0008f64, 0.0002, 0.0005, 0.001].map(|s| s * s);
+        let free = noise_scale(&x, &y, &w, false);
+        let held = noise_scale(&x, &y, &w, true);
+        let c = held.hyperparameters.noise_variance;
+        assert!((1.0 / 1.5..=1.5).contains(&c), "c = {c}");
+        let likelihood_gap = (free.log_marginal_likelihood
+            - (held.log_marginal_likelihood + 0.5 * (c.ln() / 0.5).powi(2)))
+        .abs();
+        assert!(likelihood_gap < 0.5, "{likelihood_gap}");
+        let exact: Vec<f64> = x.iter().map(|u| 0.012 * u * u).collect();
+        assert!(
+            noise_scale(&x, &exact, &w, false)
+                .hyperparameters
+                .noise_variance
+                < 0.11
+        );
+        let c = noise_scale(&x, &exact, &w, true)
+            .hyperparameters
+            .noise_variance;
+        assert!((0.5..=1.0).contains(&c), "c = {c}");
+    }
+
+    /// Data that call for another scale outweigh the prior: 40 samples of a constant whose scatter
+    /// is 2.5× the stated standard error (c = 6.25) read c ≥ 3 (the posterior between the prior's
+    /// 1 and the scatter's 6.25, nearer the data), and with the stated error right (c = 1) c
+    /// within 1.5 of 1.
+    #[test]
+    fn the_noise_prior_yields_to_a_measured_scatter() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut normal = || {
+            let (u, v): (f64, f64) = (rng.random(), rng.random());
+            (-2.0 * (1.0 - u).ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+        };
+        let x: Vec<f64> = (0..40).map(|i| 0.1 * i as f64).collect();
+        for (factor, range) in [(2.5, 3.0..=10.0), (1.0, 1.0 / 1.5..=1.5)] {
+            let y: Vec<f64> = x.iter().map(|_| 1.0 + factor * 0.01 * normal()).collect();
+            let fit = noise_scale(&x, &y, &vec![1e-4; x.len()], true);
+            let c = fit.hyperparameters.noise_variance;
+            assert!(range.contains(&c), "scatter {factor}: c = {c}");
+        }
+    }
+
+    #[test]
+    fn the_noise_prior_slope_is_its_derivative() {
+        let prior = NoisePrior {
+            median: 2.0,
+            log_std: 0.7,
+        };
+        for x in [-3.0, -0.2, 0.69, 2.5] {
+            let h = 1e-6;
+            let numeric = (prior.log_density(x + h).0 - prior.log_density(x - h).0) / (2.0 * h);
+            assert!((numeric - prior.log_density(x).1).abs() < 1e-6, "{x}");
+        }
+        assert_eq!(prior.log_density(2.0f64.ln()).0, 0.0);
     }
 }

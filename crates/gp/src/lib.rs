@@ -12,7 +12,7 @@ pub mod regression;
 
 pub use expected_improvement::expected_improvement;
 pub use hyperparameters::{
-    fit_hyperparameters, fit_hyperparameters_weighted, Bounds, Fit, FitOptions,
+    fit_hyperparameters, fit_hyperparameters_weighted, Bounds, Fit, FitOptions, NoisePrior,
 };
 pub use kernel::{Hyperparameters, Kernel};
 pub use regression::GaussianProcess;

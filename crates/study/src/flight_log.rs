@@ -558,9 +558,7 @@ pub(crate) fn against_flown(
     sample: &mut FrequencyResponseSample,
     flown: shareguard_lti::Complex64,
 ) {
-    let g = sample.response() / flown;
-    sample.response = [g.re, g.im];
-    sample.standard_error /= flown.norm();
+    *sample = sample.rescaled(flown);
 }
 
 #[cfg(test)]

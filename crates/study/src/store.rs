@@ -1227,6 +1227,7 @@ mod tests {
             standard_error: 1e-3,
             harmonic_ratio: 0.001,
             fitted_samples: 600,
+            local: None,
         }
     }
 

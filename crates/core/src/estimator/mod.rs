@@ -13,12 +13,14 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use shareguard_gp::{
     expected_improvement, fit_hyperparameters_weighted, Bounds, FitOptions, GaussianProcess,
-    GpError, Hyperparameters, Kernel,
+    GpError, Hyperparameters, Kernel, NoisePrior,
 };
 
 use shareguard_lti::hinf_norm::golden_section_maximum;
 
-use crate::experiment::{DurationPolicy, ExperimentPlan, FrequencyResponseSample};
+use crate::experiment::{
+    paired_standard_error, DurationPolicy, ExperimentPlan, FrequencyResponseSample,
+};
 
 mod flight;
 mod options;
@@ -176,14 +178,27 @@ pub struct Observation {
     pub sources: Vec<FrequencyResponseSample>,
 }
 
-/// f_n(ω) = |Ĝ_s(jω)⁻¹ Ĝ_t(jω) − 1| and its delta-method standard deviation.
+/// The multi-frequency design's prior on the GP's noise scale c (σᵢ² = c·sᵢ², sᵢ each sample's
+/// measured standard deviation): ln c ~ N(0, (ln 10 / 2)²), the decade around 1 that bounds c
+/// (`fit_source`) at two standard deviations. With one sample per frequency the likelihood is
+/// nearly flat in c (four samples cannot tell noise from a smooth curve: on `reproduce --seed 0`'s
+/// y pair with s1, ln p varies by 0.02 over the decade) and its maximum lands anywhere in the
+/// box — at 0.1, which trusts the samples three times beyond their measured error, or at 4, which
+/// flies a flight more; the prior keeps c at the measured scale there, and replicates or a scatter
+/// the sᵢ do not explain still move it.
+pub const NOISE_SCALE_PRIOR: NoisePrior = NoisePrior {
+    median: 1.0,
+    log_std: std::f64::consts::LN_10 / 2.0,
+};
+
+/// f_n(ω) = |Ĝ_s(jω)⁻¹ Ĝ_t(jω) − 1| and its delta-method standard deviation
+/// σ(Ĝ_t − R·Ĝ_s)/|Ĝ_s| with R = Ĝ_t/Ĝ_s ([`paired_standard_error`]: from the two fits' shared
+/// local lines where both have them, else √(σ_t² + |R|²σ_s²)).
 pub fn objective(target: &FrequencyResponseSample, source: &FrequencyResponseSample) -> (f64, f64) {
     let (gt, gs) = (target.response(), source.response());
     let ratio = gt / gs;
     let value = (ratio - 1.0).norm();
-    let std = ((target.standard_error / gs.norm()).powi(2)
-        + (ratio.norm() * source.standard_error / gs.norm()).powi(2))
-    .sqrt();
+    let std = paired_standard_error(target, source, ratio) / gs.norm();
     (value, std)
 }
 
@@ -449,7 +464,8 @@ impl Estimator {
     }
 
     /// Fits source n's GP to its samples: prior mean the sample mean; noise variance c·sᵢ² on
-    /// sample i, sᵢ its delta-method standard deviation, with c fitted within a decade of 1;
+    /// sample i, sᵢ its delta-method standard deviation, with c fitted within a decade of 1 (in the
+    /// multi-frequency design under [`NOISE_SCALE_PRIOR`]);
     /// amplitude within 10⁻³…10³ of the sample scale; length scale from 2 % of W to 10 × W (in u).
     fn fit_source(&self, n: usize, count: usize) -> Result<SourceFit, GpError> {
         let data = &self.samples[n];
@@ -512,6 +528,7 @@ impl Estimator {
                 .seed
                 .wrapping_mul(0x9E37_79B9_7F4A_7C15)
                 .wrapping_add((n as u64) << 20 | count as u64),
+            noise_prior: (self.config.design == Design::Multisine).then_some(NOISE_SCALE_PRIOR),
             ..self.config.fit
         };
         let fit = fit_hyperparameters_weighted(
@@ -737,6 +754,7 @@ mod tests {
             standard_error: 1e-3,
             harmonic_ratio: 0.0,
             fitted_samples: 100,
+            local: None,
         }
     }
 

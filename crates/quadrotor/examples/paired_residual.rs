@@ -6,12 +6,14 @@
 //! the error of Ĝ_s⁻¹Ĝ_t − 1 (`shareguard::experiment::paired_standard_error`). Six noise seeds:
 //! `cargo run --release -p shareguard-quadrotor --example paired_residual`.
 
-use shareguard::multisine::{AxisExcitation, MultisinePlan};
 use shareguard_lti::Complex64;
 use shareguard_quadrotor::fleet;
 use shareguard_quadrotor::simulation::{Quadrotor, Reference3};
 
-const SAMPLE_PERIOD_S: f64 = 0.01;
+#[path = "common/round.rs"]
+mod round;
+use round::SAMPLE_PERIOD_S;
+
 const SETTLE_S: f64 = 3.0;
 
 /// The residual's sinusoid at lines 0 … 40 of the window (whole periods of every line, so the
@@ -34,26 +36,7 @@ fn lines(output: &[f64], first: usize, delta: f64) -> Vec<Complex64> {
 }
 
 fn main() {
-    let tau = 2.0 * std::f64::consts::PI;
-    let window = (4.0 * tau / 2.5 / SAMPLE_PERIOD_S).round() * SAMPLE_PERIOD_S;
-    let delta = tau / window;
-    let sets = [
-        vec![2.0 * delta],
-        vec![delta, 4.0 * delta],
-        vec![3.0 * delta],
-    ];
-    let plan = MultisinePlan {
-        axes: sets
-            .iter()
-            .map(|f| {
-                let k = f.len() as f64;
-                AxisExcitation::schroeder(f.clone(), vec![0.25 / k.sqrt(); f.len()])
-            })
-            .collect(),
-        settle_s: SETTLE_S,
-        window_s: window,
-        sample_period_s: SAMPLE_PERIOD_S,
-    };
+    let plan = round::flight([&[2.0], &[1.0, 4.0], &[3.0]], SETTLE_S);
     let references: [Vec<f64>; 3] =
         std::array::from_fn(|a| plan.faded_reference(a, 0.5 * SETTLE_S).unwrap());
     let first = (SETTLE_S / SAMPLE_PERIOD_S).round() as usize;

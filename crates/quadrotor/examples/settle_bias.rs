@@ -4,37 +4,20 @@
 //! same flight after a 20 s settle: `cargo run --release -p shareguard-quadrotor --example
 //! settle_bias`.
 
-use shareguard::multisine::{fit_multisine, AxisExcitation, MultisinePlan};
+use shareguard::multisine::fit_multisine;
 use shareguard_lti::Complex64;
 use shareguard_quadrotor::fleet;
 use shareguard_quadrotor::simulation::{Quadrotor, Reference3};
 use shareguard_quadrotor::RobotSpec;
 
-const SAMPLE_PERIOD_S: f64 = 0.01;
+#[path = "common/round.rs"]
+mod round;
+use round::SAMPLE_PERIOD_S;
 
 /// Every fitted line (x, y, z in turn) after `settle_s`, or `None` if the robot refused the
 /// reference.
 fn fitted(spec: &RobotSpec, settle_s: f64) -> Option<Vec<Complex64>> {
-    let tau = 2.0 * std::f64::consts::PI;
-    let window = (4.0 * tau / 2.5 / SAMPLE_PERIOD_S).round() * SAMPLE_PERIOD_S;
-    let delta = tau / window;
-    let sets = [
-        vec![delta, 4.0 * delta],
-        vec![3.0 * delta],
-        vec![2.0 * delta],
-    ];
-    let plan = MultisinePlan {
-        axes: sets
-            .iter()
-            .map(|f| {
-                let k = f.len() as f64;
-                AxisExcitation::schroeder(f.clone(), vec![0.25 / k.sqrt(); f.len()])
-            })
-            .collect(),
-        settle_s,
-        window_s: window,
-        sample_period_s: SAMPLE_PERIOD_S,
-    };
+    let plan = round::flight([&[1.0, 4.0], &[3.0], &[2.0]], settle_s);
     let axes: [Vec<f64>; 3] =
         std::array::from_fn(|a| plan.faded_reference(a, 0.5 * settle_s).unwrap());
     let mut quadrotor = Quadrotor::new(spec.clone(), 3).unwrap();

@@ -163,9 +163,12 @@ class Study:
         t: ArrayLike,
         y_d: Union[ArrayLike, Mapping[str, ArrayLike]],
         baseline_output: Optional[Union[ArrayLike, Mapping[str, ArrayLike]]] = None,
+        source_outputs: Optional[Mapping[str, Union[ArrayLike, Mapping[str, ArrayLike]]]] = None,
     ) -> dict[str, Any]:
         """Certificates on y_d(t) (`study certify --json`'s keys); `baseline_output` is the
-        target's logged output flying y_d without a module, its noise energy taken off."""
+        target's logged output flying y_d without a module, its noise energy taken off;
+        `source_outputs` maps a source to its output flying y_d with its own module
+        (`--source-residual`), which gives it the learned module's bound."""
     def import_from(self, path: PathLike, robot: str) -> int:
         """Imports `robot`'s samples from another study's store; returns how many."""
 

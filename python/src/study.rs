@@ -13,7 +13,7 @@ use pyo3::types::{PyDict, PyList, PyString};
 use serde_json::Value;
 use shareguard::estimator::Design;
 use shareguard_study::flight_log::TrackingLog;
-use shareguard_study::study::DesiredAxis;
+use shareguard_study::study::{DesiredAxis, SourceResidual};
 use shareguard_study::{
     certify_json, next_json, BaselineError, ErrorKind, LogColumns, ReadOptions, Study, StudyConfig,
     StudyError, FLIGHT_TEMPLATES,
@@ -213,13 +213,17 @@ impl PyStudy {
     /// a one-axis study. `baseline_output` is the target's output logged flying `y_d` on its
     /// baseline (the same shape, the study's axes): ‖e_t,b‖₂ is computed from it less the
     /// target's measurement noise, and gives the verdict; without it, bounds only.
-    #[pyo3(signature = (t, y_d, baseline_output = None))]
+    /// `source_outputs` maps a source to its output logged flying `y_d` with its own module (the
+    /// same shape; `study certify --source-residual`): that source gets the bound of the
+    /// learned module, from ‖e_s,s‖₂ per axis and the output's spectrum.
+    #[pyo3(signature = (t, y_d, baseline_output = None, source_outputs = None))]
     fn certify<'py>(
         &self,
         py: Python<'py>,
         t: &Bound<'py, PyAny>,
         y_d: &Bound<'py, PyAny>,
         baseline_output: Option<&Bound<'py, PyAny>>,
+        source_outputs: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let time = finite_floats(t, "t")?;
         let sample_period = uniform_period(&time, "t")?;
@@ -227,6 +231,10 @@ impl PyStudy {
         let outputs = baseline_output
             .map(|output| self.per_axis(output, "baseline_output", time.len()))
             .transpose()?;
+        let residuals = match source_outputs {
+            Some(value) => self.source_residuals(value, &time, &desired)?,
+            None => BTreeMap::new(),
+        };
         let report = py.detach(|| {
             let opened = Study::open_read_only(&self.path).map_err(study_error)?;
             let noise_std = opened.target_noise_std().map_err(study_error)?;
@@ -236,14 +244,15 @@ impl PyStudy {
                 .collect();
             let baseline = match outputs {
                 Some(outputs) => {
-                    let errors = self.baseline_errors(&time, &desired, outputs)?;
+                    let errors =
+                        self.tracking_errors(&time, &desired, outputs, "baseline_output")?;
                     let seconds = time.len() as f64 * sample_period;
                     Some(BaselineError::new(&errors, &noise_std, seconds))
                 }
                 None => None,
             };
             let certificates = opened
-                .certify_trajectory(&axes, baseline.map(|b| b.without_noise), &BTreeMap::new())
+                .certify_trajectory(&axes, baseline.map(|b| b.without_noise), &residuals)
                 .map_err(study_error)?;
             Ok::<_, PyErr>(certify_json(&certificates, baseline, &noise_std))
         })?;
@@ -399,11 +408,55 @@ impl PyStudy {
 
     /// Per axis of the study ‖y_a − y_d‖₂ of the target's baseline `outputs` on `desired`, as
     /// `study certify --baseline-log` reads them from a log.
-    fn baseline_errors(
+    /// Per source of `value` (a dict source → output as `per_axis` reads it), its module's own
+    /// error ‖e_s,s‖₂ per axis on `desired` and its output.
+    fn source_residuals(
+        &self,
+        value: &Bound<'_, PyAny>,
+        time: &[f64],
+        desired: &[(String, Vec<f64>)],
+    ) -> PyResult<BTreeMap<String, SourceResidual>> {
+        let dict = value.cast::<PyDict>().map_err(|_| {
+            input(format!(
+                "source_outputs: expected a dict source → output, got {}",
+                type_name(value)
+            ))
+        })?;
+        let mut residuals = BTreeMap::new();
+        for (key, output) in dict.iter() {
+            let source: String = key.extract().map_err(|_| {
+                input(format!(
+                    "source_outputs: every key must be a source's name, got {}",
+                    type_name(&key)
+                ))
+            })?;
+            if !self.config.sources.contains(&source) {
+                return Err(input(format!(
+                    "source_outputs: `{source}` is not a source of this study ({})",
+                    self.config.sources.join(", ")
+                )));
+            }
+            let name = format!("source_outputs[{source:?}]");
+            let outputs = self.per_axis(&output, &name, time.len())?;
+            let norms = self.tracking_errors(time, desired, outputs.clone(), &name)?;
+            residuals.insert(
+                source,
+                SourceResidual {
+                    norms,
+                    outputs: Some(outputs),
+                },
+            );
+        }
+        Ok(residuals)
+    }
+
+    /// ‖y_a − y_d,a‖₂ per axis of the study of `outputs` flown on `desired` at `time`.
+    fn tracking_errors(
         &self,
         time: &[f64],
         desired: &[(String, Vec<f64>)],
         outputs: Vec<Vec<f64>>,
+        name: &str,
     ) -> PyResult<Vec<f64>> {
         let desired: Vec<Vec<f64>> = self
             .config
@@ -419,7 +472,7 @@ impl PyStudy {
             .collect();
         TrackingLog::new(&self.config.axes, time.to_vec(), desired, outputs)
             .map(|log| log.errors)
-            .map_err(|e| input(format!("baseline_output: {e}")))
+            .map_err(|e| input(format!("{name}: {e}")))
     }
 }
 

@@ -296,6 +296,42 @@ def test_certify_from_python_is_study_certify(paper_study, tmp_path):
     assert bounds["certificates"][0]["bound"] == report["certificates"][0]["bound"]
 
 
+def write_tracking_log(path, time, y_d, output):
+    with open(path, "w", newline="") as file:
+        writer = csv.writer(file)
+        writer.writerow(["t", "x_d", "x_a"])
+        writer.writerows(zip(*(map(repr, column.tolist()) for column in (time, y_d, output))))
+
+
+def test_certify_with_a_source_module_residual_is_study_certify(paper_study, tmp_path):
+    """`source_outputs` is `study certify --source-residual`: the source flying y_d with its own
+    module gives its learned-module bound; the other source keeps the paper's."""
+    study, _ = paper_study
+    time = np.arange(2000) * 0.01
+    y_d = 0.2 * np.sin(1.1 * time)
+    rng = np.random.default_rng(5)
+    baseline = measured("t", "x", time, y_d, rng)
+    with_module = y_d + 0.004 * np.sin(2.3 * time) + NOISE_STD * rng.standard_normal(len(time))
+    write_tracking_log(tmp_path / "baseline.csv", time, y_d, baseline)
+    write_tracking_log(tmp_path / "s1.csv", time, y_d, with_module)
+    cli = cli_json(
+        "study", "certify", str(study.path), "--trajectory", "x=0.2*sin(1.1*t)",
+        "--duration", "20", "--hold", "0", "--ramp", "0",
+        "--baseline-log", str(tmp_path / "baseline.csv"),
+        "--source-residual", f"s1={tmp_path / 's1.csv'}",
+    )
+    report = study.certify(time, y_d, baseline, source_outputs={"s1": with_module})
+    assert report == approx_json({key: cli[key] for key in report})
+    assert report != study.certify(time, y_d, baseline)
+    assert study.certify(time, y_d, baseline, {"s1": {"x": with_module}}) == report
+    with pytest.raises(sg.InputError, match="not a source of this study"):
+        study.certify(time, y_d, baseline, {"s9": with_module})
+    with pytest.raises(sg.InputError, match="expected a dict source"):
+        study.certify(time, y_d, baseline, with_module)
+    with pytest.raises(sg.InputError, match=r'source_outputs\["s1"\]'):
+        study.certify(time, y_d, baseline, {"s1": with_module[:-1]})
+
+
 def test_certify_refuses_what_the_study_cannot_certify(paper_study):
     study, _ = paper_study
     time = np.arange(1000) * 0.01

@@ -153,9 +153,11 @@ class Study:
         t: ArrayLike,
         reference: Union[ArrayLike, Mapping[str, ArrayLike]],
         output: Union[ArrayLike, Mapping[str, ArrayLike]],
+        time_unit: str = "s",
     ) -> dict[str, Any]:
-        """A log of `plan_id` flown by `robot` (the dict of `study ingest --json`); raises
-        LogRejected for a log to fly again, and nothing is stored then."""
+        """A log of `plan_id` flown by `robot` (the dict of `study ingest --json`); `time_unit`
+        is t's unit ("s", "ms", "us", "ns"), from any origin; raises LogRejected for a log to
+        fly again, and nothing is stored then."""
     def status(self) -> dict[str, Any]:
         """The dict of `study status --json`."""
     def certify(

@@ -16,7 +16,7 @@ use shareguard_study::flight_log::TrackingLog;
 use shareguard_study::study::{DesiredAxis, SourceResidual};
 use shareguard_study::{
     certify_json, next_json, BaselineError, ErrorKind, LogColumns, ReadOptions, Study, StudyConfig,
-    StudyError, FLIGHT_TEMPLATES,
+    StudyError, TimeUnit, FLIGHT_TEMPLATES,
 };
 
 use crate::convert::{array, finite_floats, to_json, to_python, type_name, uniform_period};
@@ -155,12 +155,16 @@ impl PyStudy {
         Ok(list)
     }
 
-    /// Checks, fits and stores the log of `plan_id` flown by `robot`: `t` (s, as the robot
-    /// logged it) and the reference flown and output measured at those times, arrays for a
+    /// Checks, fits and stores the log of `plan_id` flown by `robot`: `t` (as the robot logged
+    /// it) and the reference flown and output measured at those times, arrays for a
     /// sinusoid's plan, dicts axis → array for a multisine flight (plain arrays in a one-axis
     /// study). The log is kept like any `study ingest` log (a CSV of `t,reference,output` or
-    /// `t,{axis}_r,{axis}_a`). Returns the dict of `study ingest --json`. A refused log changes
-    /// nothing: `LogRejected` to fly it again, `InputError` for a log that is not of this plan.
+    /// `t,{axis}_r,{axis}_a`). `time_unit` is t's unit, `"s"`, `"ms"`, `"us"` or `"ns"` (as
+    /// `--time-unit`; stamps from any origin, a robot's clock or the epoch, are read from their
+    /// first). Returns the dict of `study ingest --json`. A refused log changes nothing:
+    /// `LogRejected` to fly it again, `InputError` for a log that is not of this plan.
+    #[pyo3(signature = (robot, plan_id, t, reference, output, time_unit = "s"))]
+    #[allow(clippy::too_many_arguments)]
     fn ingest<'py>(
         &self,
         py: Python<'py>,
@@ -169,7 +173,11 @@ impl PyStudy {
         t: &Bound<'py, PyAny>,
         reference: &Bound<'py, PyAny>,
         output: &Bound<'py, PyAny>,
+        time_unit: &str,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let time_unit: TimeUnit = time_unit
+            .parse()
+            .map_err(|e: String| input(format!("time_unit: {e}")))?;
         let time = finite_floats(t, "t")?;
         let log = self.log_of(&time, reference, output)?;
         let outcome = py.detach(|| {
@@ -183,8 +191,8 @@ impl PyStudy {
                 output: Some(log.columns.1),
             };
             let options = ReadOptions {
+                time_unit,
                 bridge_gaps: true,
-                ..ReadOptions::default()
             };
             opened
                 .ingest_log(robot, plan_id, INGESTED_LOG, &log.content, &roles, options)

@@ -241,6 +241,25 @@ def test_a_refused_log_raises_and_changes_nothing(tmp_path):
     assert study.status() == cli_json("study", "status", str(db))
 
 
+def test_a_log_in_milliseconds_from_any_origin_is_the_same_log(tmp_path):
+    """`time_unit` is `study ingest --time-unit`: stamps in ms (or ns) from a robot's clock give
+    the fit of the same log in seconds from 0."""
+    outcomes, logged = [], None
+    for name, unit, scale, origin in [("s", "s", 1.0, 0.0), ("ms", "ms", 1e3, 1234.5), ("ns", "ns", 1e9, 17.0)]:
+        study = sg.Study.create(tmp_path / f"{name}.db", paper_config())
+        item = study.next()[0]
+        if logged is None:
+            logged = flown(study, item, np.random.default_rng(6))
+        time, reference, output = logged
+        stamps = scale * (time + origin)
+        outcome = study.ingest(item["robot"], item["plan_id"], stamps, reference, output, time_unit=unit)
+        assert outcome["stored"] is True
+        outcomes.append(study.status())
+    assert outcomes[1] == outcomes[0] and outcomes[2] == approx_json(outcomes[0])
+    with pytest.raises(sg.InputError, match="time_unit: time unit `h`"):
+        study.ingest(item["robot"], item["plan_id"], time, reference, output, time_unit="h")
+
+
 def test_a_multisine_log_needs_every_axis(tmp_path):
     study = sg.Study.create(tmp_path / "study.db", multisine_config())
     item = study.next()[0]

@@ -996,3 +996,47 @@ fn the_pair_standard_error_falls_back_to_the_separate_one() {
         (a.standard_error.powi(2) + ratio.norm_sqr() * b.standard_error.powi(2)).sqrt()
     );
 }
+
+/// Calibration of the pair's standard error under white noise: two random second-order robots
+/// fly random plans (settled), and over all lines |Ê − E|/σ (σ = `objective`'s, E = G_t/G_s − 1
+/// exactly) follows the law of |z| for a complex Gaussian z of variance 1: within 1 on 1 − e⁻¹ =
+/// 63 % of lines, within 2 on 98 % (checked at [0.5, 0.76] and ≥ 0.95 over 160 lines), so the
+/// pairing neither hides noise nor inflates it.
+#[test]
+fn the_pair_standard_error_is_calibrated_under_white_noise() {
+    let mut rng = ChaCha8Rng::seed_from_u64(2026);
+    let noise = Normal::new(0.0, 1e-3).unwrap();
+    let mut scaled = Vec::new();
+    for _ in 0..40 {
+        let robot = |rng: &mut ChaCha8Rng| {
+            let (wn, zeta): (f64, f64) = (rng.random_range(2.0..6.0), rng.random_range(0.4..0.9));
+            TransferFunction::new(&[wn * wn], &[1.0, 2.0 * zeta * wn, wn * wn], 0.0).unwrap()
+        };
+        let (gt, gs) = (robot(&mut rng), robot(&mut rng));
+        let plan = random_plan(&mut rng, 1, 4, (0.8, 8.0), (12.0, 10.0));
+        let count = plan.sample_count().unwrap();
+        let fitted = |g: &TransferFunction, rng: &mut ChaCha8Rng| {
+            let y: Vec<f64> = exact_response(g, &plan.axes[0], plan.sample_period_s, count)
+                .into_iter()
+                .map(|v| v + noise.sample(rng))
+                .collect();
+            fit_multisine(&plan, &[y]).unwrap().axes.remove(0).samples
+        };
+        let (target, source) = (fitted(&gt, &mut rng), fitted(&gs, &mut rng));
+        for (t, s) in target.iter().zip(&source) {
+            let (_, std) = objective(t, s);
+            let w = t.omega_rad_s;
+            let truth = gt.frequency_response(w) / gs.frequency_response(w) - 1.0;
+            let estimate = t.response() / s.response() - 1.0;
+            scaled.push((estimate - truth).norm() / std);
+        }
+    }
+    let share = |k: f64| scaled.iter().filter(|&&z| z <= k).count() as f64 / scaled.len() as f64;
+    assert_eq!(scaled.len(), 160);
+    assert!(
+        (0.5..=0.76).contains(&share(1.0)),
+        "within 1σ: {}",
+        share(1.0)
+    );
+    assert!(share(2.0) >= 0.95, "within 2σ: {}", share(2.0));
+}

@@ -414,10 +414,9 @@ impl PyStudy {
         Ok(desired)
     }
 
-    /// Per axis of the study ‖y_a − y_d‖₂ of the target's baseline `outputs` on `desired`, as
-    /// `study certify --baseline-log` reads them from a log.
     /// Per source of `value` (a dict source → output as `per_axis` reads it), its module's own
-    /// error ‖e_s,s‖₂ per axis on `desired` and its output.
+    /// error ‖e_s,s‖₂ per axis on `desired` and its output, as `study certify --source-residual`
+    /// reads them from a log.
     fn source_residuals(
         &self,
         value: &Bound<'_, PyAny>,
@@ -458,7 +457,8 @@ impl PyStudy {
         Ok(residuals)
     }
 
-    /// ‖y_a − y_d,a‖₂ per axis of the study of `outputs` flown on `desired` at `time`.
+    /// Per axis of the study ‖y_a − y_d‖₂ of `outputs` flown on `desired` at `time`, as `study
+    /// certify` reads them from a log; `name` is the argument in messages.
     fn tracking_errors(
         &self,
         time: &[f64],

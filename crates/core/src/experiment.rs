@@ -433,6 +433,53 @@ mod tests {
     use super::*;
     use shareguard_lti::{sinusoid_response, FrequencyResponse, TransferFunction};
 
+    /// A sample with local lines whose responses and white error are drawn from `values`.
+    fn with_local(values: &[f64; 12], response: [f64; 2]) -> FrequencyResponseSample {
+        let mut local = LocalResidual {
+            white_standard_error: values[0].abs() + 1e-4,
+            omegas_rad_s: [3.0, 4.0, 5.0, 6.0],
+            responses: [[0.0; 2]; LOCAL_LINES],
+            count: LOCAL_LINES,
+        };
+        for (j, line) in local.responses.iter_mut().enumerate() {
+            *line = [values[2 * j + 1], values[2 * j + 2]];
+        }
+        FrequencyResponseSample {
+            omega_rad_s: 2.0,
+            response,
+            standard_error: 1e-3,
+            harmonic_ratio: 0.0,
+            fitted_samples: 500,
+            local: Some(local),
+        }
+    }
+
+    proptest::proptest! {
+        /// Both robots' logs re-expressed against one reference rescaled by any factor (the study's
+        /// `against_flown`) leave Ĝ_s⁻¹Ĝ_t − 1 and its standard error as they were: the pair's
+        /// error is invariant, so the reference a log is measured against cannot move a verdict.
+        #[test]
+        fn a_common_rescale_leaves_the_pair_and_its_error(
+            values in proptest::array::uniform12(-1e-2f64..1e-2),
+            target in proptest::array::uniform2(0.2f64..2.0),
+            source in proptest::array::uniform2(0.2f64..2.0),
+            scale in 0.5f64..2.0,
+            phase in -3.0f64..3.0,
+        ) {
+            let factor = Complex64::from_polar(scale, phase);
+            let mut other = values;
+            other.rotate_left(3);
+            let (t, s) = (with_local(&values, target), with_local(&other, source));
+            let ratio = t.response() / s.response();
+            let before = (ratio, paired_standard_error(&t, &s, ratio) / s.response().norm());
+            let (t2, s2) = (t.rescaled(factor), s.rescaled(factor));
+            let ratio2 = t2.response() / s2.response();
+            let after = (ratio2, paired_standard_error(&t2, &s2, ratio2) / s2.response().norm());
+            proptest::prop_assert!((before.0 - after.0).norm() <= 1e-12 * before.0.norm());
+            proptest::prop_assert!((before.1 - after.1).abs() <= 1e-12 * before.1);
+        }
+    }
+
     #[test]
     fn noise_free_fit_is_exact_across_the_band() {
         let g = TransferFunction::new(&[16.0], &[1.0, 2.4, 16.0], 0.02).unwrap();

@@ -47,6 +47,16 @@ pub fn array<'py>(py: Python<'py>, values: Vec<f64>) -> Bound<'py, PyArray1<f64>
     PyArray1::from_vec(py, values)
 }
 
+/// A dict's key as a string, or an [`input`] error "`name`: every key must be `what`, got T".
+pub fn dict_key(key: &Bound<'_, PyAny>, name: &str, what: &str) -> PyResult<String> {
+    key.extract().map_err(|_| {
+        input(format!(
+            "{name}: every key must be {what}, got {}",
+            type_name(key)
+        ))
+    })
+}
+
 /// The Python type's name of `value`, for messages.
 pub fn type_name(value: &Bound<'_, PyAny>) -> String {
     value
@@ -127,12 +137,7 @@ pub fn to_json(value: &Bound<'_, PyAny>, name: &str) -> PyResult<Value> {
     if let Ok(dict) = value.cast::<PyDict>() {
         let mut map = serde_json::Map::new();
         for (key, item) in dict.iter() {
-            let key: String = key.extract().map_err(|_| {
-                input(format!(
-                    "{name}: every key must be a string, got {}",
-                    type_name(&key)
-                ))
-            })?;
+            let key = dict_key(&key, name, "a string")?;
             let item = to_json(&item, &format!("{name}[{key:?}]"))?;
             map.insert(key, item);
         }

@@ -19,7 +19,9 @@ use shareguard_study::{
     StudyError, TimeUnit, FLIGHT_TEMPLATES,
 };
 
-use crate::convert::{array, finite_floats, to_json, to_python, type_name, uniform_period};
+use crate::convert::{
+    array, dict_key, finite_floats, to_json, to_python, type_name, uniform_period,
+};
 use crate::errors::{input, io, log_rejected, runtime};
 
 /// A study's failure as the exception of its kind, with the library's message.
@@ -307,12 +309,7 @@ impl PyStudy {
             )));
         };
         for key in dict.keys() {
-            let key: String = key.extract().map_err(|_| {
-                input(format!(
-                    "{name}: every key must be an axis name, got {}",
-                    type_name(&key)
-                ))
-            })?;
+            let key = dict_key(&key, name, "an axis name")?;
             if !axes.contains(&key) {
                 return Err(input(format!(
                     "{name}: `{key}` is not an axis of this study ({})",
@@ -400,12 +397,7 @@ impl PyStudy {
             ));
         }
         for (key, values) in dict.iter() {
-            let key: String = key.extract().map_err(|_| {
-                input(format!(
-                    "y_d: every key must be an axis name, got {}",
-                    type_name(&key)
-                ))
-            })?;
+            let key = dict_key(&key, "y_d", "an axis name")?;
             if !axes.contains(&key) {
                 let values = samples(&values, &format!("y_d[{key:?}]"), count)?;
                 desired.push((key, values));
@@ -431,12 +423,7 @@ impl PyStudy {
         })?;
         let mut residuals = BTreeMap::new();
         for (key, output) in dict.iter() {
-            let source: String = key.extract().map_err(|_| {
-                input(format!(
-                    "source_outputs: every key must be a source's name, got {}",
-                    type_name(&key)
-                ))
-            })?;
+            let source = dict_key(&key, "source_outputs", "a source's name")?;
             if !self.config.sources.contains(&source) {
                 return Err(input(format!(
                     "source_outputs: `{source}` is not a source of this study ({})",

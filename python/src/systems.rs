@@ -3,10 +3,10 @@
 
 use numpy::{Complex64 as NumpyComplex, PyArray1};
 use pyo3::prelude::*;
-use pyo3::types::{PyString, PyTuple, PyType};
+use pyo3::types::{PyTuple, PyType};
 use shareguard_lti::{simulate, FrequencyResponse, TransferFunction};
 
-use crate::convert::{finite_floats, floats, type_name};
+use crate::convert::{dict_key, finite_floats, floats, type_name};
 use crate::errors::input;
 
 /// A continuous-time SISO transfer function with delay (the library's, the one `analyze` and
@@ -211,11 +211,7 @@ pub fn named_systems(
     })?;
     let mut systems = Vec::new();
     for (key, item) in dict.iter() {
-        let key = key
-            .cast::<PyString>()
-            .map_err(|_| input(format!("{name}: every key must be a name (str)")))?
-            .to_cow()?
-            .into_owned();
+        let key = dict_key(&key, name, "a name (str)")?;
         let system = system(&item, &format!("{name}[{key:?}]"))?;
         systems.push((key, system));
     }

@@ -288,16 +288,20 @@ def approx_json(value):
     return value
 
 
+def write_tracking_log(path, time, y_d, output):
+    with open(path, "w", newline="") as file:
+        writer = csv.writer(file)
+        writer.writerow(["t", "x_d", "x_a"])
+        writer.writerows(zip(*(map(repr, column.tolist()) for column in (time, y_d, output))))
+
+
 def test_certify_from_python_is_study_certify(paper_study, tmp_path):
     study, _ = paper_study
     time = np.arange(2000) * 0.01
     y_d = 0.2 * np.sin(1.1 * time)
     baseline = measured("t", "x", time, y_d, np.random.default_rng(3))
     log = tmp_path / "baseline.csv"
-    with open(log, "w", newline="") as file:
-        writer = csv.writer(file)
-        writer.writerow(["t", "x_d", "x_a"])
-        writer.writerows(zip(*(map(repr, column.tolist()) for column in (time, y_d, baseline))))
+    write_tracking_log(log, time, y_d, baseline)
     cli = cli_json(
         "study", "certify", str(study.path), "--trajectory", "x=0.2*sin(1.1*t)",
         "--duration", "20", "--hold", "0", "--ramp", "0", "--baseline-log", str(log),
@@ -313,13 +317,6 @@ def test_certify_from_python_is_study_certify(paper_study, tmp_path):
     assert bounds["baseline_error"] is None
     assert bounds["certificates"][0]["certificate"] is None
     assert bounds["certificates"][0]["bound"] == report["certificates"][0]["bound"]
-
-
-def write_tracking_log(path, time, y_d, output):
-    with open(path, "w", newline="") as file:
-        writer = csv.writer(file)
-        writer.writerow(["t", "x_d", "x_a"])
-        writer.writerows(zip(*(map(repr, column.tolist()) for column in (time, y_d, output))))
 
 
 def test_certify_with_a_source_module_residual_is_study_certify(paper_study, tmp_path):

@@ -125,6 +125,12 @@ impl FrequencyResponseSample {
                 let d = Complex64::new(line[0], line[1]) / factor;
                 *line = [d.re, d.im];
             }
+            if let Some(early) = local.early.as_mut() {
+                for fit in early.responses.iter_mut() {
+                    let g = Complex64::new(fit[0], fit[1]) / factor;
+                    *fit = [g.re, g.im];
+                }
+            }
         }
         self
     }
@@ -151,6 +157,67 @@ pub struct LocalResidual {
     /// D_j as [re, im], in Ĝ's units.
     pub responses: [[f64; 2]; LOCAL_LINES],
     pub count: usize,
+    /// The same line fitted on earlier windows of the same length ([`EarlyFits`]); `None` where
+    /// the settle time leaves no room for them (and in logs stored before they were kept).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub early: Option<EarlyFits>,
+}
+
+/// The windows of [`EarlyFits`] start this far into the settle time s: at its fraction 1 − 2h
+/// (the fade-in's end, s/2) and 1 − h, for h = s/4.
+pub const EARLY_STARTS: [f64; 2] = [0.5, 0.75];
+
+/// A fitted line's response on windows of the fit's own length T (whole periods, so the lines
+/// stay orthogonal) that start earlier, inside the settle time: at t₂ = s − 2h and t₁ = s − h
+/// ([`EARLY_STARTS`]), after the fade-in, so the reference is the same multisine. What moves a
+/// line's fit between them is the transient the settle was meant to outlast.
+///
+/// **The bias they bound.** A transient decaying as e^{−λt} (one mode, λ complex with Re λ > 0)
+/// adds to the line's fit from a window starting at t the bias B(t) = B(s)·e^{−(λ + jω)(t − s)}:
+/// the window's projection of e^{−λt} on e^{jωt} scales with the start exactly, as the window's
+/// length is fixed. So with z = e^{(λ + jω)h}, the measured differences from the fit at s are
+/// D₁ = B(s)(z − 1) and D₂ = B(s)(z² − 1): z = D₂/D₁ − 1 and B(s) = D₁²/(D₂ − 2D₁), exact for
+/// one mode without noise ([`transient_bias`]). Under white noise of variance σ² per fitted
+/// response, D₂ has variance 2(2h/T)σ² (the windows share all but 2h seconds).
+///
+/// **Their use.** A fit whose earlier windows show a bias above a third of its standard error is
+/// called unsettled (`multisine::AxisFit::unsettled`): its refusals name the settle time, and the
+/// study's ingest report shows it. The fitted response's standard error does not count the bias:
+/// on `reproduce`'s robots at their 3 s settle, counting it (in Ĝ_t − R·Ĝ_s, what the pair shares
+/// cancelled) costs every seed a fourth flight (62.3 s against 39.2–47.2 s) for Ê* that are
+/// within +0.2 … +6.5 % of the long experiments without it (BENCHMARKS.md, issue 13, session 7).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EarlyFits {
+    /// Ĝ from t₂ and from t₁, as [re, im], in Ĝ's units.
+    pub responses: [[f64; 2]; 2],
+    /// 2h/T, the share of the window that the earliest start moves.
+    pub shift_fraction: f64,
+}
+
+/// A transient is taken as seen when |D₂|² exceeds its white-noise variance this many times
+/// (|D₂|²/var is exponential with mean 1 under white noise: a false alarm on e⁻⁹ ≈ 10⁻⁴ of
+/// lines, three standard deviations of |D₂|).
+pub const TRANSIENT_SIGNIFICANCE: f64 = 9.0;
+
+/// |B(s)|², the squared bias a transient leaves in a fit whose earlier windows differ from it by
+/// `near` (D₁, from t₁) and `far` (D₂, from t₂) (see [`EarlyFits`]); `variance` the fitted
+/// response's white-noise variance and `shift_fraction` 2h/T. Zero when D₂ is within
+/// [`TRANSIENT_SIGNIFICANCE`] of white noise (the local content is no yardstick here: a
+/// transient's leakage raises it). When the differences do not shrink towards the
+/// window (|z| ≤ 1: no decaying transient explains them), |D₂|², the whole change seen.
+pub fn transient_bias(near: Complex64, far: Complex64, variance: f64, shift_fraction: f64) -> f64 {
+    let noise = 2.0 * shift_fraction * variance;
+    let seen = far.norm_sqr();
+    if seen.is_nan() || seen <= TRANSIENT_SIGNIFICANCE * noise {
+        return 0.0;
+    }
+    let z = far / near - 1.0;
+    let bias = near * near / (far - 2.0 * near);
+    if z.norm() > 1.0 && bias.norm_sqr().is_finite() {
+        bias.norm_sqr()
+    } else {
+        seen
+    }
 }
 
 impl LocalResidual {
@@ -433,13 +500,21 @@ mod tests {
     use super::*;
     use shareguard_lti::{sinusoid_response, FrequencyResponse, TransferFunction};
 
-    /// A sample with local lines whose responses and white error are drawn from `values`.
+    /// A sample with local lines whose responses and white error are drawn from `values`, and
+    /// early fits that differ from `response` by a transient decaying twofold per shift h.
     fn with_local(values: &[f64; 12], response: [f64; 2]) -> FrequencyResponseSample {
+        let g = Complex64::new(response[0], response[1]);
+        let bias = Complex64::new(values[9], values[10]);
+        let (near, far) = (g + bias, g + 3.0 * bias);
         let mut local = LocalResidual {
             white_standard_error: values[0].abs() + 1e-4,
             omegas_rad_s: [3.0, 4.0, 5.0, 6.0],
             responses: [[0.0; 2]; LOCAL_LINES],
             count: LOCAL_LINES,
+            early: Some(EarlyFits {
+                responses: [[far.re, far.im], [near.re, near.im]],
+                shift_fraction: 0.3,
+            }),
         };
         for (j, line) in local.responses.iter_mut().enumerate() {
             *line = [values[2 * j + 1], values[2 * j + 2]];
@@ -478,6 +553,68 @@ mod tests {
             proptest::prop_assert!((before.0 - after.0).norm() <= 1e-12 * before.0.norm());
             proptest::prop_assert!((before.1 - after.1).abs() <= 1e-12 * before.1);
         }
+    }
+
+    proptest::proptest! {
+        /// One decaying mode seen from the two earlier windows (D₁ = B(z − 1), D₂ = B(z² − 1),
+        /// z = e^{(λ + jω)h} for any decay and rotation) gives back the bias B at the window
+        /// exactly: the bound is sharp.
+        #[test]
+        fn one_decaying_mode_gives_back_its_bias_exactly(
+            bias in (1e-4f64..1.0, -3.2f64..3.2),
+            decay in 0.02f64..4.0,
+            rotation in -3.2f64..3.2,
+        ) {
+            let b = Complex64::from_polar(bias.0, bias.1);
+            let z = Complex64::new(decay, rotation).exp();
+            let (near, far) = (b * (z - 1.0), b * (z * z - 1.0));
+            let found = transient_bias(near, far, 1e-30, 0.3);
+            proptest::prop_assert!(
+                (found - b.norm_sqr()).abs() <= 1e-8 * b.norm_sqr(),
+                "{found:e} against {:e}", b.norm_sqr()
+            );
+        }
+    }
+
+    /// A change within three standard deviations of what white noise moves the earliest window
+    /// by, 2·(2h/T)·σ², is not a transient; just beyond, it is.
+    #[test]
+    fn a_change_within_the_noise_is_not_a_transient() {
+        let (white, fraction): (f64, f64) = (1e-4, 0.25);
+        let noise = (2.0 * fraction * white).sqrt();
+        let near = Complex64::new(0.3 * noise, 0.0);
+        let within = Complex64::new(2.99 * noise, 0.0);
+        assert_eq!(transient_bias(near, within, white, fraction), 0.0);
+        let beyond = Complex64::new(3.01 * noise, 0.0);
+        assert!(transient_bias(near, beyond, white, fraction) > 0.0);
+    }
+
+    /// Differences that do not shrink towards the window (|z| ≤ 1: no decaying transient makes
+    /// them) count in full: the whole change seen from the earliest window.
+    #[test]
+    fn differences_no_decay_explains_count_whole() {
+        let far = Complex64::new(0.01, 0.02);
+        for near in [far, far * 1.5, far / 1.8, far * Complex64::new(0.6, 0.8)] {
+            assert_eq!(
+                transient_bias(near, far, 1e-12, 0.2),
+                far.norm_sqr(),
+                "{near}"
+            );
+        }
+    }
+
+    /// The early fits are kept through the store's JSON, and a sample stored before they were
+    /// kept reads back without them.
+    #[test]
+    fn early_fits_round_trip_and_old_samples_read_without_them() {
+        let sample = with_local(&[1e-3; 12], [0.5, -0.2]);
+        let text = serde_json::to_string(&sample).unwrap();
+        let back: FrequencyResponseSample = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, sample);
+        let mut value: serde_json::Value = serde_json::from_str(&text).unwrap();
+        value["local"].as_object_mut().unwrap().remove("early");
+        let old: FrequencyResponseSample = serde_json::from_value(value).unwrap();
+        assert_eq!(old.local.unwrap().early, None);
     }
 
     #[test]

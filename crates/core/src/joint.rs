@@ -62,11 +62,14 @@ pub fn fit_joint(
 
 /// What a linear, decoupled response leaves in one axis' output beside its own lines (see
 /// `multisine::AxisFit`): the content at the axis' sums and differences of frequencies and at the
-/// other axes' frequencies, each against its fundamentals.
+/// other axes' frequencies, each against its fundamentals, and whether its fit still moved with
+/// the window's start (`AxisFit::unsettled`: the settle time did not outlast a transient).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AxisContent {
     pub intermodulation_ratio: f64,
     pub cross_axis_ratio: f64,
+    #[serde(default)]
+    pub unsettled: bool,
 }
 
 /// Per axis, its own lines' samples (empty for an axis that carries nothing).
@@ -94,6 +97,7 @@ pub fn fit_joint_with_content(
         content[a] = Some(AxisContent {
             intermodulation_ratio: axis_fit.intermodulation_ratio,
             cross_axis_ratio: axis_fit.cross_axis_ratio,
+            unsettled: axis_fit.unsettled,
         });
         samples[a] = axis_fit.samples;
     }

@@ -42,7 +42,9 @@ use std::f64::consts::PI;
 
 use serde::{Deserialize, Serialize};
 
-use crate::experiment::{FrequencyResponseSample, LocalResidual};
+use crate::experiment::{
+    transient_bias, EarlyFits, FrequencyResponseSample, LocalResidual, EARLY_STARTS,
+};
 pub use crate::experiment::{LOCAL_LINES, LOCAL_SIGNIFICANCE};
 use crate::limits::{self, LimitError};
 use crate::text::number;
@@ -53,9 +55,10 @@ pub const MAX_AXES: usize = 6;
 /// Frequencies one axis may carry.
 pub const MAX_FREQUENCIES_PER_AXIS: usize = 32;
 
-/// Multiply-adds one fit may take: fitted samples × (p² + axes·p + 4·checks), p the regressors
-/// of the shared design and checks the residual sinusoids fitted for harmonics and
-/// intermodulation; checked with the plan, before anything is flown or allocated.
+/// Multiply-adds one fit may take: fitted samples × (3(p² + axes·p) + 4·checks), p the
+/// regressors of the shared design (fitted on the window and on its two earlier windows,
+/// `EarlyFits`) and checks the residual sinusoids fitted for harmonics and intermodulation;
+/// checked with the plan, before anything is flown or allocated.
 pub const MAX_FIT_WORK: f64 = 2e9;
 
 /// One axis' excitation: Σ_i A_i sin(ω_i t + φ_i). Units: rad/s, the axis' unit, rad.
@@ -338,8 +341,10 @@ impl MultisinePlan {
             .iter()
             .map(|a| check_frequencies(&a.frequencies_rad_s).len())
             .sum();
+        let fits = 1.0 + EARLY_STARTS.len() as f64;
         fitted as f64
-            * (regressors * regressors + self.axes.len() as f64 * regressors + 4.0 * checks as f64)
+            * (fits * (regressors * regressors + self.axes.len() as f64 * regressors)
+                + 4.0 * checks as f64)
     }
 
     fn excitation(&self, axis: usize) -> Result<&AxisExcitation, PlanError> {
@@ -600,6 +605,11 @@ pub struct AxisFit {
     pub cross_axis: Vec<CrossAxisResponse>,
     /// σ̂ = √(RSS/(n − p)), the residual's standard deviation.
     pub residual_std: f64,
+    /// Whether some own line's fit moves with the window's start beyond noise, with a bias left
+    /// at the window above a third of its standard error (`experiment::transient_bias`): a
+    /// transient the settle time did not outlast.
+    #[serde(default)]
+    pub unsettled: bool,
 }
 
 /// The fit of a whole flight, axes in the plan's order.
@@ -660,10 +670,23 @@ pub fn fit_multisine_with(
         });
     }
     let solver = design.solver()?;
+    let early = EarlyDesigns::new(plan, &design, options.drift)?;
+    let early_coefficients: Option<Vec<Vec<Vec<f64>>>> = early.as_ref().map(|e| {
+        outputs
+            .iter()
+            .map(|output| e.coefficients(output))
+            .collect()
+    });
+    let fits = Fits {
+        plan,
+        design: &design,
+        solver: &solver,
+        early: early.as_ref().zip(early_coefficients.as_ref()),
+    };
     let axes = outputs
         .iter()
         .enumerate()
-        .map(|(axis, output)| fit_axis(plan, &design, &solver, axis, &output[design.first..count]))
+        .map(|(axis, output)| fit_axis(&fits, axis, &output[design.first..count]))
         .collect();
     Ok(MultisineFit {
         axes,
@@ -716,8 +739,12 @@ struct Solver {
 
 impl Design {
     fn new(plan: &MultisinePlan, drift: bool, count: usize) -> Self {
-        let first = plan.first_fitted().min(count);
-        let times: Vec<f64> = (first..count)
+        Self::window(plan, drift, plan.first_fitted().min(count), count)
+    }
+
+    /// The design on samples `first..end`.
+    fn window(plan: &MultisinePlan, drift: bool, first: usize, end: usize) -> Self {
+        let times: Vec<f64> = (first..end)
             .map(|k| k as f64 * plan.sample_period_s)
             .collect();
         let (start, end) = (
@@ -790,6 +817,66 @@ impl Design {
     }
 }
 
+/// The fit's design on the windows of [`EarlyFits`]: as many samples as the fit's own window,
+/// starting at each of [`EARLY_STARTS`] of the settle time.
+struct EarlyDesigns {
+    designs: Vec<(Design, Solver)>,
+    /// 2h/T of [`EarlyFits`].
+    shift_fraction: f64,
+}
+
+impl EarlyDesigns {
+    /// `None` when the settle time holds no distinct earlier starts (a settle under a few samples).
+    fn new(
+        plan: &MultisinePlan,
+        design: &Design,
+        drift: bool,
+    ) -> Result<Option<Self>, MultisineFitError> {
+        let length = design.times.len();
+        let starts: Vec<usize> = EARLY_STARTS
+            .iter()
+            .map(|fraction| steps(fraction * plan.settle_s / plan.sample_period_s))
+            .collect();
+        let distinct = starts.windows(2).all(|w| w[0] < w[1])
+            && starts.last().is_some_and(|&last| last < design.first);
+        if !distinct || length == 0 {
+            return Ok(None);
+        }
+        let designs = starts
+            .iter()
+            .map(|&first| {
+                let early = Design::window(plan, drift, first, first + length);
+                let solver = early.solver()?;
+                Ok((early, solver))
+            })
+            .collect::<Result<Vec<_>, MultisineFitError>>()?;
+        Ok(Some(Self {
+            designs,
+            shift_fraction: (design.first - starts[0]) as f64 / length as f64,
+        }))
+    }
+
+    /// One output's coefficients on each early window.
+    fn coefficients(&self, output: &[f64]) -> Vec<Vec<f64>> {
+        self.designs
+            .iter()
+            .map(|(design, solver)| {
+                let end = design.first + design.times.len();
+                regress(design, solver, &output[design.first..end]).0
+            })
+            .collect()
+    }
+}
+
+/// What each axis' fit reads: the plan, the window's design and solver, and the early windows'
+/// designs with every output's coefficients on them (per axis, per early window).
+struct Fits<'a> {
+    plan: &'a MultisinePlan,
+    design: &'a Design,
+    solver: &'a Solver,
+    early: Option<(&'a EarlyDesigns, &'a Vec<Vec<Vec<f64>>>)>,
+}
+
 /// A regressor with less than this fraction of its energy outside the others' span is refused.
 const DEGENERATE_FRACTION: f64 = 1e-9;
 
@@ -850,45 +937,90 @@ fn residual_content(times: &[f64], residual: &[f64], omega: f64) -> f64 {
     residual_sinusoid(times, residual, omega).norm_sqr()
 }
 
-fn fit_axis(
-    plan: &MultisinePlan,
-    design: &Design,
-    solver: &Solver,
+/// A transient's squared bias counts as material against the fit's error variance from this
+/// share on (a third of its standard error): below it the fit is called settled.
+const MATERIAL_BIAS: f64 = 1.0 / 9.0;
+
+/// One fitted line of an axis' output: the response to the reference's line `f` (column
+/// `column` of the shared design), its standard error and what backs it.
+struct LineFit {
+    response: [f64; 2],
+    standard_error: f64,
+    local: Option<LocalResidual>,
+    /// Its earlier windows show a transient whose bias at the window is material
+    /// ([`MATERIAL_BIAS`]).
+    unsettled: bool,
+}
+
+/// The line of column `column` (frequency `f`) from the axis' coefficients `c`, its residual
+/// variance σ̂² and its free lines `lines`: Ĝ = c/(A e^{jφ}); the variance is the local content
+/// where it exceeds white noise [`LOCAL_SIGNIFICANCE`]-fold, else white noise; unsettled where
+/// its earlier windows show a material transient bias ([`EarlyFits`]).
+fn line_fit(
+    fits: &Fits,
     axis: usize,
-    y: &[f64],
-) -> AxisFit {
-    let (c, residual, variance) = regress(design, solver, y);
+    c: &[f64],
+    variance: f64,
+    lines: &[(f64, nalgebra::Complex<f64>)],
+    (column, f): (usize, &FrequencyRef),
+) -> LineFit {
+    let excitation = &fits.plan.axes[f.axis];
+    let (amplitude, phase) = (
+        excitation.amplitudes[f.index],
+        excitation.phases_rad[f.index],
+    );
+    let rotation = nalgebra::Complex::from_polar(1.0 / amplitude, -phase);
+    let at = |coefficients: &[f64]| {
+        nalgebra::Complex::new(coefficients[2 * column], coefficients[2 * column + 1]) * rotation
+    };
+    let g = at(c);
+    let white = variance
+        * (fits.solver.inverse[(2 * column, 2 * column)]
+            + fits.solver.inverse[(2 * column + 1, 2 * column + 1)]);
+    let content = lines.iter().map(|(_, c)| c.norm_sqr()).sum::<f64>() / lines.len().max(1) as f64;
+    let colored = content > LOCAL_SIGNIFICANCE * white;
+    let white_standard_error = white.sqrt() / amplitude.abs();
+    let noise = if colored { content } else { white } / amplitude.powi(2);
+    let early = fits.early.map(|(designs, coefficients)| {
+        let (far, near) = (at(&coefficients[axis][0]), at(&coefficients[axis][1]));
+        let bias = transient_bias(
+            near - g,
+            far - g,
+            white_standard_error.powi(2),
+            designs.shift_fraction,
+        );
+        let kept = EarlyFits {
+            responses: [[far.re, far.im], [near.re, near.im]],
+            shift_fraction: designs.shift_fraction,
+        };
+        (kept, bias)
+    });
+    let bias = early.map_or(0.0, |(_, bias)| bias);
+    let mut local = LocalResidual {
+        white_standard_error,
+        omegas_rad_s: [0.0; LOCAL_LINES],
+        responses: [[0.0; 2]; LOCAL_LINES],
+        count: lines.len().min(LOCAL_LINES),
+        early: early.map(|(kept, _)| kept),
+    };
+    for (j, (omega, c)) in lines.iter().take(LOCAL_LINES).enumerate() {
+        let d = c * rotation;
+        local.omegas_rad_s[j] = *omega;
+        local.responses[j] = [d.re, d.im];
+    }
+    LineFit {
+        response: [g.re, g.im],
+        standard_error: noise.sqrt(),
+        local: (local.count > 0).then_some(local),
+        unsettled: bias > MATERIAL_BIAS * noise,
+    }
+}
+
+fn fit_axis(fits: &Fits, axis: usize, y: &[f64]) -> AxisFit {
+    let (plan, design) = (fits.plan, fits.design);
+    let (c, residual, variance) = regress(design, fits.solver, y);
     let frequencies = plan.frequencies();
     let local = local_residuals(plan, design, &residual);
-    let response_of = |column: usize, f: &FrequencyRef| {
-        let excitation = &plan.axes[f.axis];
-        let (amplitude, phase) = (
-            excitation.amplitudes[f.index],
-            excitation.phases_rad[f.index],
-        );
-        let rotation = nalgebra::Complex::from_polar(1.0 / amplitude, -phase);
-        let g = nalgebra::Complex::new(c[2 * column], c[2 * column + 1]) * rotation;
-        let white = variance
-            * (solver.inverse[(2 * column, 2 * column)]
-                + solver.inverse[(2 * column + 1, 2 * column + 1)]);
-        let lines = &local[column];
-        let content =
-            lines.iter().map(|(_, c)| c.norm_sqr()).sum::<f64>() / lines.len().max(1) as f64;
-        let colored = content > LOCAL_SIGNIFICANCE * white;
-        let se = if colored { content } else { white }.sqrt() / amplitude.abs();
-        let mut kept = LocalResidual {
-            white_standard_error: white.sqrt() / amplitude.abs(),
-            omegas_rad_s: [0.0; LOCAL_LINES],
-            responses: [[0.0; 2]; LOCAL_LINES],
-            count: lines.len().min(LOCAL_LINES),
-        };
-        for (j, (omega, c)) in lines.iter().take(LOCAL_LINES).enumerate() {
-            let d = c * rotation;
-            kept.omegas_rad_s[j] = *omega;
-            kept.responses[j] = [d.re, d.im];
-        }
-        ([g.re, g.im], se, (kept.count > 0).then_some(kept))
-    };
     let amplitude_sq = |column: usize| c[2 * column].powi(2) + c[2 * column + 1].powi(2);
     let own = &plan.axes[axis].frequencies_rad_s;
     let checks = check_frequencies(own);
@@ -898,27 +1030,29 @@ fn fit_axis(
         .collect();
     let (mut samples, mut cross_axis) = (Vec::new(), Vec::new());
     let (mut own_energy, mut cross_energy) = (0.0, 0.0);
+    let mut unsettled = false;
     for (column, f) in frequencies.iter().enumerate() {
-        let (response, standard_error, local) = response_of(column, f);
+        let line = line_fit(fits, axis, &c, variance, &local[column], (column, f));
         if f.axis == axis {
             let fundamental = amplitude_sq(column);
             own_energy += fundamental;
+            unsettled |= line.unsettled;
             let harmonic = check_content[2 * f.index] + check_content[2 * f.index + 1];
             samples.push(FrequencyResponseSample {
                 omega_rad_s: f.omega_rad_s,
-                response,
-                standard_error,
+                response: line.response,
+                standard_error: line.standard_error,
                 harmonic_ratio: ratio(harmonic, fundamental),
                 fitted_samples: y.len(),
-                local,
+                local: line.local,
             });
         } else {
             cross_energy += amplitude_sq(column);
             cross_axis.push(CrossAxisResponse {
                 from_axis: f.axis,
                 omega_rad_s: f.omega_rad_s,
-                response,
-                standard_error,
+                response: line.response,
+                standard_error: line.standard_error,
             });
         }
     }
@@ -929,6 +1063,7 @@ fn fit_axis(
         cross_axis_ratio: ratio(cross_energy, own_energy),
         cross_axis,
         residual_std: variance.sqrt(),
+        unsettled,
     }
 }
 
@@ -1001,16 +1136,35 @@ pub const CONTENT_SIGMAS: f64 = 3.0;
 /// Why a fitted flight is not the response of a linear, decoupled robot.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ResponseCheckError {
-    #[error("axis {axis} at {omega} rad/s: its content at 2ω and 3ω is {percent:.3} % of the fundamental (at most 5 %): the response is not linear (clipped, saturated or rate-limited); lower the amplitude")]
+    #[error("axis {axis} at {omega} rad/s: its content at 2ω and 3ω is {percent:.3} % of the fundamental (at most 5 %): {}", advice(*unsettled, "the response is not linear (clipped, saturated or rate-limited); lower the amplitude"))]
     Harmonic {
         axis: usize,
         omega: f64,
         percent: f64,
+        unsettled: bool,
     },
-    #[error("axis {axis}: its content at the sums and differences of its frequencies is {percent:.3} % of its fundamentals (at most 5 %): the response is not linear; lower the amplitude or fly fewer frequencies at once")]
-    Intermodulation { axis: usize, percent: f64 },
-    #[error("axis {axis}: its content at the other axes' frequencies is {percent:.3} % of its own (at most 5 %): the axes are coupled; fly them in separate flights")]
-    CrossAxis { axis: usize, percent: f64 },
+    #[error("axis {axis}: its content at the sums and differences of its frequencies is {percent:.3} % of its fundamentals (at most 5 %): {}", advice(*unsettled, "the response is not linear; lower the amplitude or fly fewer frequencies at once"))]
+    Intermodulation {
+        axis: usize,
+        percent: f64,
+        unsettled: bool,
+    },
+    #[error("axis {axis}: its content at the other axes' frequencies is {percent:.3} % of its own (at most 5 %): {}", advice(*unsettled, "the axes are coupled; fly them in separate flights"))]
+    CrossAxis {
+        axis: usize,
+        percent: f64,
+        unsettled: bool,
+    },
+}
+
+/// What a refused flight's message advises: `otherwise`, and where the fit also moved with its
+/// window's start ([`AxisFit::unsettled`]) the settle time, as a transient leaks into every line.
+fn advice(unsettled: bool, otherwise: &str) -> String {
+    if unsettled {
+        format!("{otherwise}; but the fit also moves with the window's start, so a transient the settle time did not outlast may have put it there: lengthen the settle time (`min_settle_s`) first")
+    } else {
+        otherwise.to_string()
+    }
 }
 
 impl MultisineFit {
@@ -1035,6 +1189,7 @@ impl MultisineFit {
                         axis,
                         omega: sample.omega_rad_s,
                         percent: 100.0 * sample.harmonic_ratio,
+                        unsettled: fit.unsettled,
                     });
                 }
             }
@@ -1043,12 +1198,14 @@ impl MultisineFit {
                 return Err(ResponseCheckError::Intermodulation {
                     axis,
                     percent: 100.0 * fit.intermodulation_ratio,
+                    unsettled: fit.unsettled,
                 });
             }
             if excess(fit.cross_axis_ratio, own, fit.cross_axis.len()) {
                 return Err(ResponseCheckError::CrossAxis {
                     axis,
                     percent: 100.0 * fit.cross_axis_ratio,
+                    unsettled: fit.unsettled,
                 });
             }
         }

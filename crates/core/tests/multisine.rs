@@ -18,7 +18,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use shareguard::estimator::objective;
 use shareguard::experiment::{
-    fit_response, paired_standard_error, DurationPolicy, FrequencyResponseSample,
+    fit_response, paired_standard_error, transient_bias, DurationPolicy, FrequencyResponseSample,
 };
 use shareguard::multisine::{
     fit_multisine, fit_multisine_with, schroeder_phases, AxisExcitation, MultisineFitError,
@@ -1039,4 +1039,113 @@ fn the_pair_standard_error_is_calibrated_under_white_noise() {
         share(1.0)
     );
     assert!(share(2.0) >= 0.95, "within 2σ: {}", share(2.0));
+}
+
+/// A sharp mode (3 rad/s, ζ = 0.05) still ringing after a 2 s settle biases the line next to it
+/// beyond 3 of the fit's standard error (white noise or the free lines' content, which assumes
+/// the leakage varies little between neighbouring lines). The earlier windows see the transient
+/// (`AxisFit::unsettled`), and the bias they extrapolate to the window (`transient_bias`)
+/// explains every line's error: within 3 of the standard error and that bias together. After a
+/// 120 s settle what is left is immaterial, and the fit counts as settled.
+#[test]
+fn the_earlier_windows_measure_the_bias_of_an_unsettled_transient() {
+    let g = TransferFunction::new(&[9.0], &[1.0, 0.3, 9.0], 0.0).unwrap();
+    let window = 1000.0 * 0.01;
+    let delta = 2.0 * PI / window;
+    let lines: Vec<f64> = [3.0, 5.0, 12.0, 16.0].iter().map(|m| m * delta).collect();
+    let excitation = AxisExcitation::schroeder(lines.clone(), vec![0.5; lines.len()]);
+    let mut rng = ChaCha8Rng::seed_from_u64(77);
+    let noise = Normal::new(0.0, 1e-5).unwrap();
+    for (settle, settled) in [(2.0, false), (120.0, true)] {
+        let plan = plan_of(vec![excitation.clone()], settle, window);
+        let count = plan.sample_count().unwrap();
+        let y: Vec<f64> = exact_response(&g, &plan.axes[0], plan.sample_period_s, count)
+            .into_iter()
+            .map(|v| v + noise.sample(&mut rng))
+            .collect();
+        let fit = fit_multisine(&plan, &[y]).unwrap();
+        let axis = &fit.axes[0];
+        assert_eq!(axis.unsettled, !settled, "settle {settle} s");
+        let mut worst: f64 = 0.0;
+        for s in &axis.samples {
+            let truth = g.frequency_response(s.omega_rad_s);
+            let error = (s.response() - truth).norm();
+            let early = s.local.unwrap().early.unwrap();
+            let fitted = |i: usize| {
+                shareguard_lti::Complex64::new(early.responses[i][0], early.responses[i][1])
+                    - s.response()
+            };
+            let local = s.local.unwrap();
+            let bias = transient_bias(
+                fitted(1),
+                fitted(0),
+                local.white_standard_error.powi(2),
+                early.shift_fraction,
+            );
+            let measured = (s.standard_error.powi(2) + bias).sqrt();
+            assert!(
+                error <= 3.0 * measured,
+                "settle {settle} s, {:.2} rad/s: error {error:.2e}, se {:.2e}, bias {:.2e}",
+                s.omega_rad_s,
+                s.standard_error,
+                bias.sqrt()
+            );
+            worst = worst.max(error / s.standard_error);
+        }
+        if !settled {
+            assert!(worst > 3.0, "worst error / standard error {worst:.2}");
+        }
+    }
+}
+
+/// Under white noise on settled robots the earlier windows see a transient on almost no axis:
+/// 200 random flights of second-order robots, each axis flagged at most once.
+#[test]
+fn under_white_noise_the_transient_check_rarely_fires() {
+    let mut rng = ChaCha8Rng::seed_from_u64(91);
+    let noise = Normal::new(0.0, 1e-3).unwrap();
+    let mut flagged = 0;
+    for _ in 0..200 {
+        let (wn, zeta): (f64, f64) = (rng.random_range(2.0..6.0), rng.random_range(0.5..0.9));
+        let g = TransferFunction::new(&[wn * wn], &[1.0, 2.0 * zeta * wn, wn * wn], 0.0).unwrap();
+        let plan = random_plan(&mut rng, 1, 3, (0.8, 8.0), (40.0, 6.0));
+        let count = plan.sample_count().unwrap();
+        let y: Vec<f64> = exact_response(&g, &plan.axes[0], plan.sample_period_s, count)
+            .into_iter()
+            .map(|v| v + noise.sample(&mut rng))
+            .collect();
+        flagged += usize::from(fit_multisine(&plan, &[y]).unwrap().axes[0].unsettled);
+    }
+    assert!(flagged <= 1, "{flagged} of 200 axes flagged");
+}
+
+/// A flight refused for content at its sums and differences while its fit moves with the
+/// window's start (a large slow transient, 2 s settle) names the settle time as a fix; the
+/// same content from a settled, quadratic robot names only the amplitude.
+#[test]
+fn a_refusal_names_the_settle_time_when_the_fit_moves_with_its_start() {
+    let window = 1000.0 * 0.01;
+    let delta = 2.0 * PI / window;
+    let lines: Vec<f64> = [9.0, 11.0].iter().map(|m| m * delta).collect();
+    let excitation = AxisExcitation::schroeder(lines.clone(), vec![0.25; lines.len()]);
+    let g = second_order();
+    let refusal = |settle: f64, disturbance: &dyn Fn(f64) -> f64, square: f64| {
+        let plan = plan_of(vec![excitation.clone()], settle, window);
+        let count = plan.sample_count().unwrap();
+        let y: Vec<f64> = exact_response(&g, &plan.axes[0], plan.sample_period_s, count)
+            .into_iter()
+            .enumerate()
+            .map(|(k, v)| v + square * v * v + disturbance(k as f64 * plan.sample_period_s))
+            .collect();
+        let fit = fit_multisine(&plan, &[y]).unwrap();
+        fit.check_linear(&plan).unwrap_err().to_string()
+    };
+    let slow = |t: f64| 0.3 * (-0.25 * t).exp();
+    let unsettled = refusal(2.0, &slow, 0.0);
+    assert!(unsettled.contains("settle time"), "{unsettled}");
+    let quadratic = refusal(20.0, &|_| 0.0, 2.0);
+    assert!(
+        quadratic.contains("lower the amplitude") && !quadratic.contains("settle time"),
+        "{quadratic}"
+    );
 }

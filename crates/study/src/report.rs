@@ -73,6 +73,7 @@ impl IngestOutcome {
                     "samples": lines,
                     "intermodulation_ratio": content.map(|c| c.intermodulation_ratio),
                     "cross_axis_ratio": content.map(|c| c.cross_axis_ratio),
+                    "unsettled": content.map(|c| c.unsettled),
                 })
             })
             .collect();

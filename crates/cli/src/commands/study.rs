@@ -170,6 +170,11 @@ fn print_ingest(study: &Path, plan: &str, robot: &str, outcome: &IngestOutcome, 
                 number(100.0 * c.intermodulation_ratio),
                 number(100.0 * c.cross_axis_ratio)
             );
+            if c.unsettled {
+                println!(
+                    "  {axis}: its fit still moves with the window's start: the settle time did not outlast the robot's transient; lengthen it (`[duration] min_settle_s`) for the next flights"
+                );
+            }
         }
         for s in samples {
             let g = s.response();

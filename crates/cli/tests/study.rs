@@ -564,6 +564,10 @@ fn a_multisine_study_flies_each_robot_once_per_iteration_and_matches_the_in_proc
                 "--json",
             ]);
             assert_eq!(ingest["stored"], true);
+            for (a, axis) in ingest["axes"].as_array().unwrap().iter().enumerate() {
+                let carries = !joint.plan.axes[a].frequencies_rad_s.is_empty();
+                assert_eq!(axis["unsettled"].is_boolean(), carries, "{axis}");
+            }
             // In-process: the same reference on the same robot and seed, fitted exactly.
             let references: Vec<Vec<f64>> = (0..3)
                 .map(|a| {

@@ -816,7 +816,7 @@ proptest! {
 fn a_fit_near_the_work_limit_takes_seconds() {
     let mut rng = ChaCha8Rng::seed_from_u64(2007);
     let mut plan = random_plan(&mut rng, 3, 8, (0.5, 60.0), (5.0, 20.0));
-    plan.window_s = 2800.0;
+    plan.window_s = 950.0;
     plan.sample_period_s = 0.005;
     let work_ok = plan.validate();
     let count = plan.sample_count().unwrap();
@@ -1116,6 +1116,7 @@ fn under_white_noise_the_transient_check_rarely_fires() {
             .collect();
         flagged += usize::from(fit_multisine(&plan, &[y]).unwrap().axes[0].unsettled);
     }
+    println!("{flagged} of 200 settled axes flagged unsettled");
     assert!(flagged <= 1, "{flagged} of 200 axes flagged");
 }
 

@@ -37,6 +37,13 @@
 //! `tests/multisine.rs`: with a 4 s-time-constant mode after a 4 s settle the largest relative
 //! error is 1.98e-3 with the drift and 4.19e-3 without; under y + 0.3y² on the lines it is
 //! 3.42e-3 with the drift and 1.3e-9 without.
+//!
+//! **The settle's transient.** Every line is fitted again on two windows of the same length
+//! that start at half and three quarters of the settle time, after the fade-in
+//! (`experiment::EarlyFits`); one decaying mode makes what they differ by geometric, and the
+//! bias it still leaves at the window follows (`experiment::transient_bias`). An axis where
+//! that bias exceeds a third of a line's standard error is [`AxisFit::unsettled`], and its
+//! refusals name the settle time.
 
 use std::f64::consts::PI;
 

@@ -834,6 +834,28 @@ fn a_fit_near_the_work_limit_takes_seconds() {
     );
 }
 
+/// The fit of `g` flown from rest with lines 3, 5, 12 and 16 of a 10 s window (amplitude 0.5
+/// each) after `settle_s`, its output under white noise of 1e-5 drawn from `seed`.
+fn ringing_flight(
+    g: &TransferFunction,
+    settle_s: f64,
+    seed: u64,
+) -> shareguard::multisine::MultisineFit {
+    let window = 1000.0 * 0.01;
+    let delta = 2.0 * PI / window;
+    let lines: Vec<f64> = [3.0, 5.0, 12.0, 16.0].iter().map(|m| m * delta).collect();
+    let excitation = AxisExcitation::schroeder(lines.clone(), vec![0.5; lines.len()]);
+    let plan = plan_of(vec![excitation], settle_s, window);
+    let count = plan.sample_count().unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let noise = Normal::new(0.0, 1e-5).unwrap();
+    let y: Vec<f64> = exact_response(g, &plan.axes[0], plan.sample_period_s, count)
+        .into_iter()
+        .map(|v| v + noise.sample(&mut rng))
+        .collect();
+    fit_multisine(&plan, &[y]).unwrap()
+}
+
 /// A mode (3 rad/s, ζ = 0.1) still ringing after a 2 s settle biases the lines near it more than
 /// white noise would; the local residual content (`multisine::LOCAL_LINES` unexcited lines around
 /// each) makes every fitted response's standard error cover its error within 3 se, where the
@@ -843,19 +865,7 @@ fn a_fit_near_the_work_limit_takes_seconds() {
 #[test]
 fn the_standard_error_covers_an_unsettled_transient() {
     let g = TransferFunction::new(&[9.0], &[1.0, 0.6, 9.0], 0.0).unwrap();
-    let window = 1000.0 * 0.01;
-    let delta = 2.0 * PI / window;
-    let lines: Vec<f64> = [3.0, 5.0, 12.0, 16.0].iter().map(|m| m * delta).collect();
-    let excitation = AxisExcitation::schroeder(lines.clone(), vec![0.5; lines.len()]);
-    let plan = plan_of(vec![excitation], 2.0, window);
-    let count = plan.sample_count().unwrap();
-    let mut rng = ChaCha8Rng::seed_from_u64(2011);
-    let noise = Normal::new(0.0, 1e-5).unwrap();
-    let y: Vec<f64> = exact_response(&g, &plan.axes[0], plan.sample_period_s, count)
-        .into_iter()
-        .map(|v| v + noise.sample(&mut rng))
-        .collect();
-    let fit = fit_multisine(&plan, &[y]).unwrap();
+    let fit = ringing_flight(&g, 2.0, 2011);
     let axis = &fit.axes[0];
     let white = axis.residual_std * 2.0 / (fit.fitted_samples as f64).sqrt() / 0.5;
     let mut worst: f64 = 0.0;
@@ -1050,20 +1060,8 @@ fn the_pair_standard_error_is_calibrated_under_white_noise() {
 #[test]
 fn the_earlier_windows_measure_the_bias_of_an_unsettled_transient() {
     let g = TransferFunction::new(&[9.0], &[1.0, 0.3, 9.0], 0.0).unwrap();
-    let window = 1000.0 * 0.01;
-    let delta = 2.0 * PI / window;
-    let lines: Vec<f64> = [3.0, 5.0, 12.0, 16.0].iter().map(|m| m * delta).collect();
-    let excitation = AxisExcitation::schroeder(lines.clone(), vec![0.5; lines.len()]);
-    let mut rng = ChaCha8Rng::seed_from_u64(77);
-    let noise = Normal::new(0.0, 1e-5).unwrap();
     for (settle, settled) in [(2.0, false), (120.0, true)] {
-        let plan = plan_of(vec![excitation.clone()], settle, window);
-        let count = plan.sample_count().unwrap();
-        let y: Vec<f64> = exact_response(&g, &plan.axes[0], plan.sample_period_s, count)
-            .into_iter()
-            .map(|v| v + noise.sample(&mut rng))
-            .collect();
-        let fit = fit_multisine(&plan, &[y]).unwrap();
+        let fit = ringing_flight(&g, settle, 77);
         let axis = &fit.axes[0];
         assert_eq!(axis.unsettled, !settled, "settle {settle} s");
         let mut worst: f64 = 0.0;

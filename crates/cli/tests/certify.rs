@@ -129,6 +129,48 @@ fn the_multi_frequency_design_is_the_default_and_agrees_with_the_paper() {
     assert_eq!(verdicts(&v), verdicts(&paper));
 }
 
+/// A settle time too short for the example's robots (3 s) leaves transients above the noise in
+/// the target's pairs, and `certify` says which and when; after 20 s none is left.
+#[test]
+fn a_settle_too_short_for_the_robots_is_noted() {
+    let dir = temp_dir("settle");
+    let with_settle = |settle: &str| {
+        let text = std::fs::read_to_string(example())
+            .unwrap()
+            .replace("seed = 0", &format!("seed = 0\nmin_settle = {settle}"));
+        let path = dir.join(format!("settle-{settle}.toml"));
+        std::fs::write(&path, text).unwrap();
+        path
+    };
+    let (_, short) = json_of(&with_settle("3.0"));
+    let noted = short["unsettled"].as_array().unwrap();
+    assert!(!noted.is_empty());
+    let names: Vec<&str> = short["sources"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["name"].as_str().unwrap())
+        .collect();
+    for entry in noted {
+        assert!(entry["flight"].as_u64().unwrap() >= 1);
+        for source in entry["sources"].as_array().unwrap() {
+            assert!(names.contains(&source.as_str().unwrap()), "{source}");
+        }
+    }
+    let text = shareguard()
+        .arg("certify")
+        .arg(with_settle("3.0"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8(text.stdout).unwrap();
+    assert!(
+        text.contains("note: the 3 s settle time did not bring a transient below the noise"),
+        "{text}"
+    );
+    let (_, long) = json_of(&with_settle("20.0"));
+    assert_eq!(long["unsettled"], serde_json::json!([]));
+}
+
 #[test]
 fn another_seed_changes_the_run_and_plots_are_written() {
     let dir = temp_dir("seed");

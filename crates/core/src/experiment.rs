@@ -113,6 +113,34 @@ impl FrequencyResponseSample {
         Complex64::new(self.response[0], self.response[1])
     }
 
+    /// The squared bias a transient still leaves in Ĝ, from its earlier windows
+    /// ([`EarlyFits`], [`transient_bias`] against white noise); zero without them.
+    pub fn transient_bias(&self) -> f64 {
+        let Some((local, early)) = self.early_fits() else {
+            return 0.0;
+        };
+        let moved = |i: usize| early.response(i) - self.response();
+        transient_bias(
+            moved(1),
+            moved(0),
+            local.white_standard_error.powi(2),
+            early.shift_fraction,
+        )
+    }
+
+    /// Whether that bias is material: above [`MATERIAL_BIAS`] of the white-noise variance (a
+    /// transient the settle time did not bring below the noise).
+    pub fn unsettled(&self) -> bool {
+        self.early_fits().is_some_and(|(local, _)| {
+            self.transient_bias() > MATERIAL_BIAS * local.white_standard_error.powi(2)
+        })
+    }
+
+    fn early_fits(&self) -> Option<(&LocalResidual, &EarlyFits)> {
+        let local = self.local.as_ref()?;
+        Some((local, local.early.as_ref()?))
+    }
+
     /// The same measurement against a reference `factor` times the one it was fitted against:
     /// Ĝ/factor, every error and local residual scaled alike.
     pub fn rescaled(mut self, factor: Complex64) -> Self {
@@ -172,7 +200,7 @@ pub const EARLY_STARTS: [f64; 2] = [0.5, 0.75];
 /// ([`EARLY_STARTS`]), after the fade-in, so the reference is the same multisine. What moves a
 /// line's fit between them is the transient the settle was meant to outlast.
 ///
-/// **The bias they bound.** A transient decaying as e^{−λt} (one mode, λ complex with Re λ > 0)
+/// **The bias they estimate.** A transient decaying as e^{−λt} (one mode, λ complex with Re λ > 0)
 /// adds to the line's fit from a window starting at t the bias B(t) = B(s)·e^{−(λ + jω)(t − s)}:
 /// the window's projection of e^{−λt} on e^{jωt} scales with the start exactly, as the window's
 /// length is fixed. So with z = e^{(λ + jω)h}, the measured differences from the fit at s are
@@ -180,9 +208,10 @@ pub const EARLY_STARTS: [f64; 2] = [0.5, 0.75];
 /// one mode without noise ([`transient_bias`]). Under white noise of variance σ² per fitted
 /// response, D₂ has variance 2(2h/T)σ² (the windows share all but 2h seconds).
 ///
-/// **Their use.** A fit whose earlier windows show a bias above a third of its standard error is
-/// called unsettled (`multisine::AxisFit::unsettled`): its refusals name the settle time, and the
-/// study's ingest report shows it. The fitted response's standard error does not count the bias:
+/// **Their use.** A fit whose earlier windows show a bias above its standard error is called
+/// unsettled (`multisine::AxisFit::unsettled`, [`FrequencyResponseSample::unsettled`]): its
+/// refusals name the settle time and the study's ingest report shows it; `certify` notes the
+/// pairs where it stays in Ĝ_t − R·Ĝ_s ([`pair_unsettled`]). The fitted response's standard error does not count the bias:
 /// on `reproduce`'s robots at their 3 s settle, counting it (in Ĝ_t − R·Ĝ_s, what the pair shares
 /// cancelled) costs every seed a fourth flight (62.3 s against 39.2–47.2 s) for Ê* that are
 /// within +0.2 … +6.5 % of the long experiments without it (BENCHMARKS.md, issue 13, session 7).
@@ -193,6 +222,40 @@ pub struct EarlyFits {
     /// 2h/T, the share of the window that the earliest start moves.
     pub shift_fraction: f64,
 }
+
+impl EarlyFits {
+    /// Ĝ from t₂ (`i` = 0) or t₁ (1).
+    fn response(&self, i: usize) -> Complex64 {
+        Complex64::new(self.responses[i][0], self.responses[i][1])
+    }
+}
+
+/// Whether a transient the two robots do not share leaves a material bias in Ĝ_t − R·Ĝ_s
+/// (R = Ĝ_t/Ĝ_s, the numerator of Ĝ_s⁻¹Ĝ_t − 1): [`transient_bias`] of the combination of their
+/// earlier windows' differences, above [`MATERIAL_BIAS`] of the pair's white-noise variance.
+/// False unless both fits kept earlier windows over one shift.
+pub fn pair_unsettled(target: &FrequencyResponseSample, source: &FrequencyResponseSample) -> bool {
+    let (Some((t_local, t)), Some((s_local, s))) = (target.early_fits(), source.early_fits())
+    else {
+        return false;
+    };
+    if (t.shift_fraction - s.shift_fraction).abs() > 1e-9 {
+        return false;
+    }
+    let ratio = target.response() / source.response();
+    let moved = |i: usize| {
+        (t.response(i) - target.response()) - ratio * (s.response(i) - source.response())
+    };
+    let white = t_local.white_standard_error.powi(2)
+        + ratio.norm_sqr() * s_local.white_standard_error.powi(2);
+    transient_bias(moved(1), moved(0), white, t.shift_fraction) > MATERIAL_BIAS * white
+}
+
+/// A transient's squared bias counts as material against a fit's white-noise variance from this
+/// share on (the bias as large as the noise's standard error): below it the fit is settled. Not
+/// against the fit's own standard error, which the transient's leakage into the free lines
+/// raises.
+pub const MATERIAL_BIAS: f64 = 1.0;
 
 /// A transient is taken as seen when |D₂|² exceeds its white-noise variance this many times
 /// (|D₂|²/var is exponential with mean 1 under white noise: a false alarm on e⁻⁹ ≈ 10⁻⁴ of

@@ -42,16 +42,14 @@
 //! that start at half and three quarters of the settle time, after the fade-in
 //! (`experiment::EarlyFits`); one decaying mode makes what they differ by geometric, and the
 //! bias it still leaves at the window follows (`experiment::transient_bias`). An axis where
-//! that bias exceeds a third of a line's standard error is [`AxisFit::unsettled`], and its
-//! refusals name the settle time.
+//! that bias exceeds a line's standard error is [`AxisFit::unsettled`], and its refusals name
+//! the settle time.
 
 use std::f64::consts::PI;
 
 use serde::{Deserialize, Serialize};
 
-use crate::experiment::{
-    transient_bias, EarlyFits, FrequencyResponseSample, LocalResidual, EARLY_STARTS,
-};
+use crate::experiment::{EarlyFits, FrequencyResponseSample, LocalResidual, EARLY_STARTS};
 pub use crate::experiment::{LOCAL_LINES, LOCAL_SIGNIFICANCE};
 use crate::limits::{self, LimitError};
 use crate::text::number;
@@ -613,7 +611,7 @@ pub struct AxisFit {
     /// σ̂ = √(RSS/(n − p)), the residual's standard deviation.
     pub residual_std: f64,
     /// Whether some own line's fit moves with the window's start beyond noise, with a bias left
-    /// at the window above a third of its standard error (`experiment::transient_bias`): a
+    /// at the window above its standard error (`FrequencyResponseSample::unsettled`): a
     /// transient the settle time did not outlast.
     #[serde(default)]
     pub unsettled: bool,
@@ -944,25 +942,18 @@ fn residual_content(times: &[f64], residual: &[f64], omega: f64) -> f64 {
     residual_sinusoid(times, residual, omega).norm_sqr()
 }
 
-/// A transient's squared bias counts as material against the fit's error variance from this
-/// share on (a third of its standard error): below it the fit is called settled.
-const MATERIAL_BIAS: f64 = 1.0 / 9.0;
-
 /// One fitted line of an axis' output: the response to the reference's line `f` (column
 /// `column` of the shared design), its standard error and what backs it.
 struct LineFit {
     response: [f64; 2],
     standard_error: f64,
     local: Option<LocalResidual>,
-    /// Its earlier windows show a transient whose bias at the window is material
-    /// ([`MATERIAL_BIAS`]).
-    unsettled: bool,
 }
 
 /// The line of column `column` (frequency `f`) from the axis' coefficients `c`, its residual
 /// variance σ̂² and its free lines `lines`: Ĝ = c/(A e^{jφ}); the variance is the local content
-/// where it exceeds white noise [`LOCAL_SIGNIFICANCE`]-fold, else white noise; unsettled where
-/// its earlier windows show a material transient bias ([`EarlyFits`]).
+/// where it exceeds white noise [`LOCAL_SIGNIFICANCE`]-fold, else white noise; with its fits on
+/// the earlier windows ([`EarlyFits`]).
 fn line_fit(
     fits: &Fits,
     axis: usize,
@@ -990,25 +981,17 @@ fn line_fit(
     let noise = if colored { content } else { white } / amplitude.powi(2);
     let early = fits.early.map(|(designs, coefficients)| {
         let (far, near) = (at(&coefficients[axis][0]), at(&coefficients[axis][1]));
-        let bias = transient_bias(
-            near - g,
-            far - g,
-            white_standard_error.powi(2),
-            designs.shift_fraction,
-        );
-        let kept = EarlyFits {
+        EarlyFits {
             responses: [[far.re, far.im], [near.re, near.im]],
             shift_fraction: designs.shift_fraction,
-        };
-        (kept, bias)
+        }
     });
-    let bias = early.map_or(0.0, |(_, bias)| bias);
     let mut local = LocalResidual {
         white_standard_error,
         omegas_rad_s: [0.0; LOCAL_LINES],
         responses: [[0.0; 2]; LOCAL_LINES],
         count: lines.len().min(LOCAL_LINES),
-        early: early.map(|(kept, _)| kept),
+        early,
     };
     for (j, (omega, c)) in lines.iter().take(LOCAL_LINES).enumerate() {
         let d = c * rotation;
@@ -1019,7 +1002,6 @@ fn line_fit(
         response: [g.re, g.im],
         standard_error: noise.sqrt(),
         local: (local.count > 0).then_some(local),
-        unsettled: bias > MATERIAL_BIAS * noise,
     }
 }
 
@@ -1043,16 +1025,17 @@ fn fit_axis(fits: &Fits, axis: usize, y: &[f64]) -> AxisFit {
         if f.axis == axis {
             let fundamental = amplitude_sq(column);
             own_energy += fundamental;
-            unsettled |= line.unsettled;
             let harmonic = check_content[2 * f.index] + check_content[2 * f.index + 1];
-            samples.push(FrequencyResponseSample {
+            let sample = FrequencyResponseSample {
                 omega_rad_s: f.omega_rad_s,
                 response: line.response,
                 standard_error: line.standard_error,
                 harmonic_ratio: ratio(harmonic, fundamental),
                 fitted_samples: y.len(),
                 local: line.local,
-            });
+            };
+            unsettled |= sample.unsettled();
+            samples.push(sample);
         } else {
             cross_energy += amplitude_sq(column);
             cross_axis.push(CrossAxisResponse {

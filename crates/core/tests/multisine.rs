@@ -1148,3 +1148,40 @@ fn a_refusal_names_the_settle_time_when_the_fit_moves_with_its_start() {
         "{quadratic}"
     );
 }
+
+/// How near the earlier windows' estimate (`FrequencyResponseSample::transient_bias`, one decaying
+/// mode assumed) comes to the transient's actual bias, |Ĝ − G| with noise of 1e-5: on the
+/// example's target, 16/(s² + 2.4s + 16), after a 3 s settle within 25 % on every line. The other
+/// cases are printed (`cargo test -p shareguard --test multisine -- --nocapture follows`): after
+/// a 2 s settle the target's reads 1.2–2.6 times its actual bias, and on the line of a sharp
+/// resonance (ζ = 0.1) the estimate is low, 0.40 of it at 2 s and 0.77 at 3 s: its two conjugate
+/// modes are not one.
+#[test]
+fn the_estimated_transient_bias_follows_the_actual_one() {
+    let robots: [(f64, [f64; 3]); 3] = [
+        (16.0, [1.0, 2.4, 16.0]),
+        (4.0, [1.0, 3.2, 4.0]),
+        (9.0, [1.0, 0.6, 9.0]),
+    ];
+    for (num, den) in robots {
+        let g = TransferFunction::new(&[num], &den, 0.0).unwrap();
+        for settle in [2.0, 3.0, 5.0] {
+            let fit = ringing_flight(&g, settle, 5);
+            for s in &fit.axes[0].samples {
+                let actual = (s.response() - g.frequency_response(s.omega_rad_s)).norm();
+                let estimated = s.transient_bias().sqrt();
+                println!(
+                    "{num}/{den:?}, settle {settle} s, {:.2} rad/s: actual {actual:.2e}, estimated {estimated:.2e}, se {:.2e}",
+                    s.omega_rad_s, s.standard_error
+                );
+                if num == 16.0 && settle == 3.0 {
+                    assert!(
+                        (0.8..=1.25).contains(&(estimated / actual)),
+                        "{:.2} rad/s: {estimated:.2e} against {actual:.2e}",
+                        s.omega_rad_s
+                    );
+                }
+            }
+        }
+    }
+}

@@ -398,6 +398,10 @@ fn json_report(spec: &CertifySpec, path: &str, run: &SimulatedCertification) -> 
         "sources": sources,
         "baseline_noise_std": 0.0,
         "certificates": run.certificates,
+        "unsettled": unsettled(spec, &run.estimator)
+            .iter()
+            .map(|(flight, sources)| json!({ "flight": flight, "sources": sources }))
+            .collect::<Vec<_>>(),
     });
     if !converged {
         report["not_certified_because"] = json!(format!(
@@ -406,6 +410,21 @@ fn json_report(spec: &CertifySpec, path: &str, run: &SimulatedCertification) -> 
         ));
     }
     report
+}
+
+/// The flights (numbered from 1) whose pairs still carried a transient the settle time did not
+/// outlast, with those pairs' sources (`Estimator::unsettled_sources`).
+fn unsettled<'a>(spec: &'a CertifySpec, estimator: &Estimator) -> Vec<(usize, Vec<&'a str>)> {
+    estimator
+        .unsettled_sources()
+        .into_iter()
+        .enumerate()
+        .filter(|(_, sources)| !sources.is_empty())
+        .map(|(k, sources)| {
+            let names = sources.iter().map(|&n| spec.sources[n].as_str()).collect();
+            (k + 1, names)
+        })
+        .collect()
 }
 
 fn text_report(spec: &CertifySpec, path: &str, run: &SimulatedCertification) -> String {
@@ -438,6 +457,23 @@ fn text_report(spec: &CertifySpec, path: &str, run: &SimulatedCertification) -> 
         run.target_seconds,
         run.source_seconds.first().copied().unwrap_or(0.0)
     );
+    let moved = unsettled(spec, e);
+    if !moved.is_empty() {
+        let listed: Vec<String> = moved
+            .iter()
+            .flat_map(|(flight, sources)| {
+                sources
+                    .iter()
+                    .map(move |source| format!("`{source}` (flight {flight})"))
+            })
+            .collect();
+        let _ = writeln!(
+            out,
+            "note: the {} s settle time did not bring a transient below the noise in the target's pair with {}; a longer `min_settle` removes it",
+            number(e.config().flight.settle_s),
+            listed.join(", ")
+        );
+    }
     let _ = writeln!(out);
     let _ = writeln!(
         out,

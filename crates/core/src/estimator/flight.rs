@@ -44,7 +44,7 @@ use serde::{Deserialize, Serialize};
 use shareguard_gp::{expected_improvement, GaussianProcess};
 
 use super::{Estimator, EstimatorError};
-use crate::experiment::FrequencyResponseSample;
+use crate::experiment::{pair_unsettled, FrequencyResponseSample};
 use crate::multisine::{AxisExcitation, MultisinePlan};
 
 /// The stop also needs 3σ(ω*) ≤ this × `stop_tolerance` × μ(ω*): with the default tolerance
@@ -820,6 +820,28 @@ impl Estimator {
         self.stopped = state == StopState::Stop;
         self.next_flight_plan = Some(self.plan_next(&state, &grid));
         Ok(())
+    }
+}
+
+impl Estimator {
+    /// Per flight observed (in order), the sources whose pair with the target still carries, on
+    /// some line, a material bias of a transient the settle time did not outlast and the two
+    /// robots do not share ([`pair_unsettled`]).
+    pub fn unsettled_sources(&self) -> Vec<Vec<usize>> {
+        self.flights
+            .iter()
+            .map(|flight| {
+                (0..flight.sources.len())
+                    .filter(|&n| {
+                        flight
+                            .target
+                            .iter()
+                            .zip(&flight.sources[n])
+                            .any(|(t, s)| pair_unsettled(t, s))
+                    })
+                    .collect()
+            })
+            .collect()
     }
 }
 

@@ -171,6 +171,36 @@ fn a_settle_too_short_for_the_robots_is_noted() {
     assert_eq!(long["unsettled"], serde_json::json!([]));
 }
 
+/// A source that is the target's twin (|E| = 0: every sample is noise) stops within a few
+/// flights and is guaranteed on every trajectory, beside a source whose estimate is unchanged in
+/// kind; the relative precision asked of σ(ω*) elsewhere would never be reached on noise.
+#[test]
+fn a_twin_of_the_target_converges_and_is_guaranteed() {
+    let dir = temp_dir("twin");
+    let text = std::fs::read_to_string(example())
+        .unwrap()
+        .replace(
+            "sources = [\"light\", \"simulator\", \"parrot\", \"parrot_simulator\", \"bebop\"]",
+            "sources = [\"light\", \"twin\"]",
+        )
+        .replace(
+            "[certify]",
+            "[systems.twin]\nnum = [16.0]\nden = [1.0, 2.4, 16.0]\ndelay = 0.02\n\n[certify]",
+        );
+    assert!(text.contains("\"twin\"]"));
+    let path = dir.join("twin.toml");
+    std::fs::write(&path, text).unwrap();
+    let (_, v) = json_of(&path);
+    assert_eq!(v["converged"], true);
+    assert!(v["flights"].as_u64().unwrap() <= 15, "{}", v["flights"]);
+    for c in v["certificates"].as_array().unwrap() {
+        assert_eq!(c["certified"]["verdict"], "guaranteed_positive", "{c}");
+    }
+    let twin = &v["sources"][1];
+    assert_eq!(twin["name"], "twin");
+    assert!(twin["e_hat"].as_f64().unwrap() < 0.1, "{twin}");
+}
+
 #[test]
 fn another_seed_changes_the_run_and_plots_are_written() {
     let dir = temp_dir("seed");

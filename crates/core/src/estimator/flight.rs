@@ -33,7 +33,10 @@
 //! **Stop:** after at least two flights, when every source has samples at
 //! [`Estimator::required_frequencies`] distinct frequencies, sup_W (μₙ + 3σₙ) ≤
 //! (1 + `stop_tolerance`)·Ê*ₙ (no frequency of W can then raise an Ê* by more than the tolerance)
-//! and 3σₙ(ω*) ≤ [`SIGMA_STOP_FACTOR`]·`stop_tolerance`·μₙ(ω*) (Ê* close to the mean). The
+//! and 3σₙ(ω*) ≤ [`SIGMA_STOP_FACTOR`]·`stop_tolerance`·μₙ(ω*) (Ê* close to the mean), waived
+//! where Ê*ₙ is within [`NOISE_LEVEL`] standard errors of the sample nearest ω* and that error is
+//! at most [`FIRST_ORDER_ERROR`] (E at the measurements' noise, a twin of the target: measured in
+//! BENCHMARKS.md, issue 13). The
 //! posterior's σ carries the uncertainty of its mean level
 //! (`GaussianProcess::with_mean_uncertainty`): a fit that calls the data's variation noise then
 //! keeps a σ of the data's weighted mean, not of its tiny amplitude, and cannot stop on a flat
@@ -52,6 +55,19 @@ use crate::multisine::{AxisExcitation, MultisinePlan};
 /// (issue 13) the tolerance's 2 % for the rest of W and 1 % for the mean's own error. Measured
 /// (BENCHMARKS.md): 2.5 needs a fourth flight on the quadrotor fleet (62.3 s).
 pub const SIGMA_STOP_FACTOR: f64 = 3.5;
+
+/// The stop waives its relative precision on σ(ω*) where Ê* is at most this many standard errors
+/// of the sample nearest ω*: E is then at the measurements' noise there (a source that is the
+/// target's twin), and 3σ ≤ 3.5·tol·μ would need hundreds of samples to judge a value no flight
+/// tells from zero.
+pub const NOISE_LEVEL: f64 = 3.0;
+
+/// … and only where that sample's standard error is at most this: the error of
+/// f = |Ĝ_s⁻¹Ĝ_t − 1| propagated to first order (`objective`) then misses its second-order terms
+/// by about its square, 1 %. With noisier samples f is biased and its GP's σ no guide (measured:
+/// `examples/certify.toml` at noise 1.0 would stop with Ê*/truth 0.69), so the estimate goes on
+/// and, out of flights, certifies nothing.
+pub const FIRST_ORDER_ERROR: f64 = 0.1;
 
 /// The stopping gap of each distinct frequency a source still lacks: more than any relative
 /// excess of its posterior, which it cannot yet judge.
@@ -632,8 +648,8 @@ impl Estimator {
         flights: usize,
     ) -> StopState {
         let mut refine = Vec::new();
-        for (gp, &(u_star, _)) in gps.iter().zip(&self.maxima) {
-            let Some(margins) = gp.as_ref().map(|gp| self.margins(gp, u_star, grid)) else {
+        for (n, (gp, &(u_star, _))) in gps.iter().zip(&self.maxima).enumerate() {
+            let Some(margins) = gp.as_ref().map(|gp| self.margins(n, gp, u_star, grid)) else {
                 return StopState::Explore;
             };
             if margins.missing > 0 || !met(margins.explored) {
@@ -655,20 +671,26 @@ impl Estimator {
     fn stop_gap(&self, gps: &[Option<GaussianProcess>], grid: &[f64]) -> f64 {
         gps.iter()
             .zip(&self.maxima)
-            .filter_map(|(gp, &(u_star, _))| {
-                let m = self.margins(gp.as_ref()?, u_star, grid);
+            .enumerate()
+            .filter_map(|(n, (gp, &(u_star, _)))| {
+                let m = self.margins(n, gp.as_ref()?, u_star, grid);
                 let gap = m.explored.max(0.0) + m.narrow.max(0.0) + MISSING_GAP * m.missing as f64;
                 gap.is_finite().then_some(gap)
             })
             .sum()
     }
 
-    /// One source's posterior against the stopping rule (see [`Margins`]), Ê* at u*.
-    fn margins(&self, gp: &GaussianProcess, u_star: f64, grid: &[f64]) -> Margins {
+    /// Source n's posterior `gp` against the stopping rule (see [`Margins`]), Ê* at u*.
+    fn margins(&self, n: usize, gp: &GaussianProcess, u_star: f64, grid: &[f64]) -> Margins {
         let tolerance = self.config.flight.stop_tolerance;
         let (mean, variance) = gp.predict(u_star);
         let sigma = variance.max(0.0).sqrt();
         let e_hat = mean + 3.0 * sigma;
+        // Where Ê* itself is within NOISE_LEVEL standard errors of a sample there, no flight can
+        // tell E from zero at ω*: its relative precision is not asked for, as long as those
+        // errors are small enough for their first-order propagation to hold.
+        let error = self.nearest_standard_error(n, u_star);
+        let at_noise = error <= FIRST_ORDER_ERROR && e_hat <= NOISE_LEVEL * error;
         let highest = gp
             .predict_many(grid)
             .iter()
@@ -679,9 +701,28 @@ impl Estimator {
         inputs.dedup_by(|a, b| (*a - *b).abs() <= 1e-9 * b.abs().max(1e-300));
         Margins {
             explored: highest / ((1.0 + tolerance) * e_hat) - 1.0,
-            narrow: 3.0 * sigma / (SIGMA_STOP_FACTOR * tolerance * mean.abs()) - 1.0,
+            narrow: if at_noise {
+                -1.0
+            } else {
+                3.0 * sigma / (SIGMA_STOP_FACTOR * tolerance * mean.abs()) - 1.0
+            },
             missing: self.required_frequencies().saturating_sub(inputs.len()),
         }
+    }
+
+    /// The smallest standard error of source n's samples at the frequency nearest u (∞ without
+    /// samples): the best measurement there.
+    fn nearest_standard_error(&self, n: usize, u: f64) -> f64 {
+        let samples = &self.samples[n];
+        let nearest = samples
+            .iter()
+            .map(|x| (x.0 - u).abs())
+            .fold(f64::INFINITY, f64::min);
+        samples
+            .iter()
+            .filter(|x| (x.0 - u).abs() <= nearest * (1.0 + 1e-9) + 1e-12)
+            .map(|x| x.2)
+            .fold(f64::INFINITY, f64::min)
     }
 
     /// The distinct frequencies a source's samples must hold before the estimate may stop: as

@@ -208,13 +208,15 @@ pub const EARLY_STARTS: [f64; 2] = [0.5, 0.75];
 /// one mode without noise ([`transient_bias`]). Under white noise of variance σ² per fitted
 /// response, D₂ has variance 2(2h/T)σ² (the windows share all but 2h seconds).
 ///
-/// **Their use.** A fit whose earlier windows show a bias above its standard error is called
-/// unsettled (`multisine::AxisFit::unsettled`, [`FrequencyResponseSample::unsettled`]): its
-/// refusals name the settle time and the study's ingest report shows it; `certify` notes the
-/// pairs where it stays in Ĝ_t − R·Ĝ_s ([`pair_unsettled`]). The fitted response's standard error does not count the bias:
-/// on `reproduce`'s robots at their 3 s settle, counting it (in Ĝ_t − R·Ĝ_s, what the pair shares
-/// cancelled) costs every seed a fourth flight (62.3 s against 39.2–47.2 s) for Ê* that are
-/// within +0.2 … +6.5 % of the long experiments without it (BENCHMARKS.md, issue 13, session 7).
+/// **Their use.** A fit whose earlier windows show a bias above its white noise's standard error
+/// is called unsettled (`multisine::AxisFit::unsettled`, [`FrequencyResponseSample::unsettled`]):
+/// its refusals name the settle time and the study's ingest report shows it; `certify` notes the
+/// pairs where it stays in Ĝ_t − R·Ĝ_s ([`pair_unsettled`]). It is an estimate, not a bound (on
+/// a sharp resonance's line it reads low, as two conjugate modes are not one). The fitted
+/// response's standard error does not count the bias: on `reproduce`'s robots at their 3 s
+/// settle, counting it (in Ĝ_t − R·Ĝ_s, what the pair shares cancelled) costs every seed a fourth
+/// flight (62.3 s against 39.2–47.2 s) for Ê* that are within +0.2 … +6.5 % of the long
+/// experiments without it (BENCHMARKS.md, issue 13, session 7).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EarlyFits {
     /// Ĝ from t₂ and from t₁, as [re, im], in Ĝ's units.

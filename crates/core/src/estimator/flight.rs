@@ -34,8 +34,8 @@
 //! [`Estimator::required_frequencies`] distinct frequencies, sup_W (μₙ + 3σₙ) ≤
 //! (1 + `stop_tolerance`)·Ê*ₙ (no frequency of W can then raise an Ê* by more than the tolerance)
 //! and 3σₙ(ω*) ≤ [`SIGMA_STOP_FACTOR`]·`stop_tolerance`·μₙ(ω*) (Ê* close to the mean), waived
-//! where Ê*ₙ is within [`NOISE_LEVEL`] standard errors of the sample nearest ω* and that error is
-//! at most [`FIRST_ORDER_ERROR`] (E at the measurements' noise, a twin of the target: measured in
+//! where Ê*ₙ is within [`NOISE_LEVEL`] standard errors of the best sample nearest ω* and that
+//! error is at most [`FIRST_ORDER_ERROR`] (E at the measurements' noise, a twin of the target: measured in
 //! BENCHMARKS.md, issue 13). The
 //! posterior's σ carries the uncertainty of its mean level
 //! (`GaussianProcess::with_mean_uncertainty`): a fit that calls the data's variation noise then
@@ -862,9 +862,7 @@ impl Estimator {
         self.next_flight_plan = Some(self.plan_next(&state, &grid));
         Ok(())
     }
-}
 
-impl Estimator {
     /// Per flight observed (in order), the sources whose pair with the target still carries, on
     /// some line, a material bias of a transient the settle time did not outlast and the two
     /// robots do not share ([`pair_unsettled`]).

@@ -47,6 +47,20 @@ pub fn array<'py>(py: Python<'py>, values: Vec<f64>) -> Bound<'py, PyArray1<f64>
     PyArray1::from_vec(py, values)
 }
 
+/// `value` as a dict, or an [`input`] error "`name`: expected a dict `shape`, got T".
+pub fn dict<'a, 'py>(
+    value: &'a Bound<'py, PyAny>,
+    name: &str,
+    shape: &str,
+) -> PyResult<&'a Bound<'py, PyDict>> {
+    value.cast::<PyDict>().map_err(|_| {
+        input(format!(
+            "{name}: expected a dict {shape}, got {}",
+            type_name(value)
+        ))
+    })
+}
+
 /// A dict's key as a string, or an [`input`] error "`name`: every key must be `what`, got T".
 pub fn dict_key(key: &Bound<'_, PyAny>, name: &str, what: &str) -> PyResult<String> {
     key.extract().map_err(|_| {

@@ -15,7 +15,7 @@ use shareguard::settings::MAX_SOURCES;
 use shareguard::{SampledTrajectory, Trajectory};
 
 use crate::convert::{
-    array, finite_floats, serialised, to_json, to_python, type_name, uniform_period,
+    array, dict, finite_floats, serialised, to_json, to_python, type_name, uniform_period,
 };
 use crate::errors::{input, log_rejected, runtime};
 
@@ -336,12 +336,7 @@ impl PyEstimator {
 impl PyEstimator {
     /// One output per source, in the estimator's order, from a dict name → array.
     fn source_outputs(&self, value: &Bound<'_, PyAny>) -> PyResult<Vec<Vec<f64>>> {
-        let dict = value.cast::<PyDict>().map_err(|_| {
-            input(format!(
-                "source_outputs: expected a dict source name → array, got {}",
-                type_name(value)
-            ))
-        })?;
+        let dict = dict(value, "source_outputs", "source name → array")?;
         for key in dict.keys() {
             let key: String = key.extract().unwrap_or_default();
             if !self.names.contains(&key) {

@@ -20,7 +20,7 @@ use shareguard_study::{
 };
 
 use crate::convert::{
-    array, dict_key, finite_floats, to_json, to_python, type_name, uniform_period,
+    array, dict, dict_key, finite_floats, to_json, to_python, type_name, uniform_period,
 };
 use crate::errors::{input, io, log_rejected, runtime};
 
@@ -415,12 +415,7 @@ impl PyStudy {
         time: &[f64],
         desired: &[(String, Vec<f64>)],
     ) -> PyResult<BTreeMap<String, SourceResidual>> {
-        let dict = value.cast::<PyDict>().map_err(|_| {
-            input(format!(
-                "source_outputs: expected a dict source → output, got {}",
-                type_name(value)
-            ))
-        })?;
+        let dict = dict(value, "source_outputs", "source → output")?;
         let mut residuals = BTreeMap::new();
         for (key, output) in dict.iter() {
             let source = dict_key(&key, "source_outputs", "a source's name")?;

@@ -6,7 +6,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyTuple, PyType};
 use shareguard_lti::{simulate, FrequencyResponse, TransferFunction};
 
-use crate::convert::{dict_key, finite_floats, floats, type_name};
+use crate::convert::{dict, dict_key, finite_floats, floats, type_name};
 use crate::errors::input;
 
 /// A continuous-time SISO transfer function with delay (the library's, the one `analyze` and
@@ -203,12 +203,7 @@ pub fn named_systems(
     value: &Bound<'_, PyAny>,
     name: &str,
 ) -> PyResult<Vec<(String, TransferFunction)>> {
-    let dict = value.cast::<pyo3::types::PyDict>().map_err(|_| {
-        input(format!(
-            "{name}: expected a dict name → system, got {}",
-            type_name(value)
-        ))
-    })?;
+    let dict = dict(value, name, "name → system")?;
     let mut systems = Vec::new();
     for (key, item) in dict.iter() {
         let key = dict_key(&key, name, "a name (str)")?;

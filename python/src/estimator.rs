@@ -9,7 +9,7 @@ use pyo3::types::PyDict;
 use shareguard::certify::{
     certify_trajectory, next_experiment, observe_outputs, CertifyError, DriverError, Experiment,
 };
-use shareguard::estimator::{Design, Estimator, EstimatorError, EstimatorOptions};
+use shareguard::estimator::{Estimator, EstimatorError, EstimatorOptions};
 use shareguard::names::{check_name, first_repeated};
 use shareguard::settings::MAX_SOURCES;
 use shareguard::{SampledTrajectory, Trajectory};
@@ -260,10 +260,7 @@ impl PyEstimator {
     /// The design: "multisine" or "paper".
     #[getter]
     fn design(&self) -> &'static str {
-        match self.estimator.config().design {
-            Design::Paper => "paper",
-            Design::Multisine => "multisine",
-        }
+        self.estimator.config().design.name()
     }
 
     /// Per source with an estimate: `{e_hat, omega_star_rad_s, mean, sigma}` (Ê* = μ + 3σ at ω*).

@@ -129,10 +129,7 @@ impl PyStudy {
     /// robot per iteration carrying every axis).
     #[getter]
     fn design(&self) -> &'static str {
-        match self.config.design {
-            Design::Paper => "paper",
-            Design::Multisine => "multisine",
-        }
+        self.config.design.name()
     }
 
     /// The study as `shareguard study new --json` describes it (file, target, sources, axes,

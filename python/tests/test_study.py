@@ -50,6 +50,7 @@ def paper_config():
         "amplitude": 0.25,
         "min_amplitude": 0.05,
         "seed": 5,
+        "design": "paper",
         "convergence": {"max_iterations": 6},
         "duration": {
             "min_settle_s": 3.0,

@@ -471,10 +471,12 @@ pub struct Store {
 }
 
 impl Store {
-    /// A new study file holding `config` (the study's TOML); refuses an existing file. The store is
+    /// A new study file holding `config` (the study's TOML) and the design a configuration that
+    /// leaves it out flies (`default_design`, [`Store::default_design`]); refuses an existing
+    /// file. The store is
     /// built under a temporary name beside `path` and linked into place only if `path` still does
     /// not exist, so that two commands creating the same study cannot both succeed or mix.
-    pub fn create(path: &Path, config: &str) -> Result<Self, StoreError> {
+    pub fn create(path: &Path, config: &str, default_design: &str) -> Result<Self, StoreError> {
         let exists = || StoreError::Usage {
             path: path.display().to_string(),
             message: "already exists: a study is never overwritten; choose another file".into(),
@@ -493,7 +495,7 @@ impl Store {
             }
         };
         remove_temporary();
-        let built = Self::build(path, &temporary, config).and_then(|()| {
+        let built = Self::build(path, &temporary, config, default_design).and_then(|()| {
             match std::fs::hard_link(&temporary, path) {
                 Ok(()) => Ok(()),
                 Err(error) if error.kind() == std::io::ErrorKind::AlreadyExists => Err(exists()),
@@ -529,8 +531,14 @@ impl Store {
         Self::open(path)
     }
 
-    /// The whole schema and the configuration, in one transaction, into the new file `temporary`.
-    fn build(path: &Path, temporary: &Path, config: &str) -> Result<(), StoreError> {
+    /// The whole schema, the configuration and its default design, in one transaction, into the
+    /// new file `temporary`.
+    fn build(
+        path: &Path,
+        temporary: &Path,
+        config: &str,
+        default_design: &str,
+    ) -> Result<(), StoreError> {
         let sqlite = sqlite_at(path);
         let mut connection = Connection::open_with_flags(
             temporary,
@@ -556,8 +564,9 @@ impl Store {
             .map_err(sqlite)?;
         transaction
             .execute(
-                "INSERT INTO study (key, value) VALUES ('config', ?1), ('id', ?2)",
-                params![config, new_study_id(path)],
+                "INSERT INTO study (key, value) VALUES ('config', ?1), ('id', ?2), \
+                 ('default_design', ?3)",
+                params![config, new_study_id(path), default_design],
             )
             .map_err(sqlite)?;
         transaction.commit().map_err(sqlite)?;
@@ -654,7 +663,7 @@ impl Store {
         Ok((transaction, sqlite))
     }
 
-    fn corrupt(&self, record: &str, message: impl ToString) -> StoreError {
+    pub(crate) fn corrupt(&self, record: &str, message: impl ToString) -> StoreError {
         StoreError::Corrupt {
             path: self.path.display().to_string(),
             record: crate::text::quote(record),
@@ -713,7 +722,6 @@ impl Store {
             .map_err(|e| self.sqlite(e))
     }
 
-    /// The study's configuration, as given to `create`.
     /// The study's id (8 hex digits, drawn at creation), which its plan ids carry so that logs of
     /// two studies never share a name; `None` for a study created before ids.
     pub fn study_id(&self) -> Result<Option<String>, StoreError> {
@@ -725,6 +733,20 @@ impl Store {
             .map_err(|e| self.sqlite(e))
     }
 
+    /// The design of a configuration that leaves `design` out, as given to `create`; `None` for
+    /// a study created before it was recorded (whose default was the paper's).
+    pub fn default_design(&self) -> Result<Option<String>, StoreError> {
+        self.connection
+            .query_row(
+                "SELECT value FROM study WHERE key = 'default_design'",
+                [],
+                |row| row.get(0),
+            )
+            .optional()
+            .map_err(|e| self.sqlite(e))
+    }
+
+    /// The study's configuration, as given to `create`.
     pub fn config(&self) -> Result<String, StoreError> {
         self.connection
             .query_row("SELECT value FROM study WHERE key = 'config'", [], |row| {
@@ -1278,7 +1300,7 @@ mod tests {
         // A store from before the application id (version 2, WAL) is read as it is, and marked
         // and moved to the rollback journal when opened to write.
         let legacy = temporary("legacy");
-        drop(Store::create(&legacy, "config = 1").unwrap());
+        drop(Store::create(&legacy, "config = 1", "paper").unwrap());
         let connection = Connection::open(&legacy).unwrap();
         connection
             .execute_batch(
@@ -1316,8 +1338,8 @@ mod tests {
     #[test]
     fn ingest_is_atomic_idempotent_and_never_replaces() {
         let path = temporary("ingest");
-        let mut store = Store::create(&path, "config = 1").unwrap();
-        assert!(Store::create(&path, "x").is_err());
+        let mut store = Store::create(&path, "config = 1", "paper").unwrap();
+        assert!(Store::create(&path, "x", "paper").is_err());
         assert_eq!(store.schema_version().unwrap(), MIGRATIONS.len());
         let plan = StoredPlan {
             id: "x-0-t".into(),

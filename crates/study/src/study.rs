@@ -52,12 +52,25 @@ pub struct StudyConfig {
     pub duration: Option<DurationPolicy>,
     /// Per robot, per axis.
     pub envelope: BTreeMap<String, BTreeMap<String, Envelope>>,
-    /// How Algorithm 1 experiments: "paper" (default here: one sinusoid per axis and robot per
-    /// iteration) or "multisine" (one flight per robot per iteration carrying every axis at its
-    /// own frequencies, `crate::flights`).
-    #[serde(default)]
+    /// How Algorithm 1 experiments, as written: "multisine" (one flight per robot per iteration
+    /// carrying every axis at its own frequencies, `crate::flights`) or "paper" (one sinusoid per
+    /// axis and robot per iteration); `None` when the key is left out.
+    #[serde(default, rename = "design")]
+    pub written_design: Option<Design>,
+    /// The design the study flies: the written one, else the study's default — multisine for a
+    /// study created now ([`NEW_STUDY_DESIGN`]), the paper's for one created before the default
+    /// changed (its store records no default, [`Store::default_design`]), so that a study never
+    /// changes design between two of its commands.
+    #[serde(skip)]
     pub design: Design,
 }
+
+/// The design of a new study whose configuration leaves `design` out.
+pub const NEW_STUDY_DESIGN: Design = Design::Multisine;
+
+/// The design of a study whose store records no default: one created before the default was the
+/// multi-frequency design.
+const LEGACY_STUDY_DESIGN: Design = Design::Paper;
 
 /// `[convergence]` as written: any fields of [`ConvergenceOptions`] (a missing one takes
 /// `certify`'s default), and no other key.
@@ -178,9 +191,18 @@ impl StudyConfig {
     /// Parses and checks `text` (named `file` in messages: `FILE:LINE:COLUMN` for syntax errors):
     /// every setting in its range ([`EstimatorConfig::validate`]), names usable as file names,
     /// no robot or axis twice, and exactly one envelope per robot and axis, each able to fly all
-    /// of W.
+    /// of W. A `design` left out is [`NEW_STUDY_DESIGN`].
     pub fn parse(file: &str, text: &str) -> Result<Self, StudyError> {
-        let config: Self = toml::from_str(text).map_err(|e| {
+        Self::parse_with_default(file, text, NEW_STUDY_DESIGN)
+    }
+
+    /// [`StudyConfig::parse`] with `default_design` for a `design` left out.
+    pub fn parse_with_default(
+        file: &str,
+        text: &str,
+        default_design: Design,
+    ) -> Result<Self, StudyError> {
+        let mut config: Self = toml::from_str(text).map_err(|e| {
             let location = e
                 .span()
                 .map(|span| {
@@ -204,6 +226,7 @@ impl StudyConfig {
                 shareguard::text::shorten_quotes(&message)
             ))
         })?;
+        config.design = config.written_design.unwrap_or(default_design);
         let bad = |message: String| Err(StudyError::Config(format!("{file}: {message}")));
         if config.sources.is_empty() {
             return bad("sources: give at least one source robot".into());
@@ -542,7 +565,7 @@ impl Study {
     /// A new study at `path` from the configuration `text` (read from `config_file`).
     pub fn create(path: &Path, config_file: &str, text: &str) -> Result<Self, StudyError> {
         let config = StudyConfig::parse(config_file, text)?;
-        let store = Store::create(path, text)?;
+        let store = Store::create(path, text, NEW_STUDY_DESIGN.name())?;
         let id = store.study_id()?;
         Ok(Self {
             config,
@@ -565,8 +588,20 @@ impl Study {
 
     fn with_store(path: &Path, store: Store) -> Result<Self, StudyError> {
         let file = path.display().to_string();
-        let config =
-            StudyConfig::parse(&format!("{file} (stored configuration)"), &store.config()?)?;
+        let default_design = match store.default_design()?.as_deref() {
+            None => LEGACY_STUDY_DESIGN,
+            Some(name) => Design::from_name(name).ok_or_else(|| {
+                StudyError::Store(store.corrupt(
+                    "default_design",
+                    format!("{name:?} is not a design (\"multisine\" or \"paper\")"),
+                ))
+            })?,
+        };
+        let config = StudyConfig::parse_with_default(
+            &format!("{file} (stored configuration)"),
+            &store.config()?,
+            default_design,
+        )?;
         let id = store.study_id()?;
         Ok(Self {
             config,
@@ -1223,7 +1258,7 @@ mod tests {
     const BASE: &str = "target = \"t\"\nsources = [\"s\"]\naxes = [\"x\"]\nband = [0.3, 3.0]\n\
         amplitude = 0.25\nmin_amplitude = 0.05\n";
 
-    fn with(sections: &str) -> Result<StudyConfig, StudyError> {
+    fn text_with(sections: &str) -> String {
         let mut text = format!("{BASE}{sections}\n");
         for robot in ["t", "s"] {
             text.push_str(&format!(
@@ -1231,7 +1266,49 @@ mod tests {
                  max_acceleration = 8.0\nmax_duration_s = 120.0\n"
             ));
         }
-        StudyConfig::parse("study.toml", &text)
+        text
+    }
+
+    fn with(sections: &str) -> Result<StudyConfig, StudyError> {
+        StudyConfig::parse("study.toml", &text_with(sections))
+    }
+
+    #[test]
+    fn a_study_keeps_the_design_it_was_created_with() {
+        assert_eq!(with("").unwrap().design, Design::Multisine);
+        assert_eq!(with("design = \"paper\"").unwrap().design, Design::Paper);
+        let path = std::env::temp_dir().join(format!(
+            "shareguard-default-design-{}.db",
+            std::process::id()
+        ));
+        let _ = std::fs::remove_file(&path);
+        drop(Study::create(&path, "study.toml", &text_with("")).unwrap());
+        let design = || Study::open_read_only(&path).map(|s| s.config.design);
+        assert_eq!(design().unwrap(), Design::Multisine);
+        let set_default = |value: Option<&str>| {
+            let connection = rusqlite::Connection::open(&path).unwrap();
+            connection
+                .execute("DELETE FROM study WHERE key = 'default_design'", [])
+                .unwrap();
+            if let Some(value) = value {
+                connection
+                    .execute(
+                        "INSERT INTO study (key, value) VALUES ('default_design', ?1)",
+                        [value],
+                    )
+                    .unwrap();
+            }
+        };
+        // A study created before the default was recorded flew the paper's design, and still does.
+        set_default(None);
+        assert_eq!(design().unwrap(), Design::Paper);
+        set_default(Some("fast"));
+        let refused = design().err().unwrap().to_string();
+        assert!(
+            refused.contains("default_design") && refused.contains("fast"),
+            "{refused}"
+        );
+        std::fs::remove_file(&path).unwrap();
     }
 
     #[test]

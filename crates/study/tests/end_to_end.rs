@@ -1,5 +1,6 @@
 //! A whole study driven through its API with logs of simulated robots, against `run_algorithm1` on
-//! the same robots and seeds: the same samples, so the same estimates.
+//! the same robots and seeds: the same samples, so the same estimates (the paper's design; the
+//! multi-frequency study is driven through the CLI in `crates/cli/tests/study.rs`).
 
 use std::path::PathBuf;
 
@@ -17,6 +18,7 @@ band = [0.1, 20.0]
 amplitude = 1.0
 min_amplitude = 0.1
 seed = 3
+design = "paper"   # one sinusoid per experiment, as `run_algorithm1` flies them
 
 [envelope.t.x]
 max_amplitude = 2.0

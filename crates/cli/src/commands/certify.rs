@@ -444,10 +444,7 @@ fn text_report(spec: &CertifySpec, path: &str, run: &SimulatedCertification) -> 
     let _ = writeln!(
         out,
         "Algorithm 1 ({} design): {} after {} {}; target flown {:.1} s (a module of its own needs ~400 s), each source {:.1} s",
-        match e.config().design {
-            Design::Paper => "paper",
-            Design::Multisine => "multisine",
-        },
+        e.config().design.name(),
         if e.converged() { "converged" } else { "NOT converged" },
         e.iterations(),
         match e.config().design {

@@ -181,14 +181,15 @@ pub fn fly_experiment(dir: &std::path::Path, e: &serde_json::Value) -> PathBuf {
     log
 }
 
-/// The configuration of a three-axis study of the multi-frequency design, t against `sources`
-/// on W = [0.3, 2.5] rad/s with a 3 s settle, every robot in the same envelope.
+/// The configuration of a three-axis study of the multi-frequency design (the default: `design`
+/// is left out), t against `sources` on W = [0.3, 2.5] rad/s with a 3 s settle, every robot in
+/// the same envelope.
 #[allow(dead_code)]
 pub fn multisine_config(sources: &[&str]) -> String {
     let quoted: Vec<String> = sources.iter().map(|s| format!("\"{s}\"")).collect();
     let mut config = format!(
         "target = \"t\"\nsources = [{}]\naxes = [\"x\", \"y\", \"z\"]\nband = [0.3, 2.5]\n\
-         amplitude = 0.25\nmin_amplitude = 0.02\nseed = 5\ndesign = \"multisine\"\n\n\
+         amplitude = 0.25\nmin_amplitude = 0.02\nseed = 5\n\n\
          [duration]\nmin_settle_s = 3.0\nsettle_periods = 0.5\nperiods = 1.0\n\
          min_window_s = 4.0\nsample_period_s = 0.01\n",
         quoted.join(", ")

@@ -87,6 +87,24 @@ pub enum Design {
     Multisine,
 }
 
+impl Design {
+    /// Every design, as configurations name them.
+    pub const ALL: [Design; 2] = [Design::Multisine, Design::Paper];
+
+    /// The name configurations write ("multisine", "paper"; serde's too).
+    pub fn name(self) -> &'static str {
+        match self {
+            Design::Paper => "paper",
+            Design::Multisine => "multisine",
+        }
+    }
+
+    /// The design configurations name `name`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|d| d.name() == name)
+    }
+}
+
 /// The multi-frequency design's settings.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]

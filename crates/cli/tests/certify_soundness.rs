@@ -381,3 +381,63 @@ fn assert_exact_inverse_bound(certified: &Value, paper: &Value) {
     let kind = certified["kind"].as_str().unwrap();
     assert!(kind == "paper" || kind == "spectral", "{kind}");
 }
+
+/// A ζ = 0.3 target against a first-order source on W = [0.1, 20] rad/s, flown by the paper's
+/// design: seed 0 stops after four experiments, at 0.1, 14.2, 14.9 and 20 rad/s.
+const UNMEASURED: &str = r#"
+[systems.tgt]
+num = [9.0]
+den = [1.0, 1.8, 9.0]
+[systems.src]
+num = [1.0]
+den = [0.5, 1.0]
+
+[[trajectories]]
+expression = "0.25*sin(3*t)"
+duration = 60.0
+
+[[trajectories]]
+expression = "0.25*sin(2*t)"
+duration = 60.0
+
+[analyze]
+target = "tgt"
+sources = ["src"]
+band = [0.1, 20.0]
+
+[certify]
+target = "tgt"
+sources = ["src"]
+band = [0.1, 20.0]
+noise_std = 0.01
+amplitude = 1.0
+seed = 0
+design = "paper"
+"#;
+
+/// Rule 6: a trajectory whose energy lies where no measurement reaches is never guaranteed. On
+/// `UNMEASURED`, sin(3t) was guaranteed (bound 1.47 < baseline 2.65) while `analyze` finds the
+/// exact inverse's error 3.02 above the baseline: a negative transfer.
+#[test]
+fn a_band_no_measurement_reached_is_never_guaranteed() {
+    let dir = temp_dir("certify-unmeasured");
+    std::fs::write(dir.join("c.toml"), UNMEASURED).unwrap();
+    let analysis = json_in(&dir, &["analyze", "c.toml", "--json"]);
+    let certified = json_in(&dir, &["certify", "c.toml", "--json"]);
+    let exact = analysis["pairs"][0]["trajectories"].as_array().unwrap();
+    let certificates = certified["certificates"].as_array().unwrap();
+    assert_eq!(certificates.len(), exact.len());
+    let mut negative = 0;
+    for (a, c) in exact.iter().zip(certificates) {
+        let worse =
+            a["exact_inverse_error"].as_f64().unwrap() >= a["baseline_error"].as_f64().unwrap();
+        if worse {
+            negative += 1;
+            assert_ne!(c["verdict"], "guaranteed_positive", "{c}");
+        }
+        let reasons = c["certified"]["reasons"].to_string();
+        assert!(reasons.contains("no measurement supports"), "{reasons}");
+        assert!(c["certified"]["energy_unmeasured"]["y"].as_f64().unwrap() > 0.05);
+    }
+    assert!(negative >= 1, "the case lost its negative transfer");
+}

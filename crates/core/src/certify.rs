@@ -411,9 +411,13 @@ pub fn certify_trajectory(
         .map_err(CertifyError::Spectrum)?;
     let mut certified = Vec::with_capacity(estimates.len());
     for (n, name, estimate) in estimates {
-        let spectrum = soundness::spectrum_against("y", &desired_spectrum, |omega| {
-            estimator.upper_band(n, omega).unwrap_or(estimate.e_hat)
-        })
+        let support = estimator.measured_support(n, None);
+        let spectrum = soundness::spectrum_against(
+            "y",
+            &desired_spectrum,
+            |omega| estimator.upper_band(n, omega).unwrap_or(estimate.e_hat),
+            Some(&support),
+        )
         .map_err(CertifyError::Spectrum)?;
         let evidence = Evidence {
             axes: vec![AxisEvidence {
@@ -700,7 +704,11 @@ mod tests {
             .iter()
             .map(|e| crate::SumOfSinusoids::parse(e, 20.0).unwrap().into())
             .collect();
-        let estimator = Estimator::new(EstimatorConfig::default(), 2).unwrap();
+        let config = EstimatorConfig {
+            design: crate::estimator::Design::Multisine,
+            ..EstimatorConfig::default()
+        };
+        let estimator = Estimator::new(config, 2).unwrap();
         let mut calls = 0;
         let run = certify_simulated(estimator, &fleet, &trajectories, &mut |_| calls += 1).unwrap();
         assert!(run.estimator.converged());
@@ -719,7 +727,12 @@ mod tests {
             assert_eq!(c.baseline_error, Some(baseline.baseline_error));
         }
         // The twin (the target less its latency) is certified, the lag is not.
-        assert_eq!(run.certificates[0].verdict, Verdict::GuaranteedPositive);
+        assert_eq!(
+            run.certificates[0].verdict,
+            Verdict::GuaranteedPositive,
+            "{:?}",
+            run.certificates[0].certified.reasons
+        );
         assert_eq!(run.certificates[1].verdict, Verdict::NotGuaranteed);
         assert!(run.truths.iter().all(|t| t.is_some()));
     }

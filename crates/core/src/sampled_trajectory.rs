@@ -341,7 +341,7 @@ mod tests {
     /// error `baseline`, by the rules every front end uses.
     fn certify(samples: &[f64], dt: f64, band: (f64, f64), e_hat: f64) -> CertifiedVerdict {
         let desired_norm = two_norm(samples, dt);
-        let spectrum = soundness::signal_spectrum("x", samples, dt, band, |_| e_hat).unwrap();
+        let spectrum = soundness::signal_spectrum("x", samples, dt, band, |_| e_hat, None).unwrap();
         soundness::certify(&Evidence {
             axes: vec![AxisEvidence {
                 axis: "x".into(),
@@ -417,8 +417,8 @@ mod tests {
         assert!((na - nb).abs() <= delta, "‖y_d‖₂ {na} vs {nb}");
         let band = (0.1, 1.5);
         let (sa, sb) = (
-            soundness::signal_spectrum("x", &a, dt, band, |_| 0.3).unwrap(),
-            soundness::signal_spectrum("x", &b, dt, band, |_| 0.3).unwrap(),
+            soundness::signal_spectrum("x", &a, dt, band, |_| 0.3, None).unwrap(),
+            soundness::signal_spectrum("x", &b, dt, band, |_| 0.3, None).unwrap(),
         );
         let outside = |s: &soundness::SignalSpectrum| (s.energy_outside * s.norm * s.norm).sqrt();
         // Both see the 2.2 rad/s term outside W: about (0.1/0.3)²/(1 + (0.1/0.3)²) = 10 %.

@@ -11,7 +11,11 @@
 //!    compares its y_d column with the trajectory sample by sample;
 //! 5. the trajectory must lie in W: the fraction of ‖y_d‖₂² outside W (its spectrum as flown,
 //!    with its onset, on [0, T]: [`energy_outside_band`]) above [`MAX_ENERGY_OUTSIDE_BAND`] gives
-//!    `not_certified` ("y_d has X % of its energy outside W = [..]"): Ê* says nothing there.
+//!    `not_certified` ("y_d has X % of its energy outside W = [..]"): Ê* says nothing there;
+//! 6. … and where it was measured: U follows its samples flat beyond the outermost measured
+//!    frequency and assumes no peak between two of them, so the energy of y_d farther than a
+//!    factor [`MEASURED_REACH`] from every measured frequency ([`measured_support`]) counts as
+//!    outside W in rule 5 ("… of its energy where no measurement supports Ê* …").
 //!
 //! The verdict is `guaranteed_positive` only when every rule holds, a baseline error is known
 //! and the bound is below it (Remark 1).
@@ -33,6 +37,65 @@ use crate::text::number;
 /// |E| is close to its value on W's edge. Far outside, e.g. 0.25 sin(0.25 t) on the same W
 /// (more than half of it outside), it is refused: never a silent extrapolation.
 pub const MAX_ENERGY_OUTSIDE_BAND: f64 = 0.05;
+
+/// A frequency counts as measured (rule 6) within this factor of a measured one: everywhere
+/// between two measured frequencies up to 16× apart, and up to 4× beyond the outermost. U's
+/// sample envelope (`Estimator::upper_band`) assumes that |E| does not peak between two measured
+/// frequencies and stays flat beyond them. A pair damped at ζ ≥ 1/√2 never peaks; a lighter one
+/// peaks within a factor 1 ± ζ of its frequency. So no finite spacing excludes every peak, and
+/// this refuses only what sampling cannot have resolved at all.
+///
+/// Measured (BENCHMARKS.md, "Certificates where it was measured"), both negative transfers
+/// that were guaranteed before and are refused now:
+/// - a ζ = 0.3 target sampled at 0.1 and 14.2 rad/s only (the paper's design, stopped after four
+///   experiments) guaranteed sin(3t);
+/// - a target with a bump at 0.15 rad/s, sampled from 0.77 rad/s up (the multi-frequency design),
+///   guaranteed sin(0.15t).
+///
+/// A factor 2 would also refuse `reproduce`'s round: its lines start at 0.625 rad/s on
+/// W = [0.3, 2.5] rad/s, and the hold experiment covers [0, 0.3].
+pub const MEASURED_REACH: f64 = 4.0;
+
+/// The frequencies where U rests on measurements (rule 6), as disjoint closed intervals in rad/s,
+/// sorted:
+/// - the union of [ω/k, ω·k] over the `measured` frequencies ω, with k = [`MEASURED_REACH`];
+/// - [0, c] when a hold experiment covers the band below `covered_below` = c, joined to the lowest
+///   measured frequency ω₁ when ω₁/c ≤ k².
+pub fn measured_support(measured: &[f64], covered_below: Option<f64>) -> Vec<(f64, f64)> {
+    let mut intervals: Vec<(f64, f64)> = measured
+        .iter()
+        .copied()
+        .filter(|w| w.is_finite() && *w > 0.0)
+        .map(|w| (w / MEASURED_REACH, w * MEASURED_REACH))
+        .collect();
+    if let Some(c) = covered_below.filter(|c| c.is_finite() && *c > 0.0) {
+        let lowest = measured
+            .iter()
+            .copied()
+            .filter(|w| w.is_finite() && *w > c)
+            .fold(f64::INFINITY, f64::min);
+        let joined = if lowest / c <= MEASURED_REACH * MEASURED_REACH {
+            lowest
+        } else {
+            c
+        };
+        intervals.push((0.0, joined));
+    }
+    intervals.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut union: Vec<(f64, f64)> = Vec::with_capacity(intervals.len());
+    for (low, high) in intervals {
+        match union.last_mut() {
+            Some(last) if low <= last.1 => last.1 = last.1.max(high),
+            _ => union.push((low, high)),
+        }
+    }
+    union
+}
+
+/// Whether `support` ([`measured_support`]) covers the whole of [`low`, `high`] (rad/s).
+pub fn covers(support: &[(f64, f64)], low: f64, high: f64) -> bool {
+    support.iter().any(|&(a, b)| a <= low && high <= b)
+}
 
 /// ω* counts as on W's edge when it lies within this fraction of the band's width (ω_max − ω_min)
 /// of ω_min or ω_max: 1 %, so the end points of the estimator's grid (≤ 100 points per band by
@@ -69,8 +132,11 @@ pub struct SignalSpectrum {
     /// ((1/2π) ∫_{±band} U² |X_h|² dω)^½, an upper bound of the exact integral
     /// ([`crate::spectral::BandSpectrum::spectral_bound`]).
     pub in_band_bound: f64,
-    /// The fraction of ‖x‖₂² outside the band (an upper bound).
+    /// The fraction of ‖x‖₂² outside the band or, with a measured support (rule 6), outside it
+    /// (an upper bound): what the spectral bound counts at the gain S.
     pub energy_outside: f64,
+    /// The fraction of ‖x‖₂² outside the band alone (an upper bound; rule 5).
+    pub energy_outside_band: f64,
     /// The largest U at the points the bound evaluated it.
     pub upper_supremum: f64,
 }
@@ -179,6 +245,9 @@ pub struct CertifiedVerdict {
     /// Per axis the certificate uses: the fraction of ‖y_d,axis‖₂² outside the band its upper
     /// curve covers (upper bound).
     pub energy_outside_band: BTreeMap<String, f64>,
+    /// Per axis: the fraction of ‖y_d,axis‖₂² where no measurement supports U, outside W
+    /// included (rule 6; upper bound; equal to the above for an exact |E|).
+    pub energy_unmeasured: BTreeMap<String, f64>,
 }
 
 /// Evidence that cannot give a certificate at all: the front ends exit 2.
@@ -244,19 +313,24 @@ pub fn signal_spectrum(
     sample_period: f64,
     band: (f64, f64),
     upper: impl Fn(f64) -> f64 + Sync,
+    support: Option<&[(f64, f64)]>,
 ) -> Result<SignalSpectrum, Refusal> {
     spectrum_against(
         axis,
         &band_spectrum(axis, samples, sample_period, band)?,
         upper,
+        support,
     )
 }
 
-/// [`signal_spectrum`] for a spectrum already computed (one per signal, a U per source).
+/// [`signal_spectrum`] for a spectrum already computed (one per signal, a U per source), with
+/// `support` the frequencies where U rests on measurements ([`measured_support`]; `None`: all of
+/// the band, as for an exact |E|).
 pub fn spectrum_against(
     axis: &str,
     spectrum: &BandSpectrum,
     upper: impl Fn(f64) -> f64 + Sync,
+    support: Option<&[(f64, f64)]>,
 ) -> Result<SignalSpectrum, Refusal> {
     let bound = spectrum
         .spectral_bound(&upper, None)
@@ -270,11 +344,18 @@ pub fn spectrum_against(
         .flat_map(|w| [w[0], (w[0] + w[1]) / 2.0, w[1]])
         .map(&upper)
         .fold(0.0f64, f64::max);
+    let energy_outside_band = bound.out_of_band.fraction_upper;
+    let energy_outside = support.map_or(energy_outside_band, |intervals| {
+        spectrum
+            .fraction_outside(intervals)
+            .max(energy_outside_band)
+    });
     Ok(SignalSpectrum {
         band: spectrum.band,
         norm: bound.norm,
         in_band_bound: bound.in_band,
-        energy_outside: bound.out_of_band.fraction_upper,
+        energy_outside,
+        energy_outside_band,
         upper_supremum,
     })
 }
@@ -346,12 +427,14 @@ fn checked_estimate(axis: &AxisEvidence) -> Result<Option<AxisEstimate>, Refusal
         finite("a spectral bound", s.in_band_bound)?;
         finite("the largest U", s.upper_supremum)?;
         finite("‖x‖₂", s.norm)?;
-        if !(0.0..=1.0).contains(&s.energy_outside) {
-            return Err(Refusal::NotFinite {
-                axis: axis.axis.clone(),
-                what: "the fraction of ‖y_d‖₂² outside W",
-                value: number(s.energy_outside),
-            });
+        for fraction in [s.energy_outside, s.energy_outside_band] {
+            if !(0.0..=1.0).contains(&fraction) {
+                return Err(Refusal::NotFinite {
+                    axis: axis.axis.clone(),
+                    what: "the fraction of ‖y_d‖₂² outside W",
+                    value: number(fraction),
+                });
+            }
         }
     }
     let own = axis.module.map_or(0.0, |m| m.residual + m.model_error);
@@ -376,6 +459,7 @@ struct Findings {
     edge: bool,
     outside: bool,
     energy_outside: BTreeMap<String, f64>,
+    energy_unmeasured: BTreeMap<String, f64>,
 }
 
 impl Findings {
@@ -390,15 +474,26 @@ impl Findings {
         match &axis.spectrum {
             Some(s) => {
                 self.energy_outside
+                    .insert(axis.axis.clone(), s.energy_outside_band);
+                self.energy_unmeasured
                     .insert(axis.axis.clone(), s.energy_outside);
-                if axis.has_content && s.energy_outside > MAX_ENERGY_OUTSIDE_BAND {
+                if axis.has_content && s.energy_outside_band > MAX_ENERGY_OUTSIDE_BAND {
                     self.outside = true;
                     self.reasons.push(format!(
                         "not certified: y_d has {} % of its energy outside W = [{}, {}] rad/s on axis {} (at most {} % is accepted): Ê* says nothing there",
-                        significant_percent(s.energy_outside),
+                        significant_percent(s.energy_outside_band),
                         number(s.band.0),
                         number(s.band.1),
                         axis.axis,
+                        number(MAX_ENERGY_OUTSIDE_BAND * 100.0)
+                    ));
+                } else if axis.has_content && s.energy_outside > MAX_ENERGY_OUTSIDE_BAND {
+                    self.outside = true;
+                    self.reasons.push(format!(
+                        "not certified: y_d has {} % of its energy on axis {} where no measurement supports Ê* (farther than {}× from every measured frequency; at most {} % is accepted): measure the band where y_d lies",
+                        significant_percent(s.energy_outside),
+                        axis.axis,
+                        number(MEASURED_REACH),
                         number(MAX_ENERGY_OUTSIDE_BAND * 100.0)
                     ));
                 }
@@ -514,6 +609,7 @@ pub fn certify(evidence: &Evidence) -> Result<CertifiedVerdict, Refusal> {
         peak_on_band_edge: findings.edge,
         converged: findings.converged,
         energy_outside_band: findings.energy_outside,
+        energy_unmeasured: findings.energy_unmeasured,
     })
 }
 
@@ -689,6 +785,7 @@ mod tests {
                 norm,
                 in_band_bound: e_hat * norm,
                 energy_outside: 0.0,
+                energy_outside_band: 0.0,
                 upper_supremum: e_hat,
             }),
         }
@@ -700,6 +797,75 @@ mod tests {
             omega_star_rad_s: omega,
             converged,
         })
+    }
+
+    #[test]
+    fn energy_where_nothing_was_measured_is_never_a_guarantee() {
+        let mut unmeasured = axis("x", 1.0, estimate(0.01, 1.0, true));
+        if let Some(s) = unmeasured.spectrum.as_mut() {
+            s.energy_outside = 0.2;
+            s.energy_outside_band = 0.01;
+        }
+        let c = certify(&Evidence {
+            axes: vec![unmeasured.clone()],
+            baseline_error: Some(10.0),
+        })
+        .unwrap();
+        assert_eq!(c.verdict, Verdict::NotCertified);
+        assert!(
+            c.reasons
+                .iter()
+                .any(|r| r.contains("20.0 %") && r.contains("no measurement supports")),
+            "{:?}",
+            c.reasons
+        );
+        assert_eq!(c.energy_outside_band["x"], 0.01);
+        assert_eq!(c.energy_unmeasured["x"], 0.2);
+        // At the limit it still certifies.
+        if let Some(s) = unmeasured.spectrum.as_mut() {
+            s.energy_outside = MAX_ENERGY_OUTSIDE_BAND;
+        }
+        let at_limit = certify(&Evidence {
+            axes: vec![unmeasured],
+            baseline_error: Some(10.0),
+        })
+        .unwrap();
+        assert_eq!(at_limit.verdict, Verdict::GuaranteedPositive);
+    }
+
+    proptest::proptest! {
+        /// The support holds every frequency within [`MEASURED_REACH`] of a measured one and no
+        /// other (below a hold experiment's band, all of it), as disjoint sorted intervals.
+        #[test]
+        fn the_measured_support_is_the_reach_of_the_measurements(
+            measured in proptest::collection::vec(0.01f64..100.0, 1..12),
+            probe in -5.0f64..5.0,
+            hold in proptest::option::of(0.01f64..10.0),
+        ) {
+            let support = measured_support(&measured, hold);
+            for pair in support.windows(2) {
+                proptest::prop_assert!(pair[0].1 < pair[1].0);
+            }
+            let omega = probe.exp();
+            let near = measured
+                .iter()
+                .any(|&m| omega >= m / MEASURED_REACH && omega <= m * MEASURED_REACH);
+            let held = hold.is_some_and(|c| {
+                let above = measured
+                    .iter()
+                    .copied()
+                    .filter(|&m| m > c)
+                    .fold(f64::INFINITY, f64::min);
+                omega <= c || (above / c <= MEASURED_REACH * MEASURED_REACH && omega <= above)
+            });
+            let inside = support.iter().any(|&(a, b)| a <= omega && omega <= b);
+            proptest::prop_assert_eq!(inside, near || held, "{:?} at {}", support, omega);
+            // Sharp: the reach itself is in, just beyond it is out (one measurement, no hold).
+            let one = measured_support(&measured[..1], None);
+            let m = measured[0];
+            proptest::prop_assert!(covers(&one, m / MEASURED_REACH, m * MEASURED_REACH));
+            proptest::prop_assert!(!covers(&one, m / MEASURED_REACH, m * MEASURED_REACH * 1.001));
+        }
     }
 
     #[test]
@@ -948,7 +1114,7 @@ mod tests {
         let decide = |samples: &[f64]| {
             let fraction = energy_outside_band("x", samples, dt, band).unwrap();
             let mut x = axis("x", two(samples, dt), estimate(0.1, 1.0, true));
-            x.spectrum = Some(signal_spectrum("x", samples, dt, band, |_| 0.1).unwrap());
+            x.spectrum = Some(signal_spectrum("x", samples, dt, band, |_| 0.1, None).unwrap());
             assert_eq!(x.spectrum.unwrap().energy_outside, fraction);
             (
                 fraction,

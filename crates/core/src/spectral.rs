@@ -512,6 +512,26 @@ impl BandSpectrum {
         }
     }
 
+    /// The fraction of ‖y_h‖₂² outside the union of `intervals` (rad/s, closed): an upper bound,
+    /// each cell counted inside only when it lies within one interval, at its lower energy bound.
+    /// Outside W included; 0 for a zero signal.
+    pub fn fraction_outside(&self, intervals: &[(f64, f64)]) -> f64 {
+        if self.energy <= 0.0 {
+            return 0.0;
+        }
+        let inside: f64 = self
+            .cell_energies
+            .iter()
+            .enumerate()
+            .filter(|&(i, _)| {
+                let (a, b) = (self.omegas[i], self.omegas[i + 1]);
+                intervals.iter().any(|&(low, high)| low <= a && b <= high)
+            })
+            .map(|(i, de)| self.hold(self.omegas[i + 1]) * de)
+            .sum();
+        (1.0 - inside / self.energy).clamp(0.0, 1.0)
+    }
+
     /// The spectral bound with `upper` = U(ω) ≥ |E(jω)| on W (called at the cells' ends and
     /// middles, ω in rad/s) and, optionally, `outside` = S ≥ sup_{ω ≥ 0, ω ∉ W} |E(jω)|
     /// (including ω → ∞). See the module for the theorem and why each part is an upper bound.

@@ -221,7 +221,15 @@ fn one_case(
     let estimate = estimator.estimates()[0].unwrap();
     let y = trajectory.sample(DT).unwrap();
     let upper = |w: f64| estimator.upper_band(0, w.abs()).unwrap();
-    let spectrum = signal_spectrum("x", &y, DT, band, upper).unwrap();
+    let spectrum = signal_spectrum(
+        "x",
+        &y,
+        DT,
+        band,
+        upper,
+        Some(&estimator.measured_support(0, None)),
+    )
+    .unwrap();
     let evidence = Evidence {
         axes: vec![AxisEvidence {
             axis: "x".into(),

@@ -183,7 +183,7 @@ impl Flight {
     fn analyse(&self, signal: &[f64]) -> Analysis {
         let spectrum = band_spectrum("x", signal, DT, BAND).unwrap();
         let inside = spectrum.in_band();
-        let against = spectrum_against("x", &spectrum, |w| self.e.magnitude(w)).unwrap();
+        let against = spectrum_against("x", &spectrum, |w| self.e.magnitude(w), None).unwrap();
         Analysis {
             spectrum: against,
             output_term: spectral_term(

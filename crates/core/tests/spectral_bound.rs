@@ -155,6 +155,42 @@ fn sinusoid_leakage_matches_its_duration() {
     assert!(out.fraction > 0.99 && out.fraction_upper >= out.fraction);
 }
 
+/// The fraction outside a union of intervals inside the band (rule 6 of `soundness`) bounds the
+/// exact fraction outside them from above, closely, and over the whole band is the band's own.
+#[test]
+fn the_fraction_outside_intervals_bounds_the_exact_one() {
+    let dt = 0.01;
+    let mut rng = ChaCha8Rng::seed_from_u64(1203);
+    for _ in 0..10 {
+        let t: f64 = rng.random_range(20.0..80.0);
+        let w0: f64 = rng.random_range(0.8..2.5);
+        let d: f64 = rng.random_range(0.3..0.7);
+        let y: Vec<f64> = (0..(t / dt) as usize)
+            .map(|k| 0.2 * (w0 * k as f64 * dt).sin())
+            .collect();
+        let t = y.len() as f64 * dt;
+        let band = BandSpectrum::new(&y, dt, 0.1, 5.0, SpectralOptions::default()).unwrap();
+        assert_eq!(
+            band.fraction_outside(&[(0.1, 5.0)]),
+            band.energy_outside().fraction_upper
+        );
+        let exact = exact_fraction_outside(0.2, w0, t, w0 - d, w0 + d);
+        let around = [(0.0, 0.05), (w0 - d, w0 + d), (4.0, 4.5)];
+        for intervals in [&around[1..2], &around[..]] {
+            let fraction = band.fraction_outside(intervals);
+            // `exact` is the continuous sinusoid's; its zero-order-held samples differ from it
+            // by a few 10⁻⁴ of the energy.
+            assert!(
+                fraction >= exact - 5e-4 && fraction <= exact + 0.02,
+                "T {t} ω₀ {w0} d {d}: {fraction} vs exact {exact}"
+            );
+        }
+        // Intervals that miss the sinusoid leave nearly all of it outside.
+        assert!(band.fraction_outside(&[(3.5, 5.0)]) > 0.95);
+        assert!(band.fraction_outside(&[(0.0, w0 - d)]) > 0.95);
+    }
+}
+
 /// S ≥ sup_{ω ≥ 0, ω ∉ [low, high]} |E(jω)| (the ‖E‖∞ search restricted to the complement, up to
 /// 10⁷ rad/s and the limit at ∞).
 fn sup_outside(e: &ErrorSystem, low: f64, high: f64) -> f64 {

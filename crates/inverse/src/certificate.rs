@@ -46,6 +46,12 @@ impl AxisUpper<'_> {
         }
     }
 
+    /// Where U rests on measurements: the estimator's samples, and [0, ω_min] with U_low.
+    pub fn support(&self) -> Vec<(f64, f64)> {
+        let covered_below = self.low.map(|_| self.estimator.config().band.0);
+        self.estimator.measured_support(self.source, covered_below)
+    }
+
     fn estimate(&self) -> Option<AxisEstimate> {
         let estimate = self.estimator.estimates().get(self.source).copied()??;
         Some(AxisEstimate {
@@ -111,16 +117,22 @@ pub fn pair_evidence(
         let upper = uppers[i];
         let band = upper.band();
         let samples = &desired.desired.axes[i];
+        let support = upper.support();
+        let at = |w: f64| upper.at(w);
         let spectrum = match desired.on(band, axis) {
-            Some(s) => soundness::spectrum_against(axis.name(), s, |w| upper.at(w))?,
-            None => soundness::signal_spectrum(axis.name(), samples, dt, band, |w| upper.at(w))?,
+            Some(s) => soundness::spectrum_against(axis.name(), s, at, Some(&support))?,
+            None => soundness::signal_spectrum(axis.name(), samples, dt, band, at, Some(&support))?,
         };
         let module = predicted
             .map(|p| -> Result<ModuleEvidence, Refusal> {
-                let output =
-                    soundness::signal_spectrum(axis.name(), &p[i].output, dt, band, |w| {
-                        upper.at(w)
-                    })?;
+                let output = soundness::signal_spectrum(
+                    axis.name(),
+                    &p[i].output,
+                    dt,
+                    band,
+                    at,
+                    Some(&support),
+                )?;
                 Ok(ModuleEvidence {
                     origin: ModuleOrigin::Predicted,
                     residual: p[i].residual,

@@ -984,6 +984,7 @@ impl Study {
         z: Option<&[f64]>,
         band: (f64, f64),
         upper: impl Fn(f64) -> f64 + Sync,
+        support: &[(f64, f64)],
     ) -> Result<Option<shareguard::soundness::SignalSpectrum>, StudyError> {
         let (Some(z), Some((samples, dt))) = (z, desired.samples.as_ref()) else {
             return Ok(None);
@@ -997,7 +998,7 @@ impl Study {
                 samples.len()
             )));
         }
-        soundness::signal_spectrum(&desired.axis, z, *dt, band, upper)
+        soundness::signal_spectrum(&desired.axis, z, *dt, band, upper, Some(support))
             .map(Some)
             .map_err(|refusal| StudyError::Usage(format!("{}: {refusal}", self.file)))
     }
@@ -1133,9 +1134,12 @@ impl Study {
                 // An axis outside the study has no U: it is refused when it moves.
                 let spectrum = match (spectrum, index, estimate) {
                     (Some(spectrum), Some(i), Some(e)) => Some(
-                        soundness::spectrum_against(&d.axis, spectrum, |omega| {
-                            estimators[i].upper_band(n, omega).unwrap_or(e.e_hat)
-                        })
+                        soundness::spectrum_against(
+                            &d.axis,
+                            spectrum,
+                            |omega| estimators[i].upper_band(n, omega).unwrap_or(e.e_hat),
+                            Some(&estimators[i].measured_support(n, None)),
+                        )
                         .map_err(|refusal| {
                             StudyError::Usage(format!("{}: {refusal}", self.file))
                         })?,
@@ -1156,6 +1160,7 @@ impl Study {
                                     .upper_band(n, omega)
                                     .unwrap_or(estimate.map_or(f64::INFINITY, |e| e.e_hat))
                             },
+                            &estimators[i].measured_support(n, None),
                         )?,
                     }),
                     _ => None,

@@ -124,9 +124,14 @@ fn a_study_reaches_the_estimates_of_algorithm_1() {
     {
         let e_hat = e.unwrap().e_hat;
         let paper = e_hat * norm;
-        let spectrum = shareguard::soundness::signal_spectrum("x", &y_d, dt, (0.1, 20.0), |w| {
-            estimator.upper_band(n, w).unwrap()
-        })
+        let spectrum = shareguard::soundness::signal_spectrum(
+            "x",
+            &y_d,
+            dt,
+            (0.1, 20.0),
+            |w| estimator.upper_band(n, w).unwrap(),
+            Some(&estimator.measured_support(n, None)),
+        )
         .unwrap();
         let spectral = shareguard::bound::spectral_term(
             spectrum.in_band_bound,
@@ -137,10 +142,13 @@ fn a_study_reaches_the_estimates_of_algorithm_1() {
         let close = |a: f64, b: f64| (a - b).abs() <= 1e-6 * b.abs();
         assert!(close(c.certified.paper_bound, paper), "{c:?}");
         assert!(close(c.bound, paper.min(spectral)), "{c:?}");
-        assert_eq!(
-            c.certificate,
-            Some(shareguard::Certificate::new(c.bound, 0.3))
-        );
+        // Where too much of y_d lies farther than the reach of every measured frequency (rule 6)
+        // nothing is certified, whatever the bound.
+        let mut expected = shareguard::Certificate::new(c.bound, 0.3);
+        if spectrum.energy_outside > shareguard::soundness::MAX_ENERGY_OUTSIDE_BAND {
+            expected.verdict = shareguard::Verdict::NotCertified;
+        }
+        assert_eq!(c.certificate, Some(expected));
         assert_eq!(c.axes[0].source_residual, None);
     }
     assert!(study

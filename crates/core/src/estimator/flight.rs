@@ -49,6 +49,7 @@ use shareguard_gp::{expected_improvement, GaussianProcess};
 use super::{Estimator, EstimatorError};
 use crate::experiment::{pair_unsettled, FrequencyResponseSample};
 use crate::multisine::{AxisExcitation, MultisinePlan};
+use crate::soundness::{covers, measured_support, MEASURED_REACH};
 
 /// The stop also needs 3σ(ω*) ≤ this × `stop_tolerance` × μ(ω*): with the default tolerance
 /// 2 %, Ê* within 7 % of the mean, which leaves of the +10 % that Ê* may exceed sup |E| by
@@ -249,6 +250,8 @@ struct Margins {
     narrow: f64,
     /// Distinct frequencies still to be measured ([`Estimator::required_frequencies`]).
     missing: usize,
+    /// The measured frequencies' support does not yet cover [`Estimator::coverage_band`].
+    uncovered: bool,
 }
 
 /// Whether a margin of [`Margins`] is met (≤ 0; a NaN is not).
@@ -460,10 +463,14 @@ impl Estimator {
                 .collect(),
         };
         let at_maximisers = self.maximiser_lines(&maximisers, window_s);
-        let lists = [
+        let mut lists = vec![
             self.candidate(window_s, &[], 0.0).frequencies,
             self.candidate(window_s, &at_maximisers, 0.0).frequencies,
         ];
+        let coverage = self.coverage_lines(window_s);
+        if !coverage.is_empty() {
+            lists.push(self.candidate(window_s, &coverage, 0.0).frequencies);
+        }
         let mut choice = WindowChoice {
             stopping: None,
             closing: None,
@@ -670,7 +677,7 @@ impl Estimator {
             let Some(margins) = gp.as_ref().map(|gp| self.margins(n, gp, u_star, grid)) else {
                 return StopState::Explore;
             };
-            if margins.missing > 0 || !met(margins.explored) {
+            if margins.missing > 0 || margins.uncovered || !met(margins.explored) {
                 return StopState::Explore;
             }
             if !met(margins.narrow) {
@@ -692,7 +699,8 @@ impl Estimator {
             .enumerate()
             .filter_map(|(n, (gp, &(u_star, _)))| {
                 let m = self.margins(n, gp.as_ref()?, u_star, grid);
-                let gap = m.explored.max(0.0) + m.narrow.max(0.0) + MISSING_GAP * m.missing as f64;
+                let missing = m.missing + usize::from(m.uncovered);
+                let gap = m.explored.max(0.0) + m.narrow.max(0.0) + MISSING_GAP * missing as f64;
                 gap.is_finite().then_some(gap)
             })
             .sum()
@@ -717,6 +725,10 @@ impl Estimator {
         let mut inputs = gp.inputs().to_vec();
         inputs.sort_by(f64::total_cmp);
         inputs.dedup_by(|a, b| (*a - *b).abs() <= 1e-9 * b.abs().max(1e-300));
+        let t = self.config.transform;
+        let measured: Vec<f64> = inputs.iter().map(|&u| t.inverse(u)).collect();
+        let (low, high) = self.coverage_band();
+        let uncovered = !covers(&measured_support(&measured, None), low, high);
         Margins {
             explored: highest / ((1.0 + tolerance) * e_hat) - 1.0,
             narrow: if at_noise {
@@ -725,6 +737,43 @@ impl Estimator {
                 3.0 * sigma / (SIGMA_STOP_FACTOR * tolerance * mean.abs()) - 1.0
             },
             missing: self.required_frequencies().saturating_sub(inputs.len()),
+            uncovered,
+        }
+    }
+
+    /// The band the measured frequencies must cover ([`measured_support`]) before the estimate
+    /// may stop, rad/s: W, from the longest window's lowest line ω_L down by [`MEASURED_REACH`]
+    /// where that is above ω_min (the design cannot measure lower). Ê* claims sup_W |E|, and a
+    /// certificate counts y_d's energy outside that support as outside W (rule 6 of
+    /// [`crate::soundness`]): measured, without it a target with a bump at 0.15 rad/s on
+    /// W = [0.1, 20] stopped after three flights with no line below 0.77 rad/s, at
+    /// Ê* = 0.30 for a sup of 4.
+    pub fn coverage_band(&self) -> (f64, f64) {
+        let (low, high) = self.config.band;
+        let lowest_line = self.windows().last().map_or(low, |&window| {
+            *self.harmonic_range(window).start() as f64 * std::f64::consts::TAU / window
+        });
+        (low.max(lowest_line / MEASURED_REACH), high)
+    }
+
+    /// The window's lowest line, as a first pick, while some source's measurements do not yet
+    /// cover [`Estimator::coverage_band`] and that line lies below all of that source's; else
+    /// nothing.
+    fn coverage_lines(&self, window_s: f64) -> Vec<f64> {
+        let t = self.config.transform;
+        let (low, high) = self.coverage_band();
+        let Some(&lowest_line) = self.lines(window_s).first() else {
+            return Vec::new();
+        };
+        let needed = self.samples.iter().any(|samples| {
+            let measured: Vec<f64> = samples.iter().map(|s| t.inverse(s.0)).collect();
+            let lowest = measured.iter().copied().fold(f64::INFINITY, f64::min);
+            lowest_line < lowest && !covers(&measured_support(&measured, None), low, high)
+        });
+        if needed {
+            vec![lowest_line]
+        } else {
+            Vec::new()
         }
     }
 
@@ -1001,12 +1050,58 @@ mod tests {
             (1.0..=1.05).contains(&(e_hat / truth)),
             "{e_hat} vs {truth}"
         );
+        // It measured W's low end: some line within the certificates' reach of ω_min.
+        let lowest = estimator
+            .samples(0)
+            .iter()
+            .map(|s| estimator.config().transform.inverse(s.0))
+            .fold(f64::INFINITY, f64::min);
+        assert_eq!(estimator.coverage_band(), (0.1, 20.0));
+        assert!(lowest <= 0.1 * MEASURED_REACH, "lowest line {lowest}");
         assert!(
             estimator.flights().len() <= 6,
             "{} flights",
             estimator.flights().len()
         );
         assert!(seconds < 150.0, "{seconds} s");
+    }
+
+    /// Where W starts below what the longest window can hold, the coverage asked for starts at
+    /// that window's lowest line's reach, and without a line near W's low end the estimate never
+    /// stops.
+    #[test]
+    fn the_coverage_asked_for_is_what_the_windows_can_measure() {
+        let wide = Estimator::new(config((0.01, 50.0)), 1).unwrap();
+        let longest = *wide.windows().last().unwrap();
+        let lowest_line = wide.lines(longest)[0];
+        assert_eq!(wide.coverage_band(), (lowest_line / MEASURED_REACH, 50.0));
+        assert!(wide.coverage_band().0 > 0.01);
+        let target = TransferFunction::new(&[1.0], &[0.5, 1.0], 0.0).unwrap();
+        let source = TransferFunction::new(&[1.0], &[0.2, 1.0], 0.0).unwrap();
+        let mut estimator = Estimator::new(config((0.1, 20.0)), 1).unwrap();
+        let window = estimator.first_window();
+        let lines = estimator.lines(window);
+        assert!(lines[0] > 0.1 * MEASURED_REACH);
+        // Lines in the top half of W only, flown again and again, never cover it.
+        let high: Vec<f64> = lines.iter().copied().filter(|&w| w >= 10.0).collect();
+        for flight in 0..8 {
+            let picks: Vec<f64> = high.iter().skip(flight % 2).step_by(2).copied().collect();
+            let plan = estimator.flight_of(picks, window);
+            let w = plan.frequencies_rad_s().to_vec();
+            let at = |g: &TransferFunction| {
+                w.iter()
+                    .map(|&x| sample(x, g.frequency_response(x)))
+                    .collect()
+            };
+            estimator
+                .observe_flight(FlightObservation {
+                    target: at(&target),
+                    sources: vec![at(&source)],
+                    plan,
+                })
+                .unwrap();
+            assert!(!estimator.converged());
+        }
     }
 
     /// A band of 1–10⁴ rad/s on a 32 s window has about 50 000 lines; the acquisition weighs at

@@ -676,6 +676,15 @@ impl Estimator {
         Some((m + 3.0 * s).max(sample_envelope(&uppers, omega)).max(0.0))
     }
 
+    /// Where source n's U ([`Estimator::upper_band`]) rests on its measurements, rad/s
+    /// ([`crate::soundness::measured_support`] of its samples' frequencies, with a hold
+    /// experiment's band [0, `covered_below`] when one covers it).
+    pub fn measured_support(&self, n: usize, covered_below: Option<f64>) -> Vec<(f64, f64)> {
+        let t = self.config.transform;
+        let frequencies: Vec<f64> = self.samples[n].iter().map(|s| t.inverse(s.0)).collect();
+        crate::soundness::measured_support(&frequencies, covered_below)
+    }
+
     /// The fitted hyperparameters of source n.
     pub fn hyperparameters(&self, n: usize) -> Option<Hyperparameters> {
         self.gps[n].as_ref().map(|g| *g.hyperparameters())

@@ -119,18 +119,25 @@ fn exact_fraction_outside(a: f64, w0: f64, t: f64, low: f64, high: f64) -> f64 {
     1.0 - inside / energy
 }
 
+/// 0.2 sin(ω₀t) sampled every `dt` for T ∈ [20, 80) s, ω₀ ∈ [0.8, 2.5) rad/s, with a half-width
+/// d ∈ [0.3, 0.7) rad/s around it: (samples, T as sampled, ω₀, d).
+fn random_sinusoid(rng: &mut ChaCha8Rng, dt: f64) -> (Vec<f64>, f64, f64, f64) {
+    let t: f64 = rng.random_range(20.0..80.0);
+    let w0: f64 = rng.random_range(0.8..2.5);
+    let d: f64 = rng.random_range(0.3..0.7);
+    let y: Vec<f64> = (0..(t / dt) as usize)
+        .map(|k| 0.2 * (w0 * k as f64 * dt).sin())
+        .collect();
+    let t = y.len() as f64 * dt;
+    (y, t, w0, d)
+}
+
 #[test]
 fn sinusoid_leakage_matches_its_duration() {
     let dt = 0.01;
     let mut rng = ChaCha8Rng::seed_from_u64(1202);
     for _ in 0..10 {
-        let t: f64 = rng.random_range(20.0..80.0);
-        let w0: f64 = rng.random_range(0.8..2.5);
-        let d: f64 = rng.random_range(0.3..0.7);
-        let y: Vec<f64> = (0..(t / dt) as usize)
-            .map(|k| 0.2 * (w0 * k as f64 * dt).sin())
-            .collect();
-        let t = y.len() as f64 * dt;
+        let (y, t, w0, d) = random_sinusoid(&mut rng, dt);
         let band = BandSpectrum::new(&y, dt, w0 - d, w0 + d, SpectralOptions::default()).unwrap();
         let out = band.energy_outside();
         let exact = exact_fraction_outside(0.2, w0, t, w0 - d, w0 + d);
@@ -162,13 +169,7 @@ fn the_fraction_outside_intervals_bounds_the_exact_one() {
     let dt = 0.01;
     let mut rng = ChaCha8Rng::seed_from_u64(1203);
     for _ in 0..10 {
-        let t: f64 = rng.random_range(20.0..80.0);
-        let w0: f64 = rng.random_range(0.8..2.5);
-        let d: f64 = rng.random_range(0.3..0.7);
-        let y: Vec<f64> = (0..(t / dt) as usize)
-            .map(|k| 0.2 * (w0 * k as f64 * dt).sin())
-            .collect();
-        let t = y.len() as f64 * dt;
+        let (y, t, w0, d) = random_sinusoid(&mut rng, dt);
         let band = BandSpectrum::new(&y, dt, 0.1, 5.0, SpectralOptions::default()).unwrap();
         assert_eq!(
             band.fraction_outside(&[(0.1, 5.0)]),

@@ -980,6 +980,29 @@ mod tests {
     use crate::estimator::EstimatorConfig;
     use shareguard_lti::{FrequencyResponse, TransferFunction};
 
+    /// Tells `estimator` the exact responses of `target` and `source` at `plan`'s lines.
+    fn observe_exactly(
+        estimator: &mut Estimator,
+        plan: FlightPlan,
+        target: &TransferFunction,
+        source: &TransferFunction,
+    ) {
+        let at = |g: &TransferFunction| {
+            plan.frequencies_rad_s()
+                .iter()
+                .map(|&x| sample(x, g.frequency_response(x)))
+                .collect()
+        };
+        let (target, sources) = (at(target), vec![at(source)]);
+        estimator
+            .observe_flight(FlightObservation {
+                target,
+                sources,
+                plan,
+            })
+            .unwrap();
+    }
+
     fn config(band: (f64, f64)) -> EstimatorConfig {
         EstimatorConfig {
             band,
@@ -1025,19 +1048,7 @@ mod tests {
                 assert!((m - m.round()).abs() < 1e-9, "{w} on {}", plan.window_s);
             }
             seconds += plan.duration_s();
-            let w = plan.frequencies_rad_s().to_vec();
-            let at = |g: &TransferFunction| {
-                w.iter()
-                    .map(|&x| sample(x, g.frequency_response(x)))
-                    .collect()
-            };
-            estimator
-                .observe_flight(FlightObservation {
-                    target: at(&target),
-                    sources: vec![at(&source)],
-                    plan,
-                })
-                .unwrap();
+            observe_exactly(&mut estimator, plan, &target, &source);
         }
         assert!(estimator.converged());
         let truth = shareguard_lti::ErrorSystem::new(&target, &source)
@@ -1087,19 +1098,7 @@ mod tests {
         for flight in 0..8 {
             let picks: Vec<f64> = high.iter().skip(flight % 2).step_by(2).copied().collect();
             let plan = estimator.flight_of(picks, window);
-            let w = plan.frequencies_rad_s().to_vec();
-            let at = |g: &TransferFunction| {
-                w.iter()
-                    .map(|&x| sample(x, g.frequency_response(x)))
-                    .collect()
-            };
-            estimator
-                .observe_flight(FlightObservation {
-                    target: at(&target),
-                    sources: vec![at(&source)],
-                    plan,
-                })
-                .unwrap();
+            observe_exactly(&mut estimator, plan, &target, &source);
             assert!(!estimator.converged());
         }
     }

@@ -342,6 +342,21 @@ fn bad_study_input_exits_with_2_and_names_it() {
     assert!(text.contains("sampled every 0.02 s"), "{text}");
     let csv = std::fs::read_to_string(refs.join(format!("{plan}.csv"))).unwrap();
     assert_eq!(csv.lines().nth(2).unwrap().split(',').next(), Some("0.02"));
+    // Its column is the plan's axis: `fly` flies the file as it is (the README's workflow).
+    assert_eq!(csv.lines().next(), Some("t,x"));
+    let planned = dir.join("planned");
+    shareguard()
+        .args(["study", "next", db_arg, "--out"])
+        .arg(&planned)
+        .assert()
+        .success();
+    shareguard()
+        .args(["fly", "t", "--trajectory"])
+        .arg(planned.join(format!("{plan}.csv")))
+        .args(["--hold", "0", "--ramp", "0", "--out"])
+        .arg(dir.join("flown.csv"))
+        .assert()
+        .success();
     let log = dir.join("bad.csv");
     std::fs::write(&log, "t,reference,output\n0,0,0\n0.01,0.001,oops\n").unwrap();
     let assert = shareguard()

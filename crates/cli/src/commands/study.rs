@@ -419,7 +419,7 @@ fn next(study: &Path, out: Option<&PathBuf>, rate: Option<f64>, json: bool) -> C
     if let Some(dir) = out {
         files::create_folder(dir)?;
         for e in &experiments {
-            let csv = experiment_csv(e, rate.map_or(e.sample_period_s, |r| 1.0 / r), "reference")?;
+            let csv = experiment_csv(e, rate.map_or(e.sample_period_s, |r| 1.0 / r))?;
             let path = dir.join(format!("{}.csv", e.plan_id));
             files::write_atomic(&path, csv.as_bytes())?;
             files.push(path.display().to_string());
@@ -535,13 +535,14 @@ fn next_flights(
     Ok(())
 }
 
-/// The reference of a single-sinusoid experiment as CSV: `t` and `column`, A sin(ωt) every `dt` s.
-pub(crate) fn experiment_csv(e: &NextExperiment, dt: f64, column: &str) -> CliResult<String> {
+/// The reference of a single-sinusoid experiment as CSV: `t` and the plan's axis, A sin(ωt) every
+/// `dt` s (the trajectory CSV `fly` takes).
+pub(crate) fn experiment_csv(e: &NextExperiment, dt: f64) -> CliResult<String> {
     let reference = e
         .reference(dt)
         .map_err(|error| CliError::Input(format!("--rate: plan `{}`: {error}", e.plan_id)))?;
     let time = sample_times(reference.len(), dt);
-    Ok(columns_text(&["t", column], &[&time, &reference]))
+    Ok(columns_text(&["t", &e.axis], &[&time, &reference]))
 }
 
 /// A flight's references as CSV: `t` and one column per axis of the study (the faded

@@ -102,7 +102,7 @@ fn pending(opened: &Study) -> CliResult<Vec<Pending>> {
                 plan_id: e.plan_id.clone(),
                 seed: seed(&e.plan_id),
                 robot: e.robot.clone(),
-                reference_csv: experiment_csv(e, e.sample_period_s, &e.axis)?,
+                reference_csv: experiment_csv(e, e.sample_period_s)?,
                 trajectory: format!("{}={}*sin({}*t)", e.axis, e.amplitude, e.omega_rad_s),
                 duration_s: e.duration_s,
                 fade_s: 0.0,

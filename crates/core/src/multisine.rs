@@ -1151,7 +1151,7 @@ pub enum ResponseCheckError {
 /// window's start ([`AxisFit::unsettled`]) the settle time, as a transient leaks into every line.
 fn advice(unsettled: bool, otherwise: &str) -> String {
     if unsettled {
-        format!("{otherwise}; but the fit also moves with the window's start, so a transient the settle time did not outlast may have put it there: lengthen the settle time (`min_settle_s`) first")
+        format!("{otherwise}; but the fit also moves with the window's start, so a transient the settle time did not outlast may have put it there: lengthen the settle time (`min_settle`) first")
     } else {
         otherwise.to_string()
     }

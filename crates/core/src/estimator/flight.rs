@@ -31,7 +31,9 @@
 //! (BENCHMARKS.md, issue 13): fewer target seconds on all three LTI fleets at the same Ê*/truth.
 //!
 //! **Stop:** after at least two flights, when every source has samples at
-//! [`Estimator::required_frequencies`] distinct frequencies, sup_W (μₙ + 3σₙ) ≤
+//! [`Estimator::required_frequencies`] distinct frequencies whose reach covers W's
+//! ([`Estimator::coverage_band`]: a certificate uses U only within a factor
+//! [`MEASURED_REACH`] of a measured frequency), sup_W (μₙ + 3σₙ) ≤
 //! (1 + `stop_tolerance`)·Ê*ₙ (no frequency of W can then raise an Ê* by more than the tolerance)
 //! and 3σₙ(ω*) ≤ [`SIGMA_STOP_FACTOR`]·`stop_tolerance`·μₙ(ω*) (Ê* close to the mean), waived
 //! where Ê*ₙ is within [`NOISE_LEVEL`] standard errors of the best sample nearest ω* and that
@@ -750,10 +752,16 @@ impl Estimator {
     /// Ê* = 0.30 for a sup of 4.
     pub fn coverage_band(&self) -> (f64, f64) {
         let (low, high) = self.config.band;
-        let lowest_line = self.windows().last().map_or(low, |&window| {
-            *self.harmonic_range(window).start() as f64 * std::f64::consts::TAU / window
-        });
+        let lowest_line = self
+            .windows()
+            .last()
+            .map_or(low, |&window| self.lowest_line(window));
         (low.max(lowest_line / MEASURED_REACH), high)
+    }
+
+    /// The lowest of [`Estimator::lines`] of a window of `window_s`, rad/s (without listing them).
+    fn lowest_line(&self, window_s: f64) -> f64 {
+        *self.harmonic_range(window_s).start() as f64 * std::f64::consts::TAU / window_s
     }
 
     /// The window's lowest line, as a first pick, while some source's measurements do not yet
@@ -762,9 +770,10 @@ impl Estimator {
     fn coverage_lines(&self, window_s: f64) -> Vec<f64> {
         let t = self.config.transform;
         let (low, high) = self.coverage_band();
-        let Some(&lowest_line) = self.lines(window_s).first() else {
+        if self.line_count(window_s) == 0 {
             return Vec::new();
-        };
+        }
+        let lowest_line = self.lowest_line(window_s);
         let needed = self.samples.iter().any(|samples| {
             let measured: Vec<f64> = samples.iter().map(|s| t.inverse(s.0)).collect();
             let lowest = measured.iter().copied().fold(f64::INFINITY, f64::min);

@@ -171,6 +171,32 @@ fn a_settle_too_short_for_the_robots_is_noted() {
     assert_eq!(long["unsettled"], serde_json::json!([]));
 }
 
+/// A W that starts below what the multi-frequency design's longest window measures is said, in
+/// the text and as `measured_from_rad_s`; W from 0.1 rad/s is measured whole.
+#[test]
+fn a_band_below_the_longest_window_is_noted() {
+    let dir = temp_dir("low-band");
+    let path = dir.join("low.toml");
+    let text = std::fs::read_to_string(example()).unwrap();
+    assert!(text.contains("band = [0.1, 20.0]"));
+    std::fs::write(
+        &path,
+        text.replace("band = [0.1, 20.0]", "band = [0.01, 20.0]"),
+    )
+    .unwrap();
+    let (_, low) = json_of(&path);
+    let from = low["measured_from_rad_s"].as_f64().unwrap();
+    assert!(from > 0.01 && from < 0.1, "{from}");
+    let printed = shareguard().arg("certify").arg(&path).output().unwrap();
+    let printed = String::from_utf8(printed.stdout).unwrap();
+    assert!(
+        printed.contains("note: W starts at 0.01 rad/s, below what the multi-frequency design"),
+        "{printed}"
+    );
+    let (_, whole) = json_of(&example());
+    assert_eq!(whole["measured_from_rad_s"], Value::Null);
+}
+
 /// A source that is the target's twin (|E| = 0: every sample is noise) stops within a few
 /// flights and is guaranteed on every trajectory, beside a source whose estimate is unchanged in
 /// kind; the relative precision asked of σ(ω*) elsewhere would never be reached on noise.

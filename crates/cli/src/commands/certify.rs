@@ -398,6 +398,7 @@ fn json_report(spec: &CertifySpec, path: &str, run: &SimulatedCertification) -> 
         "sources": sources,
         "baseline_noise_std": 0.0,
         "certificates": run.certificates,
+        "measured_from_rad_s": measured_from(&run.estimator),
         "unsettled": unsettled(spec, &run.estimator)
             .iter()
             .map(|(flight, sources)| json!({ "flight": flight, "sources": sources }))
@@ -410,6 +411,13 @@ fn json_report(spec: &CertifySpec, path: &str, run: &SimulatedCertification) -> 
         ));
     }
     report
+}
+
+/// Where the multi-frequency design's measurements start when W starts lower than its longest
+/// window reaches (`Estimator::coverage_band`), rad/s; `None` when they cover W.
+fn measured_from(e: &Estimator) -> Option<f64> {
+    let (from, _) = e.coverage_band();
+    (e.config().design == Design::Multisine && from > e.config().band.0).then_some(from)
 }
 
 /// The flights (numbered from 1) whose pairs still carried a transient the settle time did not
@@ -469,6 +477,14 @@ fn text_report(spec: &CertifySpec, path: &str, run: &SimulatedCertification) -> 
             "note: the {} s settle time did not bring a transient below the noise in the target's pair with {}; a longer `min_settle` removes it",
             number(e.config().flight.settle_s),
             listed.join(", ")
+        );
+    }
+    if let Some(from) = measured_from(e) {
+        let _ = writeln!(
+            out,
+            "note: W starts at {} rad/s, below what the multi-frequency design's longest window measures: Ê* and every certificate rest on measurements from {} rad/s up (`design = \"paper\"` measures down to ω_min)",
+            number(e.config().band.0),
+            number(from)
         );
     }
     let _ = writeln!(out);

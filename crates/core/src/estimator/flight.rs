@@ -1074,7 +1074,7 @@ mod tests {
         let lowest = estimator
             .samples(0)
             .iter()
-            .map(|s| estimator.config().transform.inverse(s.0))
+            .map(|s| s.0)
             .fold(f64::INFINITY, f64::min);
         assert_eq!(estimator.coverage_band(), (0.1, 20.0));
         assert!(lowest <= 0.1 * MEASURED_REACH, "lowest line {lowest}");

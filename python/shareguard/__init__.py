@@ -7,6 +7,7 @@ The same engine as the ``shareguard`` command line, native (Rust, PyO3):
 - :class:`Estimator` — Algorithm 1 ask/tell on robots you fly yourself, and its certificates;
 - :class:`Study` — the study store of ``shareguard study`` (plans, logs, certificates);
 - :func:`fit_response` — frequency responses from any log;
+- :func:`read_bag` — a ROS 2 bag's flight log as arrays, for :meth:`Study.ingest`;
 - :func:`reproduce` — the paper's Sec. V in simulation.
 
 Bad input raises :class:`InputError` (a ``ValueError``), a log to fly again
@@ -23,6 +24,7 @@ from ._shareguard import (
     __version__,
     analyze,
     fit_response,
+    read_bag,
     reproduce,
 )
 
@@ -36,5 +38,6 @@ __all__ = [
     "__version__",
     "analyze",
     "fit_response",
+    "read_bag",
     "reproduce",
 ]

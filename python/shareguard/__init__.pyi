@@ -180,5 +180,16 @@ def fit_response(
     """Ĝ(jω) from a log of any excitation: frequencies_rad_s, response (complex),
     standard_error, reference_amplitude."""
 
+def read_bag(
+    path: PathLike,
+    reference_topic: str,
+    output_topic: str,
+    axes: Sequence[str] = ("x", "y", "z"),
+) -> dict[str, Any]:
+    """The flight log a ROS 2 bag (MCAP) holds, as `study ingest LOG.mcap` reads it: `t` (s from
+    the first reference message) and `reference`, `output` (dicts axis → array, the output
+    interpolated onto the reference's stamps); raises InputError naming the bag's topics when one
+    is missing."""
+
 def reproduce(out: Optional[PathLike] = None, seed: int = 0, quick: bool = False) -> dict[str, Any]:
     """The paper's Sec. V in simulation: the dict of `reproduce --json` (files into `out`)."""

@@ -6,6 +6,7 @@
 use pyo3::prelude::*;
 
 mod analysis;
+mod bag;
 mod convert;
 mod errors;
 mod estimator;
@@ -22,6 +23,7 @@ fn _shareguard(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add_class::<estimator::PyExperiment>()?;
     module.add_class::<study::PyStudy>()?;
     module.add_function(wrap_pyfunction!(analysis::analyze, module)?)?;
+    module.add_function(wrap_pyfunction!(bag::read_bag, module)?)?;
     module.add_function(wrap_pyfunction!(fit::fit_response, module)?)?;
     module.add_function(wrap_pyfunction!(reproduction::reproduce, module)?)?;
     module.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -189,14 +189,60 @@ pub fn read_topic(bytes: &[u8], topic: &str) -> Result<TopicSeries, BagError> {
     })
 }
 
-/// The CSV flight log of a bag: the header `t,AXIS_r,AXIS_a,...` for `axes` (each of `"x"`,
-/// `"y"`, `"z"`, at most once, in the order given), then one row per reference message on
-/// `reference_topic` that lies within the time span of `output_topic`'s messages.
+/// A bag's flight log as columns ([`read_log`]): per reference message within the output's
+/// span, its time and, per axis asked for, the reference and the interpolated output.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BagLog {
+    /// The axes, in the order asked for (`"x"`, `"y"`, `"z"`).
+    pub axes: Vec<String>,
+    /// s since the first reference message, strictly increasing.
+    pub time_s: Vec<f64>,
+    /// Per axis (in `axes`' order), the reference position at each time.
+    pub reference: Vec<Vec<f64>>,
+    /// Per axis, the output position linearly interpolated onto each time.
+    pub output: Vec<Vec<f64>>,
+}
+
+/// The largest bag a front end reads, bytes: a bag holds every topic recorded, not just the two
+/// read.
+pub const MAX_BAG_BYTES: u64 = 1 << 30;
+
+/// The CSV flight log of a bag ([`read_log`] as text): the header `t,AXIS_r,AXIS_a,...` for
+/// `axes`, then one row per time, separated by `\n`, the text ending with one.
 ///
-/// `t` (s) is the reference message's time minus the first reference message's time; `AXIS_r` is
-/// the reference position and `AXIS_a` the output position linearly interpolated onto `t` (the
-/// messages' units, m for ROS positions). Rows are separated by `\n`, and the text ends with one.
-/// Reference messages outside the output's span are dropped, not extrapolated.
+/// # Errors
+///
+/// Those of [`read_log`].
+pub fn read_bag(
+    bytes: &[u8],
+    reference_topic: &str,
+    output_topic: &str,
+    axes: &[&str],
+) -> Result<String, BagError> {
+    let log = read_log(bytes, reference_topic, output_topic, axes)?;
+    let mut text = String::from("t");
+    for name in &log.axes {
+        write!(text, ",{name}_r,{name}_a").expect("writing to a String");
+    }
+    text.push('\n');
+    for (row, t) in log.time_s.iter().enumerate() {
+        write!(text, "{t}").expect("writing to a String");
+        for (reference, output) in log.reference.iter().zip(&log.output) {
+            write!(text, ",{},{}", reference[row], output[row]).expect("writing to a String");
+        }
+        text.push('\n');
+    }
+    Ok(text)
+}
+
+/// The flight log of a bag for `axes` (each of `"x"`, `"y"`, `"z"`, at most once, in the order
+/// given): one entry per reference message on `reference_topic` that lies within the time span of
+/// `output_topic`'s messages.
+///
+/// The time (s) is the reference message's time minus the first reference message's time; the
+/// reference is its position and the output the output's position linearly interpolated onto
+/// that time (the messages' units, m for ROS positions). Reference messages outside the output's
+/// span are dropped, not extrapolated.
 ///
 /// # Errors
 ///
@@ -204,12 +250,12 @@ pub fn read_topic(bytes: &[u8], topic: &str) -> Result<TopicSeries, BagError> {
 /// named twice, or none ([`BagError::BadAxes`]); fewer than 2 reference messages
 /// ([`BagError::TooFewReference`]); no reference message within the output's span
 /// ([`BagError::NoOverlap`]).
-pub fn read_bag(
+pub fn read_log(
     bytes: &[u8],
     reference_topic: &str,
     output_topic: &str,
     axes: &[&str],
-) -> Result<String, BagError> {
+) -> Result<BagLog, BagError> {
     let columns = axis_columns(axes).map_err(|detail| BagError::BadAxes {
         reference_topic: reference_topic.to_string(),
         output_topic: output_topic.to_string(),
@@ -230,31 +276,24 @@ pub fn read_bag(
             count,
         });
     }
-
     let start = reference.stamps_ns[0];
-    let mut text = String::from("t");
-    for &(name, _) in &columns {
-        write!(text, ",{name}_r,{name}_a").expect("writing to a String");
-    }
-    text.push('\n');
-    let mut rows = 0usize;
+    let mut log = BagLog {
+        axes: columns.iter().map(|&(name, _)| name.to_string()).collect(),
+        time_s: Vec::with_capacity(count),
+        reference: vec![Vec::with_capacity(count); columns.len()],
+        output: vec![Vec::with_capacity(count); columns.len()],
+    };
     for (&stamp, reference_position) in reference.stamps_ns.iter().zip(&reference.position) {
         let Some(output_position) = interpolate(&output.stamps_ns, &output.position, stamp) else {
             continue;
         };
-        write!(text, "{}", seconds(stamp - start)).expect("writing to a String");
-        for &(_, axis) in &columns {
-            write!(
-                text,
-                ",{},{}",
-                reference_position[axis], output_position[axis]
-            )
-            .expect("writing to a String");
+        log.time_s.push(seconds(stamp - start));
+        for (k, &(_, axis)) in columns.iter().enumerate() {
+            log.reference[k].push(reference_position[axis]);
+            log.output[k].push(output_position[axis]);
         }
-        text.push('\n');
-        rows += 1;
     }
-    if rows == 0 {
+    if log.time_s.is_empty() {
         let span = |stamps: &[i128]| {
             (
                 seconds(stamps[0] - start),
@@ -272,7 +311,7 @@ pub fn read_bag(
             output_to_s,
         });
     }
-    Ok(text)
+    Ok(log)
 }
 
 /// Each axis' name and index into a position, checked: known, not repeated, at least one.

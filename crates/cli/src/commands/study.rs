@@ -11,6 +11,7 @@ use shareguard::estimator::Design;
 use shareguard::limits::{checked_sample_count, MAX_SIGNAL_SAMPLES, MIN_SAMPLE_PERIOD_S};
 use shareguard::settings::MIN_SAMPLES_PER_PERIOD;
 use shareguard::soundness::{check_logged_trajectory, resample, BoundKind, Verdict};
+use shareguard_bag::MAX_BAG_BYTES;
 use shareguard_study::flight_log::tracking_log;
 use shareguard_study::study::DesiredAxis;
 use shareguard_study::text::{number, quote};
@@ -189,9 +190,6 @@ fn print_ingest(study: &Path, plan: &str, robot: &str, outcome: &IngestOutcome, 
         }
     }
 }
-
-/// The largest ROS 2 bag read (bytes): a bag holds every topic recorded, not just the two read.
-const MAX_BAG_BYTES: u64 = 1 << 30;
 
 /// A `.mcap` file: a ROS 2 bag.
 fn is_bag(path: &Path) -> bool {

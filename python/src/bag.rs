@@ -1,5 +1,6 @@
 //! `shareguard.read_bag()`: a ROS 2 bag's flight log as numpy arrays, for `Study.ingest`.
 
+use std::io::Read;
 use std::path::PathBuf;
 
 use pyo3::prelude::*;
@@ -30,12 +31,16 @@ pub fn read_bag<'py>(
         )));
     }
     if metadata.len() > MAX_BAG_BYTES {
-        return Err(input(format!(
-            "{name}: {} bytes, beyond the {MAX_BAG_BYTES} a bag may have: record only the two topics",
-            metadata.len()
-        )));
+        return Err(too_large(&name, metadata.len()));
     }
-    let bytes = std::fs::read(&path).map_err(|e| io(format!("{name}: {e}")))?;
+    // Read through a bounded reader: the file may have grown since its size was checked.
+    let mut bytes = Vec::new();
+    std::fs::File::open(&path)
+        .and_then(|file| file.take(MAX_BAG_BYTES + 1).read_to_end(&mut bytes))
+        .map_err(|e| io(format!("{name}: {e}")))?;
+    if bytes.len() as u64 > MAX_BAG_BYTES {
+        return Err(too_large(&name, bytes.len() as u64));
+    }
     let axes: Vec<&str> = axes.iter().map(String::as_str).collect();
     let log = py
         .detach(|| read_log(&bytes, reference_topic, output_topic, &axes))
@@ -58,4 +63,11 @@ pub fn read_bag<'py>(
     dict.set_item("reference", per_axis(reference)?)?;
     dict.set_item("output", per_axis(output)?)?;
     Ok(dict)
+}
+
+/// A bag beyond [`MAX_BAG_BYTES`], named with its size.
+fn too_large(name: &str, bytes: u64) -> PyErr {
+    input(format!(
+        "{name}: {bytes} bytes, beyond the {MAX_BAG_BYTES} a bag may have: record only the two topics"
+    ))
 }

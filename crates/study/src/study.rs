@@ -56,7 +56,7 @@ pub struct StudyConfig {
     /// carrying every axis at its own frequencies, `crate::flights`) or "paper" (one sinusoid per
     /// axis and robot per iteration); `None` when the key is left out.
     #[serde(default, rename = "design")]
-    pub written_design: Option<Design>,
+    written_design: Option<Design>,
     /// The design the study flies: the written one, else the study's default — multisine for a
     /// study created now ([`NEW_STUDY_DESIGN`]), the paper's for one created before the default
     /// changed (its store records no default, [`Store::default_design`]), so that a study never

@@ -768,14 +768,13 @@ impl Estimator {
     /// cover [`Estimator::coverage_band`] and that line lies below all of that source's; else
     /// nothing.
     fn coverage_lines(&self, window_s: f64) -> Vec<f64> {
-        let t = self.config.transform;
         let (low, high) = self.coverage_band();
         if self.line_count(window_s) == 0 {
             return Vec::new();
         }
         let lowest_line = self.lowest_line(window_s);
-        let needed = self.samples.iter().any(|samples| {
-            let measured: Vec<f64> = samples.iter().map(|s| t.inverse(s.0)).collect();
+        let needed = (0..self.source_count).any(|n| {
+            let measured = self.measured_frequencies(n);
             let lowest = measured.iter().copied().fold(f64::INFINITY, f64::min);
             lowest_line < lowest && !covers(&measured_support(&measured, None), low, high)
         });

@@ -680,9 +680,13 @@ impl Estimator {
     /// ([`crate::soundness::measured_support`] of its samples' frequencies, with a hold
     /// experiment's band [0, `covered_below`] when one covers it).
     pub fn measured_support(&self, n: usize, covered_below: Option<f64>) -> Vec<(f64, f64)> {
+        crate::soundness::measured_support(&self.measured_frequencies(n), covered_below)
+    }
+
+    /// The frequencies of source n's samples, rad/s, in the order measured.
+    pub fn measured_frequencies(&self, n: usize) -> Vec<f64> {
         let t = self.config.transform;
-        let frequencies: Vec<f64> = self.samples[n].iter().map(|s| t.inverse(s.0)).collect();
-        crate::soundness::measured_support(&frequencies, covered_below)
+        self.samples[n].iter().map(|s| t.inverse(s.0)).collect()
     }
 
     /// The fitted hyperparameters of source n.

@@ -3,15 +3,14 @@
 
 mod common;
 
-use common::{json_of, refused_cleanly, shareguard, temp_dir};
-use std::path::PathBuf;
+use common::{json_of, refused_cleanly, shareguard, temp_dir, TempDir};
 
 /// The issue's F: a delayed first-order target and a faster source.
 const F: &str = "[systems.t]\nnum = [1.0]\nden = [0.5, 1.0]\ndelay = 0.05\n\
                  [systems.s]\nnum = [1.0]\nden = [0.2, 1.0]\n";
 
 /// A fresh folder holding `F.toml` = F followed by `extra`.
-fn folder(name: &str, extra: &str) -> PathBuf {
+fn folder(name: &str, extra: &str) -> TempDir {
     let dir = temp_dir(name);
     std::fs::write(dir.join("F.toml"), format!("{F}{extra}")).unwrap();
     dir

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{refused_cleanly, shareguard, temp_dir};
+use common::{refused_cleanly, shareguard, temp_dir, TempDir};
 use std::path::{Path, PathBuf};
 
 fn example() -> String {
@@ -14,7 +14,7 @@ fn example() -> String {
 }
 
 /// A folder with `h.toml`: the example with the first `replace` replaced by `with`.
-fn config(name: &str, replace: &str, with: &str) -> PathBuf {
+fn config(name: &str, replace: &str, with: &str) -> TempDir {
     let dir = temp_dir(name);
     let text = example();
     assert!(text.contains(replace), "{replace}");
@@ -23,7 +23,7 @@ fn config(name: &str, replace: &str, with: &str) -> PathBuf {
 }
 
 /// The example with `lines` added to `[certify]`.
-fn with_keys(name: &str, lines: &str) -> PathBuf {
+fn with_keys(name: &str, lines: &str) -> TempDir {
     config(name, "seed = 0", &format!("seed = 0\n{lines}"))
 }
 

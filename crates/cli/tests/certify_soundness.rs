@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{refused_cleanly, shareguard, temp_dir};
+use common::{refused_cleanly, shareguard, temp_dir, TempDir};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
@@ -47,7 +47,7 @@ fn json_in(dir: &Path, args: &[&str]) -> Value {
 
 /// A new study `study.db` in a fresh directory, flown for `rounds` rounds of `study next`
 /// (`None`: until it is done). Returns the directory.
-fn study(name: &str, config: &str, rounds: Option<usize>) -> PathBuf {
+fn study(name: &str, config: &str, rounds: Option<usize>) -> TempDir {
     let dir = temp_dir(name);
     std::fs::write(dir.join("study.toml"), config).unwrap();
     json_in(

@@ -21,7 +21,7 @@ use std::ffi::OsString;
 use std::os::unix::ffi::OsStringExt;
 use std::path::{Path, PathBuf};
 
-use common::{temp_dir, REFUSAL_MEMORY_KB};
+use common::{temp_dir, TempDir, REFUSAL_MEMORY_KB};
 use mutate::{mutated, Rng};
 
 /// Cases per target.
@@ -494,7 +494,7 @@ fn next_plans(dir: &Path) -> Vec<serde_json::Value> {
 
 /// A study with one complete iteration (so that it has estimates), the plans of the next stored,
 /// a valid log of the target's next plan and a valid baseline log of `paper-1`.
-fn study_with_logs() -> (PathBuf, String, Vec<u8>, Vec<u8>) {
+fn study_with_logs() -> (TempDir, String, Vec<u8>, Vec<u8>) {
     let dir = temp_dir("fuzz-logs-setup");
     std::fs::write(dir.join("s.toml"), STUDY).unwrap();
     setup(&dir, &["study", "new", "study.db", "--config", "s.toml"]);

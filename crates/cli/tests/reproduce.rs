@@ -110,7 +110,7 @@ fn quick_reproduction_is_complete_and_deterministic() {
     // The library call, in this process, is the same run: the same JSON, the same files (the
     // report differing only in the folder it names and its timings).
     let options = shareguard_reproduce::Options {
-        out: dir.clone(),
+        out: dir.to_path_buf(),
         quick: true,
         seed: 1,
     };

@@ -4,8 +4,8 @@
 
 mod common;
 
-use common::{folder_digest, refused_cleanly, shareguard, temp_dir};
-use std::path::{Path, PathBuf};
+use common::{folder_digest, refused_cleanly, shareguard, temp_dir, TempDir};
+use std::path::Path;
 
 use serde_json::Value;
 use shareguard_study::rusqlite::Connection;
@@ -48,14 +48,14 @@ fn insert_table(table: &str) -> String {
 }
 
 /// A directory with `study.toml` holding `config`.
-fn with_config(name: &str, config: &str) -> PathBuf {
+fn with_config(name: &str, config: &str) -> TempDir {
     with_config_as(name, config, "study.toml")
 }
 
 /// A directory with `file` holding `config`. (Tests running at once give their configurations
 /// names of different lengths: `refused_cleanly` names its timing file after the arguments'
 /// lengths.)
-fn with_config_as(name: &str, config: &str, file: &str) -> PathBuf {
+fn with_config_as(name: &str, config: &str, file: &str) -> TempDir {
     let dir = temp_dir(name);
     std::fs::write(dir.join(file), config).unwrap();
     dir
@@ -68,7 +68,7 @@ fn new_args(file: &str) -> [&str; 5] {
 
 /// A directory with `study.toml` and `study.db` made from CONFIG, its first plans stored; returns
 /// the directory and `study next --json`'s experiments.
-fn new_study(name: &str) -> (PathBuf, Vec<Value>) {
+fn new_study(name: &str) -> (TempDir, Vec<Value>) {
     let dir = with_config(name, CONFIG);
     common::stdout_of(shareguard().current_dir(&dir).args([
         "study",

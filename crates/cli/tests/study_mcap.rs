@@ -11,7 +11,7 @@ use common::{json_of, shareguard};
 use serde_json::Value;
 
 /// A three-axis study of t against s1: (directory, study file).
-fn new_study(name: &str) -> (std::path::PathBuf, String) {
+fn new_study(name: &str) -> (common::TempDir, String) {
     let (dir, db) = common::new_study(name, &common::multisine_config(&["s1"]));
     (dir, db.display().to_string())
 }
@@ -52,7 +52,8 @@ fn bag_of(log: &str) -> Vec<u8> {
 
 #[test]
 fn a_study_ingesting_ros2_bags_reaches_the_estimates_of_its_csv_logs() {
-    let ((dir, csv_db), (_, bag_db)) = (new_study("study-mcap-csv"), new_study("study-mcap-bag"));
+    let ((dir, csv_db), (_bag_dir, bag_db)) =
+        (new_study("study-mcap-csv"), new_study("study-mcap-bag"));
     let mut flights = 0;
     loop {
         let next = json_of(shareguard().args(["study", "next", &csv_db, "--json"]));

@@ -10,8 +10,9 @@ use std::path::{Path, PathBuf};
 use common::shareguard;
 use serde_json::Value;
 
-fn new_study(name: &str) -> PathBuf {
-    common::new_study(name, &common::multisine_config(&["s1", "s3"])).1
+/// A new three-axis study: (its directory, removed when dropped; the study file).
+fn new_study(name: &str) -> (common::TempDir, PathBuf) {
+    common::new_study(name, &common::multisine_config(&["s1", "s3"]))
 }
 
 /// `sh examples/fly_simulated.sh`, the script named by its absolute path.
@@ -53,7 +54,7 @@ fn summary_of(out: &std::process::Output) -> Value {
 
 #[test]
 fn one_command_runs_a_three_axis_study_and_a_killed_run_resumes_to_the_same_estimates() {
-    let whole = new_study("run-whole");
+    let (_whole_dir, whole) = new_study("run-whole");
     let out = run(&whole, &simulated());
     let summary = summary_of(&out);
     assert_eq!(summary["done"], true);
@@ -72,7 +73,7 @@ fn one_command_runs_a_three_axis_study_and_a_killed_run_resumes_to_the_same_esti
     );
 
     // The same study, its run SIGKILLed once its first flights are in, then run again.
-    let killed = new_study("run-killed");
+    let (_killed_dir, killed) = new_study("run-killed");
     let binary = assert_cmd::cargo::cargo_bin("shareguard");
     let mut child = std::process::Command::new(&binary)
         .args([
@@ -114,7 +115,7 @@ fn one_command_runs_a_three_axis_study_and_a_killed_run_resumes_to_the_same_esti
 
 #[test]
 fn a_flyer_asking_to_fly_again_is_retried_and_one_refusing_its_input_stops_the_run() {
-    let db = new_study("run-retry");
+    let (_db_dir, db) = new_study("run-retry");
     // Every flight's first attempt "fails" (exit 3), the second flies.
     let flaky = format!(
         "if [ \"$SHAREGUARD_ATTEMPT\" = 1 ]; then exit 3; fi; {}",
@@ -126,7 +127,7 @@ fn a_flyer_asking_to_fly_again_is_retried_and_one_refusing_its_input_stops_the_r
 
     // Every first attempt writes a log cut short: refused (fly again), kept beside the study, and
     // the flight flown again.
-    let db = new_study("run-cut");
+    let (_db_dir, db) = new_study("run-cut");
     let cut = format!(
         "if [ \"$SHAREGUARD_ATTEMPT\" = 1 ]; then {} && head -n 200 \"$SHAREGUARD_LOG\" > \"$SHAREGUARD_LOG.cut\" && mv \"$SHAREGUARD_LOG.cut\" \"$SHAREGUARD_LOG\"; exit 0; fi; {}",
         simulated(),
@@ -148,7 +149,7 @@ fn a_flyer_asking_to_fly_again_is_retried_and_one_refusing_its_input_stops_the_r
         .count();
     assert_eq!(kept as u64, summary["flights"].as_u64().unwrap());
 
-    let db = new_study("run-refused");
+    let (_db_dir, db) = new_study("run-refused");
     let out = run(&db, "exit 2");
     assert_eq!(out.status.code(), Some(2));
     let error: Value = serde_json::from_slice(&out.stderr).unwrap();

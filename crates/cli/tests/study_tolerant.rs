@@ -8,9 +8,10 @@ mod common;
 use common::{json_of, shareguard};
 use serde_json::Value;
 
-/// The target's first flight of a new study: its `study next` entry and its study file.
-fn first_flight(name: &str) -> (Value, String) {
-    let (_, db) = common::new_study(name, &common::multisine_config(&["s1"]));
+/// The target's first flight of a new study: the study's directory, the flight's `study next`
+/// entry and the study file.
+fn first_flight(name: &str) -> (common::TempDir, Value, String) {
+    let (dir, db) = common::new_study(name, &common::multisine_config(&["s1"]));
     let db = db.display().to_string();
     let next = json_of(shareguard().args(["study", "next", &db, "--json"]));
     let flight = next["experiments"]
@@ -20,13 +21,13 @@ fn first_flight(name: &str) -> (Value, String) {
         .find(|e| e["robot"] == "t")
         .unwrap()
         .clone();
-    (flight, db)
+    (dir, flight, db)
 }
 
 /// `study ingest` of `log` (text) for the target's first flight of a fresh study.
 fn ingest(name: &str, log: &str, extra: &[&str]) -> std::process::Output {
-    let (flight, db) = first_flight(name);
-    let path = std::env::temp_dir().join(format!("shareguard-{name}-{}.csv", std::process::id()));
+    let (dir, flight, db) = first_flight(name);
+    let path = dir.join("flight.csv");
     std::fs::write(&path, log).unwrap();
     shareguard()
         .args(["study", "ingest", &db, "--robot", "t", "--plan"])
@@ -76,7 +77,7 @@ fn rewrite(log: &str, time: impl Fn(f64) -> String, newline: &str) -> String {
 
 #[test]
 fn a_flight_log_as_labs_write_it_gives_the_clean_lines() {
-    let (flight, _) = first_flight("tolerant-plan");
+    let (_dir, flight, _) = first_flight("tolerant-plan");
     let dir = common::temp_dir("tolerant-fly");
     let log_path = dir.join("clean.csv");
     common::fly_flight(&flight, 11, &log_path);

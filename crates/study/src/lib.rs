@@ -11,6 +11,8 @@ pub mod ingest;
 pub mod report;
 pub mod store;
 pub mod study;
+#[cfg(test)]
+mod temporary_store;
 pub use shareguard::text;
 
 pub use envelope::{Envelope, EnvelopeError};

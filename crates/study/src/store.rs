@@ -1233,13 +1233,8 @@ mod tests {
     use super::*;
     use shareguard::experiment::DurationPolicy;
 
-    fn temporary(name: &str) -> PathBuf {
-        let path =
-            std::env::temp_dir().join(format!("shareguard-store-{name}-{}.db", std::process::id()));
-        for suffix in ["", "-wal", "-shm"] {
-            let _ = std::fs::remove_file(format!("{}{suffix}", path.display()));
-        }
-        path
+    fn temporary(name: &str) -> crate::temporary_store::TemporaryStore {
+        crate::temporary_store::TemporaryStore::new(name)
     }
 
     fn sample(omega: f64) -> FrequencyResponseSample {

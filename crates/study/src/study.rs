@@ -1282,11 +1282,7 @@ mod tests {
     fn a_study_keeps_the_design_it_was_created_with() {
         assert_eq!(with("").unwrap().design, Design::Multisine);
         assert_eq!(with("design = \"paper\"").unwrap().design, Design::Paper);
-        let path = std::env::temp_dir().join(format!(
-            "shareguard-default-design-{}.db",
-            std::process::id()
-        ));
-        let _ = std::fs::remove_file(&path);
+        let path = crate::temporary_store::TemporaryStore::new("default-design");
         drop(Study::create(&path, "study.toml", &text_with("")).unwrap());
         let design = || Study::open_read_only(&path).map(|s| s.config.design);
         assert_eq!(design().unwrap(), Design::Multisine);

@@ -2,7 +2,9 @@
 //! the same robots and seeds: the same samples, so the same estimates (the paper's design; the
 //! multi-frequency study is driven through the CLI in `crates/cli/tests/study.rs`).
 
-use std::path::PathBuf;
+#[path = "../src/temporary_store.rs"]
+mod temporary_store;
+use temporary_store::TemporaryStore;
 
 use shareguard::certify::run_algorithm1;
 use shareguard::estimator::{Estimator, EstimatorConfig};
@@ -64,12 +66,8 @@ fn fleet() -> Vec<LtiRobot> {
         .collect()
 }
 
-fn temporary(name: &str) -> PathBuf {
-    let path = std::env::temp_dir().join(format!("shareguard-{name}-{}.db", std::process::id()));
-    for suffix in ["", "-wal", "-shm"] {
-        let _ = std::fs::remove_file(format!("{}{suffix}", path.display()));
-    }
-    path
+fn temporary(name: &str) -> TemporaryStore {
+    TemporaryStore::new(name)
 }
 
 #[test]

@@ -11,7 +11,9 @@ mod in_process;
 #[path = "../../cli/tests/fuzz_corpus/mutate.rs"]
 mod mutate;
 
-use std::path::{Path, PathBuf};
+#[path = "../src/temporary_store.rs"]
+mod temporary_store;
+use temporary_store::TemporaryStore;
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
@@ -152,25 +154,6 @@ proptest! {
     }
 }
 
-static COUNTER: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-
-/// A fresh store path (no file yet) in the temporary directory.
-fn store_path(name: &str) -> PathBuf {
-    let k = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let path = std::env::temp_dir().join(format!(
-        "shareguard-fuzz-{name}-{}-{k}.db",
-        std::process::id()
-    ));
-    remove_store(&path);
-    path
-}
-
-fn remove_store(path: &Path) {
-    for suffix in ["", "-wal", "-shm", "-journal"] {
-        let _ = std::fs::remove_file(format!("{}{suffix}", path.display()));
-    }
-}
-
 proptest! {
     #![proptest_config(config(22, 64))]
 
@@ -186,7 +169,7 @@ proptest! {
             if StudyConfig::parse("study.toml", &text).is_err() {
                 return;
             }
-            let path = store_path("config");
+            let path = TemporaryStore::new("config");
             let outcome = std::panic::catch_unwind(|| {
                 let study = Study::create(&path, "study.toml", &text).expect("an accepted config");
                 if let Ok(next) = study.next() {
@@ -200,7 +183,7 @@ proptest! {
                 }
                 let _ = study.status();
             });
-            remove_store(&path);
+            path.remove();
             if let Err(panic) = outcome {
                 std::panic::resume_unwind(panic);
             }
@@ -210,13 +193,13 @@ proptest! {
 
 /// The bytes of a real store: the README's study after one `next` (plans stored), closed.
 fn real_store() -> Vec<u8> {
-    let path = store_path("real");
+    let path = TemporaryStore::new("real");
     {
         let study = Study::create(&path, "study.toml", CONFIG).unwrap();
         study.next().unwrap();
     }
     let bytes = std::fs::read(&path).unwrap();
-    remove_store(&path);
+    path.remove();
     bytes
 }
 
@@ -275,7 +258,7 @@ fn damaged_stores_open_or_are_refused_untouched() {
             let shown = format!("{damage:?}");
             within(shown.clone(), move || {
                 let bytes = damaged(&real, &damage);
-                let path = store_path("damaged");
+                let path = TemporaryStore::new("damaged");
                 std::fs::write(&path, &bytes).unwrap();
                 let outcome = std::panic::catch_unwind(|| match Study::open(&path) {
                     Ok(study) => {
@@ -285,7 +268,7 @@ fn damaged_stores_open_or_are_refused_untouched() {
                     Err(error) => Some(error.to_string()),
                 });
                 let after = std::fs::read(&path).unwrap_or_default();
-                remove_store(&path);
+                path.remove();
                 match outcome {
                     Err(panic) => std::panic::resume_unwind(panic),
                     Ok(Some(error)) => assert!(

@@ -1,22 +1,70 @@
 //! Helpers shared by the CLI's end-to-end tests.
 
 use assert_cmd::Command;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// The `shareguard` binary under test.
 pub fn shareguard() -> Command {
     Command::cargo_bin("shareguard").expect("binary built")
 }
 
-/// A fresh directory per call: tests run in parallel threads of one process.
-pub fn temp_dir(name: &str) -> PathBuf {
+/// A fresh directory per call (tests run in parallel threads of one process), removed with all it
+/// holds when the guard is dropped, so a test run leaves nothing behind in the system's temp dir.
+pub fn temp_dir(name: &str) -> TempDir {
     static COUNTER: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
     let k = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let dir =
         std::env::temp_dir().join(format!("shareguard-test-{name}-{}-{k}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    dir
+    TempDir(dir)
+}
+
+/// A test's scratch directory; see [`temp_dir`].
+pub struct TempDir(PathBuf);
+
+impl std::ops::Deref for TempDir {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<Path> for TempDir {
+    fn as_ref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<std::ffi::OsStr> for TempDir {
+    fn as_ref(&self) -> &std::ffi::OsStr {
+        self.0.as_os_str()
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        // Read-only files or folders (some tests make them) would stop the removal.
+        make_writable(&self.0);
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn make_writable(path: &Path) {
+    use std::os::unix::fs::PermissionsExt;
+    let Ok(meta) = std::fs::symlink_metadata(path) else {
+        return;
+    };
+    if meta.file_type().is_symlink() {
+        return;
+    }
+    let mode = meta.permissions().mode() | 0o700;
+    let _ = std::fs::set_permissions(path, std::fs::Permissions::from_mode(mode));
+    if meta.is_dir() {
+        for entry in std::fs::read_dir(path).into_iter().flatten().flatten() {
+            make_writable(&entry.path());
+        }
+    }
 }
 
 /// Runs `command` and requires success (its stderr is the failure message); returns its stdout.
@@ -207,7 +255,7 @@ pub fn multisine_config(sources: &[&str]) -> String {
 
 /// A new study from `config` in a fresh directory: (directory, study file).
 #[allow(dead_code)]
-pub fn new_study(name: &str, config: &str) -> (PathBuf, PathBuf) {
+pub fn new_study(name: &str, config: &str) -> (TempDir, PathBuf) {
     let dir = temp_dir(name);
     let toml = dir.join("study.toml");
     std::fs::write(&toml, config).unwrap();

@@ -441,3 +441,67 @@ fn a_band_no_measurement_reached_is_never_guaranteed() {
     }
     assert!(negative >= 1, "the case lost its negative transfer");
 }
+
+/// A target resonant at 3 rad/s (ζ = 0.05) against a first-order source, by the paper's design:
+/// its samples near the resonance are fitted 5 s after each experiment's start, before the
+/// ring-down has decayed (a hostile review's case).
+const RINGING: &str = r#"
+[systems.tgt]
+num = [9.0]
+den = [1.0, 0.3, 9.0]
+
+[systems.src]
+num = [1.0]
+den = [0.1, 1.0]
+
+[[trajectories]]
+expression = "0.25*sin(3*t)"
+duration = 60.0
+
+[analyze]
+target = "tgt"
+sources = ["src"]
+band = [0.1, 20.0]
+
+[certify]
+target = "tgt"
+sources = ["src"]
+band = [0.1, 20.0]
+noise_std = 0.01
+amplitude = 1.0
+seed = 0
+design = "paper"
+"#;
+
+/// Rule 7: on `RINGING`, sin(3t) was guaranteed (bound 9.58 < baseline 12.61) with Ê* 7.0
+/// against a true 10.2, while `analyze` finds the exact inverse's error 12.76 above the
+/// baseline. The samples near the resonance read tens of standard errors low, their transient
+/// too large to correct: not certified, naming the settle time.
+#[test]
+fn a_sample_a_ring_down_biases_beyond_correction_is_never_guaranteed() {
+    let dir = temp_dir("certify-ringing");
+    std::fs::write(dir.join("c.toml"), RINGING).unwrap();
+    let analysis = json_in(&dir, &["analyze", "c.toml", "--json"]);
+    let certified = json_in(&dir, &["certify", "c.toml", "--json"]);
+    let exact = &analysis["pairs"][0]["trajectories"][0];
+    assert!(
+        exact["exact_inverse_error"].as_f64().unwrap() >= exact["baseline_error"].as_f64().unwrap(),
+        "the case lost its negative transfer: {exact}"
+    );
+    let c = &certified["certificates"][0];
+    assert_eq!(c["verdict"], "not_certified", "{c}");
+    let reasons = c["certified"]["reasons"].to_string();
+    assert!(
+        reasons.contains("too much to correct") && reasons.contains("min_settle"),
+        "{reasons}"
+    );
+    let gross = certified["sources"][0]["transient_gross_rad_s"]
+        .as_array()
+        .unwrap();
+    assert!(
+        gross
+            .iter()
+            .any(|w| (w.as_f64().unwrap() - 3.0).abs() < 0.2),
+        "{gross:?}"
+    );
+}

@@ -111,7 +111,7 @@ fn certify_bounds_a_minimum_snap_spline_and_a_csv_of_an_expression_as_the_expres
          [[trajectories]]\nfile = \"offset.csv\"\n",
     );
     assert_eq!(v["converged"], true);
-    let e_hat = number(&v["sources"][0], "e_hat");
+    let e_hat = number(&v["sources"][0], "certified_e_hat");
     let c = v["certificates"].as_array().unwrap();
     assert_eq!(c.len(), 5);
     let names: Vec<&str> = c

@@ -209,7 +209,9 @@ fn a_study_of_fly_logs_reaches_algorithm_1_on_the_same_flights() {
     );
     assert!(baseline < measured);
     let c = &certified["certificates"][0];
-    let bound = expected.e_hat * norm(&desired);
+    // Ê* as a certificate takes it (a sample read low by a transient counts without it).
+    let certified_e_hat = estimator.certified_e_hat(0).unwrap();
+    let bound = certified_e_hat * norm(&desired);
     let paper = c["certified"]["paper_bound"].as_f64().unwrap();
     assert!((paper - bound).abs() < 1e-4 * bound);
     // The certified bound is the tighter of the paper's and the spectral one.
@@ -257,7 +259,7 @@ fn a_study_of_fly_logs_reaches_algorithm_1_on_the_same_flights() {
     // The learned module's candidates: Ê*‖y_d‖₂ + (1 + Ê*)‖e_s,s‖₂, and the module bound on the
     // logged output z's spectrum; the certified bound is the smaller.
     let certified = &with_residual["certificates"][0]["certified"];
-    let expected = bound + (1.0 + expected.e_hat) * residual;
+    let expected = bound + (1.0 + certified_e_hat) * residual;
     let residual_bound = certified["bounds"]["residual"].as_f64().unwrap();
     assert!(
         (residual_bound - expected).abs() < 1e-4 * expected,
@@ -584,19 +586,7 @@ fn a_multisine_study_flies_each_robot_once_per_iteration_and_matches_the_in_proc
                 assert_eq!(axis["unsettled"].is_boolean(), carries, "{axis}");
             }
             // In-process: the same reference on the same robot and seed, fitted exactly.
-            let references: Vec<Vec<f64>> = (0..3)
-                .map(|a| {
-                    if joint.plan.axes[a].frequencies_rad_s.is_empty() {
-                        return vec![0.0; joint.plan.sample_count().unwrap()];
-                    }
-                    shareguard::multisine::MultisinePlan {
-                        axes: vec![joint.plan.axes[a].clone()],
-                        ..joint.plan.clone()
-                    }
-                    .faded_reference(0, 0.5 * joint.plan.settle_s)
-                    .unwrap()
-                })
-                .collect();
+            let references = joint.plan.flown_references().unwrap();
             let reference = Reference3 {
                 sample_period_s: 0.01,
                 axes: [

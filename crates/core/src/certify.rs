@@ -58,10 +58,7 @@ impl Experiment {
     pub fn reference(&self) -> Result<Vec<f64>, DriverError> {
         match self {
             Self::Sinusoid(plan) => Ok(plan.reference()),
-            Self::Flight(plan) => plan
-                .multisine()
-                .faded_reference(0, 0.5 * plan.settle_s)
-                .map_err(plan_error),
+            Self::Flight(plan) => plan.multisine().flown_reference(0).map_err(plan_error),
         }
     }
 
@@ -411,6 +408,7 @@ pub fn certify_trajectory(
         .map_err(CertifyError::Spectrum)?;
     let mut certified = Vec::with_capacity(estimates.len());
     for (n, name, estimate) in estimates {
+        let e_hat = estimator.certified_e_hat(n).unwrap_or(estimate.e_hat);
         let support = estimator.measured_support(n, None);
         let spectrum = soundness::spectrum_against(
             "y",
@@ -426,9 +424,11 @@ pub fn certify_trajectory(
                 desired_norm,
                 has_content: trajectory.has_content() && desired_norm > 0.0,
                 estimate: Some(AxisEstimate {
-                    e_hat: estimate.e_hat,
+                    e_hat,
                     omega_star_rad_s: estimate.omega_star_rad_s,
                     converged,
+                    read_low_rad_s: estimator.read_low(n),
+                    transient_gross_rad_s: estimator.transient_gross(n),
                 }),
                 band,
                 module: None,
@@ -440,7 +440,7 @@ pub fn certify_trajectory(
             source_name: name.clone(),
             refusal,
         })?;
-        let bound = estimate.e_hat * desired_norm;
+        let bound = e_hat * desired_norm;
         certified.push(SourceCertificate {
             trajectory: trajectory.name().to_string(),
             source: name,

@@ -233,16 +233,34 @@ impl EarlyFits {
 }
 
 /// Whether a transient the two robots do not share leaves a material bias in Ĝ_t − R·Ĝ_s
-/// (R = Ĝ_t/Ĝ_s, the numerator of Ĝ_s⁻¹Ĝ_t − 1): [`transient_bias`] of the combination of their
-/// earlier windows' differences, above [`MATERIAL_BIAS`] of the pair's white-noise variance.
-/// False unless both fits kept earlier windows over one shift.
+/// (R = Ĝ_t/Ĝ_s, the numerator of Ĝ_s⁻¹Ĝ_t − 1): [`pair_transient_bias`] above
+/// [`MATERIAL_BIAS`] of the pair's white-noise variance. False unless both fits kept earlier
+/// windows over one shift.
 pub fn pair_unsettled(target: &FrequencyResponseSample, source: &FrequencyResponseSample) -> bool {
-    let (Some((t_local, t)), Some((s_local, s))) = (target.early_fits(), source.early_fits())
-    else {
-        return false;
-    };
+    pair_transient_bias(target, source).is_some_and(|(bias, white)| bias > MATERIAL_BIAS * white)
+}
+
+/// The squared bias |B|² a transient the two robots do not share leaves in Ĝ_t − R·Ĝ_s
+/// ([`transient_bias`] of the combination of their earlier windows' differences) and the pair's
+/// white-noise variance σ_t² + |R|²σ_s², both in Ĝ's units squared; `None` unless both fits
+/// kept earlier windows over one shift.
+pub fn pair_transient_bias(
+    target: &FrequencyResponseSample,
+    source: &FrequencyResponseSample,
+) -> Option<(f64, f64)> {
+    pair_transient(target, source).map(|(transient, white)| (transient.squared_bias(), white))
+}
+
+/// The [`transient`] of Ĝ_t − R·Ĝ_s (R = Ĝ_t/Ĝ_s) from the two fits' earlier windows, and the
+/// pair's white-noise variance σ_t² + |R|²σ_s²; `None` unless both kept earlier windows over one
+/// shift.
+fn pair_transient(
+    target: &FrequencyResponseSample,
+    source: &FrequencyResponseSample,
+) -> Option<(Transient, f64)> {
+    let ((t_local, t), (s_local, s)) = (target.early_fits()?, source.early_fits()?);
     if (t.shift_fraction - s.shift_fraction).abs() > 1e-9 {
-        return false;
+        return None;
     }
     let ratio = target.response() / source.response();
     let moved = |i: usize| {
@@ -250,7 +268,53 @@ pub fn pair_unsettled(target: &FrequencyResponseSample, source: &FrequencyRespon
     };
     let white = t_local.white_standard_error.powi(2)
         + ratio.norm_sqr() * s_local.white_standard_error.powi(2);
-    transient_bias(moved(1), moved(0), white, t.shift_fraction) > MATERIAL_BIAS * white
+    Some((
+        transient(moved(1), moved(0), white, t.shift_fraction),
+        white,
+    ))
+}
+
+/// The pair's sample of f = |Ĝ_s⁻¹Ĝ_t − 1| with the bias of a transient the settle time did not
+/// outlast taken out, where the fits' earlier windows see one: with one decaying mode, the
+/// pair's bias B in Ĝ_t − R·Ĝ_s (R = Ĝ_t/Ĝ_s) gives G_t/G_s ≈ R − B/Ĝ_s, so
+/// f_c = |R − B/Ĝ_s − 1|; with a change no decaying mode explains, f + |D₂|/|Ĝ_s| (its whole
+/// size, the worst direction). `None` where no transient is seen or either fit kept no earlier
+/// windows.
+pub fn pair_objective_without_transient(
+    target: &FrequencyResponseSample,
+    source: &FrequencyResponseSample,
+) -> Option<f64> {
+    let (transient, _) = pair_transient(target, source)?;
+    let gs = source.response();
+    let ratio = target.response() / gs;
+    match transient {
+        Transient::Unseen => None,
+        Transient::Decaying(bias) => Some((ratio - bias / gs - 1.0).norm()),
+        Transient::Unexplained(seen) => Some((ratio - 1.0).norm() + seen.sqrt() / gs.norm()),
+    }
+}
+
+/// A transient's bias in f counts as too large to correct from this fraction of f on (beyond the
+/// sample's own three standard errors): the one decaying mode of [`EarlyFits`] then no longer
+/// describes it well enough to count the sample at its corrected value (measured: on a ζ = 0.05
+/// resonance sampled 5 s after its start, biases of 35 % of f, corrected to within 1 % of |E| at
+/// one line and in the wrong direction at its neighbour). 10 %: the precision issue 13 asks of Ê*.
+pub const GROSS_TRANSIENT_FRACTION: f64 = 0.1;
+
+/// Whether the transient a pair's fits' earlier windows see biases f = |Ĝ_s⁻¹Ĝ_t − 1| by more
+/// than [`GROSS_TRANSIENT_FRACTION`]·f + 3σ_f (|B|/|Ĝ_s| for one decaying mode, |D₂|/|Ĝ_s| for a
+/// change none explains; σ_f the pair's white-noise standard error in f).
+pub fn pair_transient_gross(
+    target: &FrequencyResponseSample,
+    source: &FrequencyResponseSample,
+) -> bool {
+    let Some((transient, white)) = pair_transient(target, source) else {
+        return false;
+    };
+    let gs = source.response().norm();
+    let f = (target.response() / source.response() - 1.0).norm();
+    let size = transient.squared_bias().sqrt() / gs;
+    size > GROSS_TRANSIENT_FRACTION * f + 3.0 * white.sqrt() / gs
 }
 
 /// A transient's squared bias counts as material against a fit's white-noise variance from this
@@ -264,25 +328,52 @@ pub const MATERIAL_BIAS: f64 = 1.0;
 /// lines, three standard deviations of |D₂|).
 pub const TRANSIENT_SIGNIFICANCE: f64 = 9.0;
 
-/// |B(s)|², the squared bias a transient leaves in a fit whose earlier windows differ from it by
-/// `near` (D₁, from t₁) and `far` (D₂, from t₂) (see [`EarlyFits`]); `variance` the fitted
-/// response's white-noise variance and `shift_fraction` 2h/T. Zero when D₂ is within
-/// [`TRANSIENT_SIGNIFICANCE`] of white noise (the local content is no yardstick here: a
-/// transient's leakage raises it). When the differences do not shrink towards the
-/// window (|z| ≤ 1: no decaying transient explains them), |D₂|², the whole change seen.
-pub fn transient_bias(near: Complex64, far: Complex64, variance: f64, shift_fraction: f64) -> f64 {
+/// What the earlier windows of a fit say of its transient: [`transient`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Transient {
+    /// D₂ within [`TRANSIENT_SIGNIFICANCE`] of white noise: none seen.
+    Unseen,
+    /// One decaying mode explains the differences (|z| > 1): B(s) = D₁²/(D₂ − 2D₁), the bias it
+    /// leaves at the window, in the fit's units (the response is Ĝ − B(s)).
+    Decaying(Complex64),
+    /// A change no decaying mode explains (|z| ≤ 1), of squared size |D₂|².
+    Unexplained(f64),
+}
+
+impl Transient {
+    /// |B(s)|², or |D₂|² where no decaying mode explains the change.
+    pub fn squared_bias(self) -> f64 {
+        match self {
+            Self::Unseen => 0.0,
+            Self::Decaying(bias) => bias.norm_sqr(),
+            Self::Unexplained(seen) => seen,
+        }
+    }
+}
+
+/// The transient of a fit whose earlier windows differ from it by `near` (D₁, from t₁) and `far`
+/// (D₂, from t₂) (see [`EarlyFits`]); `variance` the fitted response's white-noise variance and
+/// `shift_fraction` 2h/T. Unseen when D₂ is within [`TRANSIENT_SIGNIFICANCE`] of white noise
+/// (the local content is no yardstick here: a transient's leakage raises it).
+pub fn transient(near: Complex64, far: Complex64, variance: f64, shift_fraction: f64) -> Transient {
     let noise = 2.0 * shift_fraction * variance;
     let seen = far.norm_sqr();
     if seen.is_nan() || seen <= TRANSIENT_SIGNIFICANCE * noise {
-        return 0.0;
+        return Transient::Unseen;
     }
     let z = far / near - 1.0;
     let bias = near * near / (far - 2.0 * near);
     if z.norm() > 1.0 && bias.norm_sqr().is_finite() {
-        bias.norm_sqr()
+        Transient::Decaying(bias)
     } else {
-        seen
+        Transient::Unexplained(seen)
     }
+}
+
+/// |B(s)|² of [`transient`]: zero when unseen, |D₂|² (the whole change seen) when no decaying
+/// transient explains the differences.
+pub fn transient_bias(near: Complex64, far: Complex64, variance: f64, shift_fraction: f64) -> f64 {
+    transient(near, far, variance, shift_fraction).squared_bias()
 }
 
 impl LocalResidual {
@@ -408,10 +499,7 @@ pub fn fit_response(
     }
     let t: Vec<f64> = window.iter().map(|&k| k as f64 * dt).collect();
     let y: Vec<f64> = window.iter().map(|&k| output[k]).collect();
-    let sin: Vec<f64> = t.iter().map(|t| (w * t).sin()).collect();
-    let cos: Vec<f64> = t.iter().map(|t| (w * t).cos()).collect();
-    let ones = vec![1.0; t.len()];
-    let Some((c, residual, inverse)) = least_squares(&[sin, cos, ones], &y) else {
+    let Some((c, residual, inverse)) = fit_sinusoid(w, dt, first, &y) else {
         return Err(FitError::Degenerate { omega: w });
     };
     let n = y.len() as f64;
@@ -429,17 +517,66 @@ pub fn fit_response(
             harmonic += hc[0] * hc[0] + hc[1] * hc[1];
         }
     }
+    let standard_error = variance_ab.sqrt() / a.abs();
     Ok(FrequencyResponseSample {
         omega_rad_s: w,
         response: [c[0] / a, c[1] / a],
-        standard_error: variance_ab.sqrt() / a.abs(),
+        standard_error,
         harmonic_ratio: if fundamental > 0.0 {
             harmonic.sqrt() / fundamental
         } else {
             f64::INFINITY
         },
         fitted_samples: y.len(),
-        local: None,
+        local: single_sine_early_fits(plan, output, first, y.len()).map(|early| LocalResidual {
+            white_standard_error: standard_error,
+            omegas_rad_s: [0.0; LOCAL_LINES],
+            responses: [[0.0; 2]; LOCAL_LINES],
+            count: 0,
+            early: Some(early),
+        }),
+    })
+}
+
+/// Least squares of `y` (samples k = `first` …, Δt = `dt`) on sin ωt, cos ωt and a constant.
+fn fit_sinusoid(
+    w: f64,
+    dt: f64,
+    first: usize,
+    y: &[f64],
+) -> Option<(Vec<f64>, Vec<f64>, nalgebra::DMatrix<f64>)> {
+    let t: Vec<f64> = (first..first + y.len()).map(|k| k as f64 * dt).collect();
+    let sin: Vec<f64> = t.iter().map(|t| (w * t).sin()).collect();
+    let cos: Vec<f64> = t.iter().map(|t| (w * t).cos()).collect();
+    least_squares(&[sin, cos, vec![1.0; t.len()]], y)
+}
+
+/// The single sinusoid's [`EarlyFits`]: the same fit on windows of the same `length` samples
+/// starting at [`EARLY_STARTS`] of the settle time (the reference is the same sinusoid from
+/// t = 0, so they see the same steady state and more of the start's transient); `None` where the
+/// settle time holds no distinct earlier starts before the window's `first` sample.
+fn single_sine_early_fits(
+    plan: &ExperimentPlan,
+    output: &[f64],
+    first: usize,
+    length: usize,
+) -> Option<EarlyFits> {
+    let dt = plan.sample_period_s;
+    let starts: Vec<usize> = EARLY_STARTS
+        .iter()
+        .map(|fraction| (fraction * plan.settle_s / dt).ceil() as usize)
+        .collect();
+    if !(starts[0] < starts[1] && starts[1] < first && length > 0) {
+        return None;
+    }
+    let mut responses = [[0.0; 2]; 2];
+    for (response, &start) in responses.iter_mut().zip(&starts) {
+        let (c, _, _) = fit_sinusoid(plan.omega_rad_s, dt, start, &output[start..start + length])?;
+        *response = [c[0] / plan.amplitude, c[1] / plan.amplitude];
+    }
+    Some(EarlyFits {
+        responses,
+        shift_fraction: (first - starts[0]) as f64 / length as f64,
     })
 }
 

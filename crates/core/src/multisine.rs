@@ -266,6 +266,35 @@ impl MultisinePlan {
         self.settle_s + self.window_s
     }
 
+    /// The fade-in f of the references as flown, s: half the settle time.
+    pub fn fade(&self) -> f64 {
+        0.5 * self.settle_s
+    }
+
+    /// The reference of `axis` faded in over [`Self::fade`], as flown.
+    pub fn flown_reference(&self, axis: usize) -> Result<Vec<f64>, PlanError> {
+        self.faded_reference(axis, self.fade())
+    }
+
+    /// Every axis' reference as flown ([`Self::flown_reference`]), zeros where an axis carries
+    /// nothing, sampled every Δt from t = 0.
+    pub fn flown_references(&self) -> Result<Vec<Vec<f64>>, PlanError> {
+        let count = self.sample_count()?;
+        self.axes
+            .iter()
+            .map(|excitation| {
+                if excitation.frequencies_rad_s.is_empty() {
+                    return Ok(vec![0.0; count]);
+                }
+                MultisinePlan {
+                    axes: vec![excitation.clone()],
+                    ..self.clone()
+                }
+                .flown_reference(0)
+            })
+            .collect()
+    }
+
     /// Samples t_k = kΔt, k = 0 … n − 1, of the flight: n = k₀ + N with k₀ = ⌈settle/Δt⌉ the
     /// first sample of the fit window and N = ⌈window/Δt⌉ its samples (both rounded down when
     /// within 1e-12 relative of an integer), or the limit it breaks. When window/Δt is an integer

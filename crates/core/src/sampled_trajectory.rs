@@ -351,6 +351,8 @@ mod tests {
                     e_hat,
                     omega_star_rad_s: 0.5 * (band.0 + band.1),
                     converged: true,
+                    read_low_rad_s: Vec::new(),
+                    transient_gross_rad_s: Vec::new(),
                 }),
                 band,
                 module: None,

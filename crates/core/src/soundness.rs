@@ -15,7 +15,14 @@
 //! 6. … and where it was measured: U follows its samples flat beyond the outermost measured
 //!    frequency and assumes no peak between two of them, so the energy of y_d farther than a
 //!    factor [`MEASURED_REACH`] from every measured frequency ([`measured_support`]) counts as
-//!    outside W in rule 5 ("… of its energy where no measurement supports Ê* …").
+//!    outside W in rule 5 ("… of its energy where no measurement supports Ê* …");
+//! 7. a sample that a transient the settle time did not outlast made read low counts at its
+//!    value without that transient (`experiment::pair_objective_without_transient`, from its
+//!    fit's earlier windows): the front ends pass Ê* and U that cover it
+//!    (`Estimator::certified_e_hat`, `Estimator::upper_band`), and a reason names the samples
+//!    read low beyond their own 3 standard errors ("… read low …"); a transient too large to
+//!    correct (more than `experiment::GROSS_TRANSIENT_FRACTION` of f beyond 3σ_f) on an axis
+//!    the trajectory moves along gives `not_certified` ("… too much to correct …").
 //!
 //! The verdict is `guaranteed_positive` only when every rule holds, a baseline error is known
 //! and the bound is below it (Remark 1).
@@ -110,7 +117,7 @@ pub const LOG_RELATIVE_TOLERANCE: f64 = 0.01;
 pub const LOG_ABSOLUTE_TOLERANCE_M: f64 = 1e-6;
 
 /// The state of one axis' estimate of ‖E‖∞ on W.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct AxisEstimate {
     /// Ê*.
     pub e_hat: f64,
@@ -118,6 +125,12 @@ pub struct AxisEstimate {
     pub omega_star_rad_s: f64,
     /// Algorithm 1 stopped by its convergence test (not by its iteration limit, not yet running).
     pub converged: bool,
+    /// The frequencies (rad/s) of the samples that a transient made read low beyond their own 3
+    /// standard errors (rule 7: `Estimator::read_low`); Ê* and U already cover them.
+    pub read_low_rad_s: Vec<f64>,
+    /// The frequencies (rad/s) of the samples whose transient is too large to correct (rule 7:
+    /// `Estimator::transient_gross`): no certificate rests on them.
+    pub transient_gross_rad_s: Vec<f64>,
 }
 
 /// What the spectrum of one signal x (y_d, or the source's output z) brings, against an upper
@@ -441,7 +454,7 @@ fn checked_estimate(axis: &AxisEvidence) -> Result<Option<AxisEstimate>, Refusal
     if !axis.has_content && own == 0.0 {
         return Ok(None);
     }
-    let Some(estimate) = axis.estimate else {
+    let Some(estimate) = axis.estimate.clone() else {
         return Err(Refusal::NoEstimate {
             axis: axis.axis.clone(),
             norm: number(axis.desired_norm),
@@ -458,6 +471,7 @@ struct Findings {
     converged: bool,
     edge: bool,
     outside: bool,
+    transient: bool,
     energy_outside: BTreeMap<String, f64>,
     energy_unmeasured: BTreeMap<String, f64>,
 }
@@ -507,6 +521,26 @@ impl Findings {
                 ));
             }
             None => {}
+        }
+        if let (true, Some(&first)) = (axis.has_content, estimate.transient_gross_rad_s.first()) {
+            self.transient = true;
+            let more = estimate.transient_gross_rad_s.len() - 1;
+            self.reasons.push(format!(
+                "not certified: on axis {} the fit at {} rad/s{} moved with the window's start by more than {} % of |E| (a transient the settle time did not outlast), too much to correct, so Ê* cannot rest on it: lengthen the settle time (`min_settle`) and estimate again",
+                axis.axis,
+                number(first),
+                if more > 0 { format!(" and {more} more") } else { String::new() },
+                number(crate::experiment::GROSS_TRANSIENT_FRACTION * 100.0)
+            ));
+        }
+        if let (true, Some(&first)) = (axis.has_content, estimate.read_low_rad_s.first()) {
+            let more = estimate.read_low_rad_s.len() - 1;
+            self.reasons.push(format!(
+                "on axis {} the sample at {} rad/s{} read low: its fit moved with the window's start (a transient the settle time did not outlast), so Ê* and U count it without that transient; a longer settle time (`min_settle`) measures it directly",
+                axis.axis,
+                number(first),
+                if more > 0 { format!(" and {more} more") } else { String::new() }
+            ));
         }
         if on_band_edge(estimate.omega_star_rad_s, axis.band) {
             self.edge = true;
@@ -595,7 +629,7 @@ pub fn certify(evidence: &Evidence) -> Result<CertifiedVerdict, Refusal> {
     let verdict = remark_one(
         bound,
         evidence.baseline_error,
-        findings.converged && !findings.outside,
+        findings.converged && !findings.outside && !findings.transient,
         &mut findings.reasons,
     );
     Ok(CertifiedVerdict {
@@ -772,7 +806,7 @@ mod tests {
 
     /// An axis whose U is flat at Ê* on W and whose y_d lies inside W.
     fn axis(name: &str, norm: f64, estimate: Option<AxisEstimate>) -> AxisEvidence {
-        let e_hat = estimate.map_or(0.0, |e| e.e_hat);
+        let e_hat = estimate.as_ref().map_or(0.0, |e| e.e_hat);
         AxisEvidence {
             axis: name.into(),
             desired_norm: norm,
@@ -796,7 +830,53 @@ mod tests {
             e_hat,
             omega_star_rad_s: omega,
             converged,
+            read_low_rad_s: Vec::new(),
+            transient_gross_rad_s: Vec::new(),
         })
+    }
+
+    #[test]
+    fn a_transient_too_large_to_correct_is_never_a_guarantee_and_a_corrected_one_is_named() {
+        let certify_with = |gross: Vec<f64>, low: Vec<f64>, norm: f64| {
+            let mut estimate = estimate(0.01, 1.0, true);
+            if let Some(e) = estimate.as_mut() {
+                e.transient_gross_rad_s = gross;
+                e.read_low_rad_s = low;
+            }
+            certify(&Evidence {
+                axes: vec![axis("x", norm, estimate)],
+                baseline_error: Some(10.0),
+            })
+            .unwrap()
+        };
+        let gross = certify_with(vec![3.06, 3.2], Vec::new(), 1.0);
+        assert_eq!(gross.verdict, Verdict::NotCertified);
+        assert!(
+            gross
+                .reasons
+                .iter()
+                .any(|r| r.contains("3.06 rad/s and 1 more")
+                    && r.contains("too much to correct")
+                    && r.contains("min_settle")),
+            "{:?}",
+            gross.reasons
+        );
+        let corrected = certify_with(Vec::new(), vec![1.9], 1.0);
+        assert_eq!(corrected.verdict, Verdict::GuaranteedPositive);
+        assert!(
+            corrected
+                .reasons
+                .iter()
+                .any(|r| r.contains("1.9 rad/s read low")),
+            "{:?}",
+            corrected.reasons
+        );
+        // An axis the trajectory does not move along does not matter.
+        let still = certify_with(vec![3.06], Vec::new(), 0.0);
+        assert!(!still
+            .reasons
+            .iter()
+            .any(|r| r.contains("too much to correct")));
     }
 
     #[test]

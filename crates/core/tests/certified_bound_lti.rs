@@ -166,6 +166,11 @@ struct Tally {
     gain_outside_exceeded: usize,
     outside_band: usize,
     not_converged: usize,
+    /// Cases whose estimate has a sample a transient made read low (rule 7: Ê* and U count it
+    /// without the transient).
+    read_low: usize,
+    /// Cases refused for a transient too large to correct (rule 7).
+    transient_gross: usize,
     spectral_kind: usize,
     tightness: Vec<f64>,
     sampled_tightness: Vec<f64>,
@@ -218,7 +223,8 @@ fn one_case(
     label: &str,
 ) {
     let band = estimator.config().band;
-    let estimate = estimator.estimates()[0].unwrap();
+    let mut estimate = estimator.estimates()[0].unwrap();
+    estimate.e_hat = estimator.certified_e_hat(0).unwrap();
     let y = trajectory.sample(DT).unwrap();
     let upper = |w: f64| estimator.upper_band(0, w.abs()).unwrap();
     let spectrum = signal_spectrum(
@@ -239,6 +245,8 @@ fn one_case(
                 e_hat: estimate.e_hat,
                 omega_star_rad_s: estimate.omega_star_rad_s,
                 converged: estimator.converged(),
+                read_low_rad_s: estimator.read_low(0),
+                transient_gross_rad_s: estimator.transient_gross(0),
             }),
             band,
             module: None,
@@ -262,12 +270,16 @@ fn one_case(
         BoundKind::Paper
     };
     assert_eq!(certificate.kind, kind, "{label}");
-    if spectrum.energy_outside > MAX_ENERGY_OUTSIDE_BAND || !estimator.converged() {
+    tally.read_low += usize::from(!estimator.read_low(0).is_empty());
+    let gross = !estimator.transient_gross(0).is_empty();
+    if spectrum.energy_outside > MAX_ENERGY_OUTSIDE_BAND || !estimator.converged() || gross {
         assert_eq!(certificate.verdict, Verdict::NotCertified, "{label}");
         if spectrum.energy_outside > MAX_ENERGY_OUTSIDE_BAND {
             tally.outside_band += 1;
-        } else {
+        } else if !estimator.converged() {
             tally.not_converged += 1;
+        } else {
+            tally.transient_gross += 1;
         }
         return;
     }
@@ -307,7 +319,8 @@ fn one_case(
 
 /// The acceptance test of the certified bound for the exact inverse (seed 1301): it is above
 /// ‖E y_d‖₂ on 977 of 977 certified cases, and above the error of the reference held every Δt as
-/// the LTI robots fly it on 975 of 977 (the staircase meets |E| up to 38 far beyond W). Its two
+/// the LTI robots fly it on 975 of 977 (the staircase meets |E| up to 38 far beyond W); on 10 of
+/// them (two pairs) a sample read low by a transient counts without it (rule 7). Its two
 /// premises, taken on trust by `certify`, are checked with the true E: where U ≥ |E| on W, the
 /// bound with the true out-of-band gain holds on every case (the theorem). Before U took the
 /// sample envelope (`Estimator::upper_band`), μ + 3σ alone fell below |E| between distant samples
@@ -370,11 +383,13 @@ fn report(tally: &mut Tally, unconverged_pairs: usize, start: Instant) {
     println!(
         "certified bound (exact inverse), {PAIRS} pairs × {TRAJECTORIES_PER_PAIR} trajectories: \
          {unconverged_pairs} pairs not converged ({} trajectories skipped), {} trajectories with more than {} % of \
-         ‖y_d‖₂² outside W skipped"
+         ‖y_d‖₂² outside W skipped, {} with a sample read low by a transient, {} refused for one too large to correct"
         ,
         tally.not_converged,
         tally.outside_band,
         100.0 * MAX_ENERGY_OUTSIDE_BAND,
+        tally.read_low,
+        tally.transient_gross,
     );
     println!(
         "‖E y_d‖₂ ≤ bound on {} (where U ≥ |E| on W: {}, and with S' = max(S, sup_(ω∉W)|E|) \

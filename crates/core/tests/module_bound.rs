@@ -218,6 +218,8 @@ impl Flight {
                     e_hat: self.gain,
                     omega_star_rad_s: 10.0,
                     converged: true,
+                    read_low_rad_s: Vec::new(),
+                    transient_gross_rad_s: Vec::new(),
                 }),
                 band: BAND,
                 module: Some(evidence),

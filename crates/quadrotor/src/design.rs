@@ -17,23 +17,14 @@ use crate::simulation::{Quadrotor, Reference3};
 /// Ê*/truth 0.991–1.028 in 56.3 s, 0.999–1.033 in 59.3 s).
 pub const FLIGHT_SETTLE_S: f64 = 3.0;
 
-/// The reference of every axis, faded in over the settle time (zero where an axis carries
-/// nothing).
+/// The reference of every axis as flown (`MultisinePlan::flown_references`; zero where an axis
+/// carries nothing).
 fn references(plan: &MultisinePlan) -> Result<Reference3, String> {
-    let count = plan.sample_count().map_err(|e| e.to_string())?;
-    let mut axes: [Vec<f64>; 3] = std::array::from_fn(|_| vec![0.0; count]);
-    for (a, excitation) in plan.axes.iter().enumerate() {
-        if excitation.frequencies_rad_s.is_empty() {
-            continue;
-        }
-        let single = MultisinePlan {
-            axes: vec![excitation.clone()],
-            ..plan.clone()
-        };
-        axes[a] = single
-            .faded_reference(0, 0.5 * plan.settle_s)
-            .map_err(|e| e.to_string())?;
-    }
+    let mut flown = plan
+        .flown_references()
+        .map_err(|e| e.to_string())?
+        .into_iter();
+    let axes: [Vec<f64>; 3] = std::array::from_fn(|_| flown.next().unwrap_or_default());
     Ok(Reference3 {
         sample_period_s: plan.sample_period_s,
         axes,

@@ -114,7 +114,7 @@ impl NextFlight {
             flight,
             axes,
             settle_s: plan.settle_s,
-            fade_s: fade_of(plan),
+            fade_s: plan.fade(),
             window_s: plan.window_s,
             duration_s: plan.duration_s(),
             sample_period_s: plan.sample_period_s,
@@ -123,30 +123,10 @@ impl NextFlight {
     }
 }
 
-/// The fade-in of a flight: the first half of its settle time, as the simulated drivers fly it.
-fn fade_of(plan: &MultisinePlan) -> f64 {
-    0.5 * plan.settle_s
-}
-
 /// Every axis' reference of `flight` (the study's axes in order, zeros where an axis carries
 /// nothing), faded in, sampled at its Δt from t = 0.
 pub fn references(flight: &RobotFlight) -> Result<Vec<Vec<f64>>, StudyError> {
-    let plan = &flight.plan;
-    let count = plan.sample_count().map_err(plan_error)?;
-    plan.axes
-        .iter()
-        .map(|excitation| {
-            if excitation.frequencies_rad_s.is_empty() {
-                return Ok(vec![0.0; count]);
-            }
-            MultisinePlan {
-                axes: vec![excitation.clone()],
-                ..plan.clone()
-            }
-            .faded_reference(0, fade_of(plan))
-            .map_err(plan_error)
-        })
-        .collect()
+    flight.plan.flown_references().map_err(plan_error)
 }
 
 fn plan_error(error: impl std::fmt::Display) -> StudyError {
@@ -503,7 +483,7 @@ fn fit_flight_log(
         .map_err(|e| LogError::Fit(shorten_numbers(&e.to_string())))?;
     let joint = flight.joint();
     let (fitted_plan, flown) = joint.fitted();
-    let fade = fade_of(plan);
+    let fade = plan.fade();
     let value = |k: usize, u: f64| plan.faded_value(flown[k], fade, u);
     let logged: Vec<&[f64]> = flown.iter().map(|&a| read[1 + 2 * a].as_slice()).collect();
     let planned = Planned {

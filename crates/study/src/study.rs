@@ -1124,20 +1124,23 @@ impl Study {
             for (d, spectrum) in desired.iter().zip(&spectra) {
                 let index = self.config.axes.iter().position(|a| a == &d.axis);
                 let status = index.map(|i| &status.axes[i]);
-                let estimate = status.and_then(|a| {
+                let estimate = status.zip(index).and_then(|(a, i)| {
                     a.estimates[n].map(|e| AxisEstimate {
-                        e_hat: e.e_hat,
+                        e_hat: estimators[i].certified_e_hat(n).unwrap_or(e.e_hat),
                         omega_star_rad_s: e.omega_star_rad_s,
                         converged: a.converged,
+                        read_low_rad_s: estimators[i].read_low(n),
+                        transient_gross_rad_s: estimators[i].transient_gross(n),
                     })
                 });
                 // An axis outside the study has no U: it is refused when it moves.
-                let spectrum = match (spectrum, index, estimate) {
-                    (Some(spectrum), Some(i), Some(e)) => Some(
+                let e_hat = estimate.as_ref().map(|e| e.e_hat);
+                let spectrum = match (spectrum, index, e_hat) {
+                    (Some(spectrum), Some(i), Some(e_hat)) => Some(
                         soundness::spectrum_against(
                             &d.axis,
                             spectrum,
-                            |omega| estimators[i].upper_band(n, omega).unwrap_or(e.e_hat),
+                            |omega| estimators[i].upper_band(n, omega).unwrap_or(e_hat),
                             Some(&estimators[i].measured_support(n, None)),
                         )
                         .map_err(|refusal| {
@@ -1158,7 +1161,7 @@ impl Study {
                             |omega| {
                                 estimators[i]
                                     .upper_band(n, omega)
-                                    .unwrap_or(estimate.map_or(f64::INFINITY, |e| e.e_hat))
+                                    .unwrap_or(e_hat.unwrap_or(f64::INFINITY))
                             },
                             &estimators[i].measured_support(n, None),
                         )?,

@@ -371,6 +371,9 @@ fn json_report(spec: &CertifySpec, path: &str, run: &SimulatedCertification) -> 
                 "mean": e.map(|e| e.mean),
                 "sigma": e.map(|e| e.sigma),
                 "true_band_sup": run.truths[n],
+                "certified_e_hat": run.estimator.certified_e_hat(n),
+                "read_low_rad_s": run.estimator.read_low(n),
+                "transient_gross_rad_s": run.estimator.transient_gross(n),
                 "seconds": run.source_seconds[n],
                 "hyperparameters": run.estimator.hyperparameters(n),
                 "samples": run.estimator.samples(n).iter().map(|(w, f, s)| json!({

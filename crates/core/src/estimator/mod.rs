@@ -19,7 +19,8 @@ use shareguard_gp::{
 use shareguard_lti::hinf_norm::golden_section_maximum;
 
 use crate::experiment::{
-    paired_standard_error, DurationPolicy, ExperimentPlan, FrequencyResponseSample,
+    pair_objective_without_transient, pair_transient_gross, paired_standard_error, DurationPolicy,
+    ExperimentPlan, FrequencyResponseSample,
 };
 
 mod flight;
@@ -320,6 +321,84 @@ impl Estimator {
 
     pub fn flights(&self) -> &[FlightObservation] {
         &self.flights
+    }
+
+    /// Source `n`'s fitted pairs (target, source) in the order observed, both designs.
+    fn pairs(
+        &self,
+        n: usize,
+    ) -> impl Iterator<Item = (&FrequencyResponseSample, &FrequencyResponseSample)> {
+        let paper = self
+            .observations
+            .iter()
+            .filter_map(move |o| Some((&o.target, o.sources.get(n)?)));
+        let flights = self.flights.iter().flat_map(move |f| {
+            f.sources
+                .get(n)
+                .into_iter()
+                .flat_map(move |sources| f.target.iter().zip(sources))
+        });
+        paper.chain(flights)
+    }
+
+    /// Source `n`'s samples that a transient the settle time did not outlast made read low: per
+    /// such sample (ω, F_c = f_c + 3s), f_c the sample with the transient's bias taken out
+    /// ([`pair_objective_without_transient`]) where it is above the sample's f, s its standard
+    /// deviation. U and the certified Ê* cover them ([`Estimator::upper_band`],
+    /// [`Estimator::certified_e_hat`]).
+    fn read_low_points(&self, n: usize) -> Vec<(f64, f64)> {
+        self.pairs(n)
+            .filter_map(|(target, source)| {
+                let corrected = pair_objective_without_transient(target, source)?;
+                let (f, std) = objective(target, source);
+                (corrected > f).then_some((target.omega_rad_s, corrected + 3.0 * std))
+            })
+            .collect()
+    }
+
+    /// The frequencies (rad/s, ascending, each once) of source `n`'s samples read low by a
+    /// transient beyond their own 3s: where F_c is above the sample's f + 3s, the correction
+    /// raises U there (rule 7 of [`crate::soundness`] names them).
+    pub fn read_low(&self, n: usize) -> Vec<f64> {
+        let mut omegas: Vec<f64> = self
+            .pairs(n)
+            .filter(|(target, source)| {
+                let (f, std) = objective(target, source);
+                pair_objective_without_transient(target, source)
+                    .is_some_and(|corrected| corrected > f + 3.0 * std)
+            })
+            .map(|(target, _)| target.omega_rad_s)
+            .collect();
+        omegas.sort_by(f64::total_cmp);
+        omegas.dedup();
+        omegas
+    }
+
+    /// The frequencies (rad/s, ascending, each once) of source `n`'s samples whose transient is
+    /// too large to correct ([`pair_transient_gross`]): a certificate must not rest on them
+    /// (rule 7 of [`crate::soundness`]).
+    pub fn transient_gross(&self, n: usize) -> Vec<f64> {
+        let mut omegas: Vec<f64> = self
+            .pairs(n)
+            .filter(|(target, source)| pair_transient_gross(target, source))
+            .map(|(target, _)| target.omega_rad_s)
+            .collect();
+        omegas.sort_by(f64::total_cmp);
+        omegas.dedup();
+        omegas
+    }
+
+    /// Ê* as a certificate takes it: the estimate's μ(ω*) + 3σ(ω*), or the largest F_c of a
+    /// sample a transient made read low where that is higher ([`Estimator::read_low_points`]);
+    /// `None` before an estimate.
+    pub fn certified_e_hat(&self, n: usize) -> Option<f64> {
+        let e_hat = self.estimates().get(n).copied()??.e_hat;
+        Some(
+            self.read_low_points(n)
+                .iter()
+                .map(|&(_, upper)| upper)
+                .fold(e_hat, f64::max),
+        )
     }
 
     /// (ω, f, std f) of every sample of source `n`.
@@ -665,14 +744,17 @@ impl Estimator {
     /// at ζ ≥ 1/√2; so p = 3 fails only where more than three real roots' worth act together
     /// between two samples or a lightly damped pair sits there (the GP's band covers a peak it
     /// predicts). The envelope is sharp: for |E| = cω^{±p} and exact samples it equals |E| on the
-    /// whole of [ω_a, ω_b].
+    /// whole of [ω_a, ω_b]. A sample that a transient the settle time did not outlast made read
+    /// low also counts without that transient ([`Estimator::read_low_points`]): U covers what
+    /// its own fits' earlier windows say it should have read.
     pub fn upper_band(&self, n: usize, omega: f64) -> Option<f64> {
         let (m, s) = self.posterior(n, omega)?;
         let t = self.config.transform;
-        let uppers: Vec<(f64, f64)> = self.samples[n]
+        let mut uppers: Vec<(f64, f64)> = self.samples[n]
             .iter()
             .map(|&(u, f, s)| (t.inverse(u), f + 3.0 * s))
             .collect();
+        uppers.extend(self.read_low_points(n));
         Some((m + 3.0 * s).max(sample_envelope(&uppers, omega)).max(0.0))
     }
 

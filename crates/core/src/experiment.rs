@@ -233,22 +233,12 @@ impl EarlyFits {
 }
 
 /// Whether a transient the two robots do not share leaves a material bias in Ĝ_t − R·Ĝ_s
-/// (R = Ĝ_t/Ĝ_s, the numerator of Ĝ_s⁻¹Ĝ_t − 1): [`pair_transient_bias`] above
+/// (R = Ĝ_t/Ĝ_s, the numerator of Ĝ_s⁻¹Ĝ_t − 1): the squared bias of [`pair_transient`] above
 /// [`MATERIAL_BIAS`] of the pair's white-noise variance. False unless both fits kept earlier
 /// windows over one shift.
 pub fn pair_unsettled(target: &FrequencyResponseSample, source: &FrequencyResponseSample) -> bool {
-    pair_transient_bias(target, source).is_some_and(|(bias, white)| bias > MATERIAL_BIAS * white)
-}
-
-/// The squared bias |B|² a transient the two robots do not share leaves in Ĝ_t − R·Ĝ_s
-/// ([`transient_bias`] of the combination of their earlier windows' differences) and the pair's
-/// white-noise variance σ_t² + |R|²σ_s², both in Ĝ's units squared; `None` unless both fits
-/// kept earlier windows over one shift.
-pub fn pair_transient_bias(
-    target: &FrequencyResponseSample,
-    source: &FrequencyResponseSample,
-) -> Option<(f64, f64)> {
-    pair_transient(target, source).map(|(transient, white)| (transient.squared_bias(), white))
+    pair_transient(target, source)
+        .is_some_and(|(transient, white)| transient.squared_bias() > MATERIAL_BIAS * white)
 }
 
 /// The [`transient`] of Ĝ_t − R·Ĝ_s (R = Ĝ_t/Ĝ_s) from the two fits' earlier windows, and the

@@ -524,22 +524,18 @@ impl Findings {
         }
         if let (true, Some(&first)) = (axis.has_content, estimate.transient_gross_rad_s.first()) {
             self.transient = true;
-            let more = estimate.transient_gross_rad_s.len() - 1;
             self.reasons.push(format!(
-                "not certified: on axis {} the fit at {} rad/s{} moved with the window's start by more than {} % of |E| (a transient the settle time did not outlast), too much to correct, so Ê* cannot rest on it: lengthen the settle time (`min_settle`) and estimate again",
+                "not certified: on axis {} the fit at {} moved with the window's start by more than {} % of |E| (a transient the settle time did not outlast), too much to correct, so Ê* cannot rest on it: lengthen the settle time (`min_settle`) and estimate again",
                 axis.axis,
-                number(first),
-                if more > 0 { format!(" and {more} more") } else { String::new() },
+                first_and_more(first, &estimate.transient_gross_rad_s),
                 number(crate::experiment::GROSS_TRANSIENT_FRACTION * 100.0)
             ));
         }
         if let (true, Some(&first)) = (axis.has_content, estimate.read_low_rad_s.first()) {
-            let more = estimate.read_low_rad_s.len() - 1;
             self.reasons.push(format!(
-                "on axis {} the sample at {} rad/s{} read low: its fit moved with the window's start (a transient the settle time did not outlast), so Ê* and U count it without that transient; a longer settle time (`min_settle`) measures it directly",
+                "on axis {} the sample at {} read low: its fit moved with the window's start (a transient the settle time did not outlast), so Ê* and U count it without that transient; a longer settle time (`min_settle`) measures it directly",
                 axis.axis,
-                number(first),
-                if more > 0 { format!(" and {more} more") } else { String::new() }
+                first_and_more(first, &estimate.read_low_rad_s)
             ));
         }
         if on_band_edge(estimate.omega_star_rad_s, axis.band) {
@@ -645,6 +641,14 @@ pub fn certify(evidence: &Evidence) -> Result<CertifiedVerdict, Refusal> {
         energy_outside_band: findings.energy_outside,
         energy_unmeasured: findings.energy_unmeasured,
     })
+}
+
+/// "ω₁ rad/s" or "ω₁ rad/s and k more" for the frequencies `all`, `first` among them.
+fn first_and_more(first: f64, all: &[f64]) -> String {
+    match all.len().saturating_sub(1) {
+        0 => format!("{} rad/s", number(first)),
+        more => format!("{} rad/s and {more} more", number(first)),
+    }
 }
 
 /// Remark 1 on sound evidence (`sound`: every rule held), with its reason first.

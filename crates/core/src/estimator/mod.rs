@@ -360,27 +360,29 @@ impl Estimator {
     /// transient beyond their own 3s: where F_c is above the sample's f + 3s, the correction
     /// raises U there (rule 7 of [`crate::soundness`] names them).
     pub fn read_low(&self, n: usize) -> Vec<f64> {
-        let mut omegas: Vec<f64> = self
-            .pairs(n)
-            .filter(|(target, source)| {
-                let (f, std) = objective(target, source);
-                pair_objective_without_transient(target, source)
-                    .is_some_and(|corrected| corrected > f + 3.0 * std)
-            })
-            .map(|(target, _)| target.omega_rad_s)
-            .collect();
-        omegas.sort_by(f64::total_cmp);
-        omegas.dedup();
-        omegas
+        self.frequencies_where(n, |target, source| {
+            let (f, std) = objective(target, source);
+            pair_objective_without_transient(target, source)
+                .is_some_and(|corrected| corrected > f + 3.0 * std)
+        })
     }
 
     /// The frequencies (rad/s, ascending, each once) of source `n`'s samples whose transient is
     /// too large to correct ([`pair_transient_gross`]): a certificate must not rest on them
     /// (rule 7 of [`crate::soundness`]).
     pub fn transient_gross(&self, n: usize) -> Vec<f64> {
+        self.frequencies_where(n, pair_transient_gross)
+    }
+
+    /// The frequencies (rad/s, ascending, each once) of source `n`'s pairs that satisfy `test`.
+    fn frequencies_where(
+        &self,
+        n: usize,
+        test: impl Fn(&FrequencyResponseSample, &FrequencyResponseSample) -> bool,
+    ) -> Vec<f64> {
         let mut omegas: Vec<f64> = self
             .pairs(n)
-            .filter(|(target, source)| pair_transient_gross(target, source))
+            .filter(|(target, source)| test(target, source))
             .map(|(target, _)| target.omega_rad_s)
             .collect();
         omegas.sort_by(f64::total_cmp);

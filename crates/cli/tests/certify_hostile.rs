@@ -322,3 +322,32 @@ fn seeds_and_delays_and_plot_names_are_checked_before_flying() {
     );
     assert!(!dir.join("plots").exists());
 }
+
+/// A lightly damped linear target (ζ = 0.01 at 3 rad/s) rings through the default 5 s settle, and
+/// its first flight's fit carries harmonic content. The refusal names the settle time as the
+/// fix, not the amplitude, since the simulated robots are linear, and it names no axis index.
+#[test]
+fn a_linear_target_that_rings_through_the_settle_is_refused_naming_the_settle_time() {
+    let dir = temp_dir("certify-ringing-linear");
+    std::fs::write(
+        dir.join("h.toml"),
+        "[systems.tgt]\nnum = [9]\nden = [1, 0.06, 9]\n[systems.src]\nnum = [1]\nden = [0.1, 1]\n\
+         [[trajectories]]\nexpression = \"0.25*sin(1*t)\"\nduration = 30\n\
+         [certify]\ntarget = \"tgt\"\nsources = [\"src\"]\nband = [0.1, 20.0]\nnoise_std = 0.01\n\
+         amplitude = 1.0\nseed = 0\n",
+    )
+    .unwrap();
+    let err = refused_cleanly(
+        &dir,
+        &["certify", "h.toml"],
+        2,
+        &[
+            "[systems.tgt]",
+            "settle's transient",
+            "[certify] min_settle",
+            "now 5 s",
+        ],
+    );
+    assert!(!err.contains("lower the amplitude"), "{err}");
+    assert!(!err.contains("axis 0"), "{err}");
+}

@@ -12,7 +12,7 @@ use crate::estimator::{
     Design, Estimator, EstimatorError, FlightObservation, FlightPlan, Observation, SourceEstimate,
 };
 use crate::experiment::{fit_response, ExperimentPlan, FitError, FrequencyResponseSample};
-use crate::multisine::fit_multisine;
+use crate::multisine::{fit_multisine, ResponseCheckError};
 use crate::robot::{LtiRobot, Robot, RobotError};
 use crate::soundness::{self, AxisEstimate, AxisEvidence, CertifiedVerdict, Evidence, Refusal};
 use crate::{Certificate, Trajectory, Verdict};
@@ -30,6 +30,12 @@ pub enum DriverError {
     },
     #[error("robot `{robot}`, multi-frequency flight: {error}")]
     Flight { robot: String, error: String },
+    /// The flight's fit is not the response of a linear robot ([`ResponseCheckError`]).
+    #[error("robot `{robot}`, multi-frequency flight: {error}")]
+    Response {
+        robot: String,
+        error: ResponseCheckError,
+    },
     #[error(transparent)]
     Estimator(#[from] EstimatorError),
     #[error("trajectory: {0}")]
@@ -144,7 +150,10 @@ fn fit_flight(
     let fit =
         fit_multisine(&multisine, &[output.to_vec()]).map_err(|e| flight_error(e.to_string()))?;
     fit.check_linear(&multisine)
-        .map_err(|e| flight_error(e.to_string()))?;
+        .map_err(|error| DriverError::Response {
+            robot: robot.to_string(),
+            error,
+        })?;
     Ok(fit
         .axes
         .into_iter()

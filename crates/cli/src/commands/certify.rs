@@ -10,6 +10,8 @@ use shareguard::certify::{
     SimulationError,
 };
 use shareguard::estimator::{Design, Estimator, EstimatorConfig, EstimatorError, EstimatorOptions};
+use shareguard::experiment::DurationPolicy;
+use shareguard::multisine::ResponseCheckError;
 use shareguard::names::check_name;
 use shareguard::robot::RobotError;
 use shareguard::settings::{number, MAX_RUN_SAMPLES, MAX_SOURCES};
@@ -225,6 +227,22 @@ pub fn run(args: &CertifyArgs) -> CliResult<()> {
     Ok(())
 }
 
+/// What a [`ResponseCheckError`] saw, in a single-output certify's words (no axis index).
+fn response_content(error: &ResponseCheckError) -> String {
+    match error {
+        ResponseCheckError::Harmonic { omega, percent, .. } => format!(
+            "at {} rad/s has {percent:.3} % of its fundamental at 2ω and 3ω (at most 5 %)",
+            significant(*omega, 5)
+        ),
+        ResponseCheckError::Intermodulation { percent, .. } => format!(
+            "has {percent:.3} % of its fundamentals at the sums and differences of its frequencies (at most 5 %)"
+        ),
+        ResponseCheckError::CrossAxis { percent, .. } => {
+            format!("has {percent:.3} % of its content at another axis' frequencies (at most 5 %)")
+        }
+    }
+}
+
 /// A failure while flying: every robot is one of the file's systems, every source one of
 /// `[certify] sources`, so each error names the system or the source, not an index.
 fn driver_error(error: DriverError, spec: &CertifySpec, path: &str) -> CliError {
@@ -246,6 +264,11 @@ fn driver_error(error: DriverError, spec: &CertifySpec, path: &str) -> CliError 
         DriverError::Trajectory(e) => CliError::Input(format!("{path}: [[trajectories]]: {e}")),
         DriverError::Flight { robot, error } => CliError::Input(format!(
             "{path}: [systems.{robot}]: the multi-frequency flight gave no usable response ({error})"
+        )),
+        DriverError::Response { robot, error } => CliError::Input(format!(
+            "{path}: [systems.{robot}]: the multi-frequency flight's fit {}. The simulated robots are linear, so that content is the settle's transient, not a nonlinearity: raise [certify] min_settle (the settle time before each fit window, now {} s) and run again",
+            response_content(&error),
+            number(spec.min_settle.unwrap_or(DurationPolicy::default().min_settle_s))
         )),
         DriverError::OutputLength { .. } | DriverError::SourceCount { .. } => {
             CliError::Runtime(format!("{path}: Algorithm 1: {error}"))

@@ -14,7 +14,7 @@ use crate::estimator::{
 use crate::experiment::{fit_response, ExperimentPlan, FitError, FrequencyResponseSample};
 use crate::multisine::{fit_multisine, ResponseCheckError};
 use crate::robot::{LtiRobot, Robot, RobotError};
-use crate::soundness::{self, AxisEstimate, AxisEvidence, CertifiedVerdict, Evidence, Refusal};
+use crate::soundness::{self, AxisEvidence, CertifiedVerdict, Evidence, Refusal};
 use crate::{Certificate, Trajectory, Verdict};
 
 /// Why a certification run stopped.
@@ -411,13 +411,13 @@ pub fn certify_trajectory(
         });
     }
     let band = estimator.config().band;
-    let converged = estimator.converged();
     // y_d's spectrum once; each source's upper curve is applied to it.
     let desired_spectrum = soundness::band_spectrum("y", &desired, sample_period, band)
         .map_err(CertifyError::Spectrum)?;
     let mut certified = Vec::with_capacity(estimates.len());
     for (n, name, estimate) in estimates {
-        let e_hat = estimator.certified_e_hat(n).unwrap_or(estimate.e_hat);
+        let axis_estimate = estimator.axis_estimate(n);
+        let e_hat = axis_estimate.as_ref().map_or(estimate.e_hat, |e| e.e_hat);
         let support = estimator.measured_support(n, None);
         let spectrum = soundness::spectrum_against(
             "y",
@@ -432,13 +432,7 @@ pub fn certify_trajectory(
                 axis: "y".into(),
                 desired_norm,
                 has_content: trajectory.has_content() && desired_norm > 0.0,
-                estimate: Some(AxisEstimate {
-                    e_hat,
-                    omega_star_rad_s: estimate.omega_star_rad_s,
-                    converged,
-                    read_low_rad_s: estimator.read_low(n),
-                    transient_gross_rad_s: estimator.transient_gross(n),
-                }),
+                estimate: axis_estimate,
                 band,
                 module: None,
                 spectrum: Some(spectrum),

@@ -53,17 +53,7 @@ impl AxisUpper<'_> {
     }
 
     fn estimate(&self) -> Option<AxisEstimate> {
-        let estimate = self.estimator.estimates().get(self.source).copied()??;
-        Some(AxisEstimate {
-            e_hat: self
-                .estimator
-                .certified_e_hat(self.source)
-                .unwrap_or(estimate.e_hat),
-            omega_star_rad_s: estimate.omega_star_rad_s,
-            converged: self.estimator.converged(),
-            read_low_rad_s: self.estimator.read_low(self.source),
-            transient_gross_rad_s: self.estimator.transient_gross(self.source),
-        })
+        self.estimator.axis_estimate(self.source)
     }
 }
 

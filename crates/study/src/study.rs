@@ -16,8 +16,7 @@ use shareguard::estimator::{
 };
 use shareguard::experiment::{DurationPolicy, ExperimentPlan, FrequencyResponseSample};
 use shareguard::soundness::{
-    self, AxisEstimate, AxisEvidence, CertifiedVerdict, Evidence, ModuleEvidence, ModuleOrigin,
-    Refusal,
+    self, AxisEvidence, CertifiedVerdict, Evidence, ModuleEvidence, ModuleOrigin, Refusal,
 };
 use shareguard::spectral::BandSpectrum;
 use shareguard::Certificate;
@@ -1123,16 +1122,7 @@ impl Study {
             let mut axes = Vec::with_capacity(desired.len());
             for (d, spectrum) in desired.iter().zip(&spectra) {
                 let index = self.config.axes.iter().position(|a| a == &d.axis);
-                let status = index.map(|i| &status.axes[i]);
-                let estimate = status.zip(index).and_then(|(a, i)| {
-                    a.estimates[n].map(|e| AxisEstimate {
-                        e_hat: estimators[i].certified_e_hat(n).unwrap_or(e.e_hat),
-                        omega_star_rad_s: e.omega_star_rad_s,
-                        converged: a.converged,
-                        read_low_rad_s: estimators[i].read_low(n),
-                        transient_gross_rad_s: estimators[i].transient_gross(n),
-                    })
-                });
+                let estimate = index.and_then(|i| estimators[i].axis_estimate(n));
                 // An axis outside the study has no U: it is refused when it moves.
                 let e_hat = estimate.as_ref().map(|e| e.e_hat);
                 let spectrum = match (spectrum, index, e_hat) {

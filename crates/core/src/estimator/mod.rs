@@ -22,6 +22,7 @@ use crate::experiment::{
     pair_objective_without_transient, pair_transient_gross, paired_standard_error, DurationPolicy,
     ExperimentPlan, FrequencyResponseSample,
 };
+use crate::soundness::AxisEstimate;
 
 mod flight;
 mod options;
@@ -401,6 +402,20 @@ impl Estimator {
                 .map(|&(_, upper)| upper)
                 .fold(e_hat, f64::max),
         )
+    }
+
+    /// Source `n`'s estimate as a certificate takes it: the certified Ê*, ω*, whether the
+    /// estimate converged and the samples rule 7 of [`crate::soundness`] names; `None` before an
+    /// estimate.
+    pub fn axis_estimate(&self, n: usize) -> Option<AxisEstimate> {
+        let estimate = self.estimates().get(n).copied()??;
+        Some(AxisEstimate {
+            e_hat: self.certified_e_hat(n)?,
+            omega_star_rad_s: estimate.omega_star_rad_s,
+            converged: self.converged(),
+            read_low_rad_s: self.read_low(n),
+            transient_gross_rad_s: self.transient_gross(n),
+        })
     }
 
     /// (ω, f, std f) of every sample of source `n`.

@@ -1,10 +1,10 @@
 //! The multi-frequency design: one flight carries several frequencies, chosen jointly.
 //!
 //! A flight holds `settle_s`, then a fit window of T seconds, with the sum of k sinusoids
-//! A_i sin(ω_i t + φ_i) (Schroeder phases, A_i = A/√k so the summed power is that of one sinusoid
-//! of amplitude A, scaled down where the sum's peak, rate or acceleration would exceed those of one
-//! sinusoid of amplitude A at the flight's highest frequency), faded in over half the settle time.
-//! Its cost is settle + T target seconds.
+//! A_i sin(ω_i t + φ_i) (Schroeder phases, A_i = A√p_i with power shares Σp_i = 1 so the summed
+//! power is that of one sinusoid of amplitude A, scaled down where the sum's peak, rate or
+//! acceleration would exceed those of one sinusoid of amplitude A at the flight's highest
+//! frequency), faded in over half the settle time. Its cost is settle + T target seconds.
 //!
 //! **Windows and lines.** T is one of T_M = 2πM/ω_max rounded up to whole samples, M = M₀·2ʲ
 //! (M₀ the fewest periods of ω_max filling `min_window_s`, up to `max_window_s`), and every
@@ -23,7 +23,10 @@
 //! from the nearest measured sample), so the mean stays and σ falls where it flies. On each
 //! window two pick lists are weighed, EI's greedy picks (α(ω) = maxₙ EIₙ(ω), each pick believed
 //! so that EI falls around it) and the lines nearest the maximisers followed by EI's, with every
-//! prefix of each: the cheapest candidate after which the stopping rule is believed to hold is
+//! prefix of each, and each prefix with every power split of [`power_splits`] (equal shares, or
+//! one line given [`FAVOURED_SHARES`] of the power: a line the robots answer weakly, where the
+//! noise is large against E, gets the exposure it needs without a flight of its own, since a
+//! fitted response's variance scales as 1/(a_i²T)): the cheapest candidate after which the stopping rule is believed to hold is
 //! flown (on its window the one with the most lines); failing one, the candidate that closes most
 //! of the rule's gap per target second (settle + T), the gap being each source's relative
 //! excesses over the rule's bounds plus [`MISSING_GAP`] per distinct frequency it still lacks.
@@ -35,7 +38,9 @@
 //! ([`Estimator::coverage_band`]: a certificate uses U only within a factor
 //! [`MEASURED_REACH`] of a measured frequency), sup_W (μₙ + 3σₙ) ≤
 //! (1 + `stop_tolerance`)·Ê*ₙ (no frequency of W can then raise an Ê* by more than the tolerance)
-//! and 3σₙ(ω*) ≤ [`SIGMA_STOP_FACTOR`]·`stop_tolerance`·μₙ(ω*) (Ê* close to the mean), waived
+//! and 3σₙ(ω*) ≤ [`SIGMA_STOP_FACTOR`]·`stop_tolerance`·μₙ(ω*) (Ê* close to the mean) and the
+//! maximum is resolved (μₙ at ω*'s measured neighbours ≥ [`RESOLVED_FRACTION`]·μₙ(ω*); while
+//! not, the planner also weighs the lines midway to a neighbour that reads lower), both waived
 //! where Ê*ₙ is within [`NOISE_LEVEL`] standard errors of the best sample nearest ω* and that
 //! error is at most [`FIRST_ORDER_ERROR`] (E at the measurements' noise, a twin of the target: measured in
 //! BENCHMARKS.md, issue 13). The
@@ -72,12 +77,26 @@ pub const NOISE_LEVEL: f64 = 3.0;
 /// and, out of flights, certifies nothing.
 pub const FIRST_ORDER_ERROR: f64 = 0.1;
 
+/// The stop also needs the maximum resolved: each measured neighbour of ω* (the nearest measured
+/// frequency below and above it) reads, at the posterior mean, at least this fraction of μ(ω*),
+/// so that the samples are finer than the peak they bracket. Without it the posterior, its
+/// length scale fitted to the whole band, interpolated a sharper resonance between samples
+/// 1.5 rad/s apart 2 % low with a 3σ of 2 % (measured, BENCHMARKS.md, issue 13: minimum
+/// Ê*/truth 0.9894 on the LTI fleets over 60 seeds; with it 0.9990 at the same median seconds).
+pub const RESOLVED_FRACTION: f64 = 0.9;
+
 /// The stopping gap of each distinct frequency a source still lacks: more than any relative
 /// excess of its posterior, which it cannot yet judge.
 pub const MISSING_GAP: f64 = 100.0;
 
 /// A pick of a later flight counts while its α is at least this fraction of the first pick's.
 pub const PICK_FRACTION: f64 = 0.1;
+
+/// The power shares p the planner may give one line of a flight of k ≥ 2 lines, the others
+/// sharing 1 − p equally (beside the equal split 1/k). Measured (BENCHMARKS.md, issue 13) against
+/// {1/2}, {3/4}, {1/2, 3/4, 0.9} and {0.6, 0.8, 0.95} on the LTI fleets: the fewest target seconds
+/// at the best Ê*/truth.
+pub const FAVOURED_SHARES: [f64; 2] = [0.5, 0.75];
 
 /// How Algorithm 1 experiments.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -141,8 +160,8 @@ impl Default for FlightOptions {
     }
 }
 
-/// One flight of one axis: its excitation (Schroeder phases, equal amplitudes A/√k), settle and
-/// window (s), Δt (s).
+/// One flight of one axis: its excitation (Schroeder phases, amplitudes A√p_i with power shares
+/// Σp_i = 1), settle and window (s), Δt (s).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FlightPlan {
     pub excitation: AxisExcitation,
@@ -156,16 +175,23 @@ pub struct FlightPlan {
 }
 
 impl FlightPlan {
+    /// The flight of `frequencies` with power shares `shares` (in the same order, summing to 1) of
+    /// a sinusoid of amplitude `amplitude`: A_i = A√p_i, frequencies sorted ascending.
     fn new(
-        mut frequencies: Vec<f64>,
+        frequencies: &[f64],
+        shares: &[f64],
         amplitude: f64,
         window_s: f64,
         options: &FlightOptions,
         sample_period_s: f64,
     ) -> Self {
-        frequencies.sort_by(f64::total_cmp);
-        let k = frequencies.len().max(1) as f64;
-        let amplitudes = vec![amplitude / k.sqrt(); frequencies.len()];
+        let mut lines: Vec<(f64, f64)> = frequencies
+            .iter()
+            .zip(shares)
+            .map(|(&w, &p)| (w, amplitude * p.max(0.0).sqrt()))
+            .collect();
+        lines.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (frequencies, amplitudes) = lines.into_iter().unzip();
         Self {
             excitation: AxisExcitation::schroeder(frequencies, amplitudes),
             settle_s: options.settle_s,
@@ -254,6 +280,11 @@ struct Margins {
     missing: usize,
     /// The measured frequencies' support does not yet cover [`Estimator::coverage_band`].
     uncovered: bool,
+    /// R − μ(ν)/μ(ω*) at the worse of ω*'s measured neighbours ν, R = [`RESOLVED_FRACTION`].
+    unresolved: f64,
+    /// Midway (in u) between ω* and each neighbour reading below R·μ(ω*), rad/s: where a line
+    /// would resolve the maximum.
+    toward: Vec<f64>,
 }
 
 /// Whether a margin of [`Margins`] is met (≤ 0; a NaN is not).
@@ -479,27 +510,35 @@ impl Estimator {
         };
         for picks in &lists {
             for k in 1..=picks.len() {
-                let plan = FlightPlan {
-                    refinement,
-                    ..self.flight_of(picks[..k].to_vec(), window_s)
-                };
-                let believed = self.believed_after(&plan);
-                let after = self.flights.len() + 1;
-                if self.stop_state_of(&believed, grid, after) == StopState::Stop
-                    && choice
-                        .stopping
-                        .as_ref()
-                        .is_none_or(|s| s.frequencies_rad_s().len() < k)
-                {
-                    choice.stopping = Some(plan.clone());
-                }
-                let closed = gap_now - self.stop_gap(&believed, grid);
-                if closed > 0.0 && choice.closing.as_ref().is_none_or(|(c, _)| closed > *c) {
-                    choice.closing = Some((closed, plan));
+                for shares in power_splits(k) {
+                    let plan = FlightPlan {
+                        refinement,
+                        ..self.flight_with_shares(&picks[..k], &shares, window_s)
+                    };
+                    self.weigh(plan, grid, gap_now, &mut choice);
                 }
             }
         }
         choice
+    }
+
+    /// Enters `plan` into `choice` ([`Estimator::window_choice`]) by its believed outcome.
+    fn weigh(&self, plan: FlightPlan, grid: &[f64], gap_now: f64, choice: &mut WindowChoice) {
+        let k = plan.frequencies_rad_s().len();
+        let believed = self.believed_after(&plan);
+        let after = self.flights.len() + 1;
+        if self.stop_state_of(&believed, grid, after) == StopState::Stop
+            && choice
+                .stopping
+                .as_ref()
+                .is_none_or(|s| s.frequencies_rad_s().len() < k)
+        {
+            choice.stopping = Some(plan.clone());
+        }
+        let closed = gap_now - self.stop_gap(&believed, grid);
+        if closed > 0.0 && choice.closing.as_ref().is_none_or(|(c, _)| closed > *c) {
+            choice.closing = Some((closed, plan));
+        }
     }
 
     /// The lines of a window of `window_s` a planner weighs (rad/s): its harmonics inside W, or
@@ -619,11 +658,19 @@ impl Estimator {
         }
     }
 
-    /// The flight of `frequencies` on a window of `window_s`, amplitudes A/√k (not yet scaled to
-    /// one sinusoid's envelope: the separability checks need only the frequencies).
+    /// The flight of `frequencies` on a window of `window_s`, equal power shares 1/k (not yet
+    /// scaled to one sinusoid's envelope: the separability checks need only the frequencies).
     fn plan_of(&self, frequencies: Vec<f64>, window_s: f64) -> FlightPlan {
+        let shares = vec![1.0 / frequencies.len().max(1) as f64; frequencies.len()];
+        self.plan_with_shares(&frequencies, &shares, window_s)
+    }
+
+    /// The flight of `frequencies` with power shares `shares` (same order) on a window of
+    /// `window_s`, not yet scaled to one sinusoid's envelope.
+    fn plan_with_shares(&self, frequencies: &[f64], shares: &[f64], window_s: f64) -> FlightPlan {
         FlightPlan::new(
             frequencies,
+            shares,
             self.config.amplitude,
             window_s,
             &self.config.flight,
@@ -631,9 +678,16 @@ impl Estimator {
         )
     }
 
-    /// The flight of `frequencies` on a window of `window_s`, within one sinusoid's envelope.
+    /// The flight of `frequencies` on a window of `window_s`, equal power shares, within one
+    /// sinusoid's envelope.
     pub fn flight_of(&self, frequencies: Vec<f64>, window_s: f64) -> FlightPlan {
         self.plan_of(frequencies, window_s)
+            .within_one_sinusoid(self.config.amplitude)
+    }
+
+    /// [`Estimator::flight_of`] with power shares `shares` (same order as `frequencies`).
+    fn flight_with_shares(&self, frequencies: &[f64], shares: &[f64], window_s: f64) -> FlightPlan {
+        self.plan_with_shares(frequencies, shares, window_s)
             .within_one_sinusoid(self.config.amplitude)
     }
 
@@ -682,8 +736,9 @@ impl Estimator {
             if margins.missing > 0 || margins.uncovered || !met(margins.explored) {
                 return StopState::Explore;
             }
-            if !met(margins.narrow) {
+            if !met(margins.narrow) || !met(margins.unresolved) {
                 refine.push(self.config.transform.inverse(u_star));
+                refine.extend(margins.toward.iter().copied());
             }
         }
         match (refine.is_empty(), flights >= 2) {
@@ -702,7 +757,10 @@ impl Estimator {
             .filter_map(|(n, (gp, &(u_star, _)))| {
                 let m = self.margins(n, gp.as_ref()?, u_star, grid);
                 let missing = m.missing + usize::from(m.uncovered);
-                let gap = m.explored.max(0.0) + m.narrow.max(0.0) + MISSING_GAP * missing as f64;
+                let gap = m.explored.max(0.0)
+                    + m.narrow.max(0.0)
+                    + m.unresolved.max(0.0)
+                    + MISSING_GAP * missing as f64;
                 gap.is_finite().then_some(gap)
             })
             .sum()
@@ -731,7 +789,14 @@ impl Estimator {
         let measured: Vec<f64> = inputs.iter().map(|&u| t.inverse(u)).collect();
         let (low, high) = self.coverage_band();
         let uncovered = !covers(&measured_support(&measured, None), low, high);
+        let (unresolved, toward) = if at_noise {
+            (-1.0, Vec::new())
+        } else {
+            self.resolution(gp, u_star, mean, &inputs)
+        };
         Margins {
+            unresolved,
+            toward,
             explored: highest / ((1.0 + tolerance) * e_hat) - 1.0,
             narrow: if at_noise {
                 -1.0
@@ -741,6 +806,37 @@ impl Estimator {
             missing: self.required_frequencies().saturating_sub(inputs.len()),
             uncovered,
         }
+    }
+
+    /// How far the maximum at u* (posterior mean `mean`) is from resolved on `gp`, whose distinct
+    /// measured inputs are `inputs` (sorted): R − μ(ν)/μ(u*) at the worse of u*'s neighbours ν
+    /// (the nearest input below and above it, beside u* itself), R = [`RESOLVED_FRACTION`], and
+    /// the frequencies (rad/s) midway to each neighbour that reads below R·μ(u*). A maximiser
+    /// at W's edge has one neighbour; a mean that is not positive is never resolved.
+    fn resolution(
+        &self,
+        gp: &GaussianProcess,
+        u_star: f64,
+        mean: f64,
+        inputs: &[f64],
+    ) -> (f64, Vec<f64>) {
+        if mean.is_nan() || mean <= 0.0 {
+            return (f64::INFINITY, Vec::new());
+        }
+        let t = self.config.transform;
+        let apart = 1e-9 * u_star.abs().max(1e-300);
+        let below = inputs.iter().rev().find(|&&u| u < u_star - apart);
+        let above = inputs.iter().find(|&&u| u > u_star + apart);
+        let mut worst = f64::NEG_INFINITY;
+        let mut toward = Vec::new();
+        for &neighbour in below.into_iter().chain(above) {
+            let margin = RESOLVED_FRACTION - gp.predict(neighbour).0 / mean;
+            if margin > 0.0 {
+                toward.push(t.inverse(0.5 * (neighbour + u_star)));
+            }
+            worst = worst.max(margin);
+        }
+        (worst, toward)
     }
 
     /// The band the measured frequencies must cover ([`measured_support`]) before the estimate
@@ -961,6 +1057,24 @@ impl Estimator {
 
 /// `gp` conditioned on one more point at u with the posterior mean as its value (a "believed"
 /// observation with noise weight `weight`), with the same hyperparameters; `None` if that fails.
+/// The power splits the planner weighs for a flight of k lines (each summing to 1): equal shares,
+/// then for k ≥ 2 each line in turn given each share p of [`FAVOURED_SHARES`] and the others
+/// (1 − p)/(k − 1).
+fn power_splits(k: usize) -> Vec<Vec<f64>> {
+    let mut splits = vec![vec![1.0 / k.max(1) as f64; k]];
+    if k < 2 {
+        return splits;
+    }
+    for p in FAVOURED_SHARES {
+        for favoured in 0..k {
+            let mut shares = vec![(1.0 - p) / (k - 1) as f64; k];
+            shares[favoured] = p;
+            splits.push(shares);
+        }
+    }
+    splits
+}
+
 fn believe(gp: &GaussianProcess, u: f64, weight: f64) -> Option<GaussianProcess> {
     let (mean, _) = gp.predict(u);
     let mut inputs = gp.inputs().to_vec();
@@ -1113,6 +1227,84 @@ mod tests {
 
     /// A band of 1–10⁴ rad/s on a 32 s window has about 50 000 lines; the acquisition weighs at
     /// most `grid_points` of them, all harmonics of the window.
+    #[test]
+    fn power_splits_share_one_sinusoids_power() {
+        for k in 1..=6 {
+            let splits = power_splits(k);
+            assert_eq!(
+                splits.len(),
+                if k < 2 {
+                    1
+                } else {
+                    1 + FAVOURED_SHARES.len() * k
+                }
+            );
+            assert!(splits[0].iter().all(|&p| p == 1.0 / k as f64));
+            for shares in &splits {
+                assert_eq!(shares.len(), k);
+                assert!(shares.iter().all(|&p| p > 0.0), "{shares:?}");
+                assert!(
+                    (shares.iter().sum::<f64>() - 1.0).abs() < 1e-12,
+                    "{shares:?}"
+                );
+            }
+        }
+        let estimator = Estimator::new(config((0.1, 20.0)), 1).unwrap();
+        let plan = estimator.flight_with_shares(&[20.0, 1.54], &[0.75, 0.25], 4.084);
+        assert_eq!(plan.frequencies_rad_s(), &[1.54, 20.0]);
+        let a = &plan.excitation.amplitudes;
+        assert!((a[1] / a[0] - 3f64.sqrt()).abs() < 1e-9, "{a:?}");
+        assert!(a[0] * a[0] + a[1] * a[1] <= 1.0 + 1e-12);
+    }
+
+    /// Samples around a peak at 4.21 rad/s (quadrotor-like seed 16, source 4 of BENCHMARKS.md,
+    /// issue 13): with its neighbours at 3.08 and 4.61 rad/s the maximum is not resolved (the
+    /// lower one reads 0.68 of it) and the line to add lies between them; with samples at 3.85 and
+    /// 4.23 rad/s it is.
+    #[test]
+    fn a_maximum_between_coarse_samples_is_not_resolved() {
+        use shareguard_gp::{Hyperparameters, Kernel};
+        let estimator = Estimator::new(config((0.1, 20.0)), 1).unwrap();
+        let resolution = |points: &[(f64, f64)]| {
+            let hyperparameters = Hyperparameters {
+                amplitude: 1.91,
+                length_scale: 2.7,
+                noise_variance: 1e-4,
+            };
+            let (inputs, outputs): (Vec<f64>, Vec<f64>) = points.iter().copied().unzip();
+            let gp =
+                GaussianProcess::new(Kernel::Matern52, hyperparameters, 0.0, &inputs, &outputs)
+                    .unwrap();
+            let (u_star, mean) = (300..600)
+                .map(|i| {
+                    let u = f64::from(i) / 100.0;
+                    (u, gp.predict(u).0)
+                })
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .unwrap();
+            let mut sorted = inputs.clone();
+            sorted.sort_by(f64::total_cmp);
+            (u_star, estimator.resolution(&gp, u_star, mean, &sorted))
+        };
+        let coarse = [
+            (1.54, 1.2),
+            (3.08, 3.47),
+            (4.61, 5.11),
+            (5.38, 4.51),
+            (9.23, 1.9),
+        ];
+        let (u_star, (margin, toward)) = resolution(&coarse);
+        assert!(margin > 0.0, "{margin}");
+        assert!(
+            !toward.is_empty() && toward.iter().all(|&w| w > 3.08 && w < u_star),
+            "{toward:?} for ω* = {u_star}"
+        );
+        let mut fine = coarse.to_vec();
+        fine.extend([(3.85, 5.085), (4.23, 5.30)]);
+        let (_, (margin, toward)) = resolution(&fine);
+        assert!(margin <= 0.0 && toward.is_empty(), "{margin} {toward:?}");
+    }
+
     #[test]
     fn a_wide_band_plans_on_at_most_the_grid_points() {
         let mut config = config((1.0, 1e4));

@@ -10,6 +10,9 @@ pub enum CliError {
     BadLog(String),
     /// Something failed while running (an unwritable output directory, a numerical failure).
     Runtime(String),
+    /// The estimate ran out of iterations before it converged: its report is printed, and it
+    /// certifies nothing.
+    NotConverged(String),
 }
 
 /// Exit code of bad input: fix the command.
@@ -26,22 +29,23 @@ impl CliError {
         match self {
             Self::Input(_) => EXIT_BAD_INPUT,
             Self::BadLog(_) => EXIT_BAD_LOG,
-            Self::Runtime(_) => EXIT_RUNTIME,
+            Self::Runtime(_) | Self::NotConverged(_) => EXIT_RUNTIME,
         }
     }
 
-    /// The `kind` of the JSON error: `bad_input`, `bad_log` or `io`.
+    /// The `kind` of the JSON error: `bad_input`, `bad_log`, `io` or `not_converged`.
     pub fn kind(&self) -> &'static str {
         match self {
             Self::Input(_) => "bad_input",
             Self::BadLog(_) => "bad_log",
             Self::Runtime(_) => "io",
+            Self::NotConverged(_) => "not_converged",
         }
     }
 
     pub fn message(&self) -> &str {
         match self {
-            Self::Input(m) | Self::BadLog(m) | Self::Runtime(m) => m,
+            Self::Input(m) | Self::BadLog(m) | Self::Runtime(m) | Self::NotConverged(m) => m,
         }
     }
 }

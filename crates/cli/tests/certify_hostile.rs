@@ -175,6 +175,9 @@ fn item15_a_run_that_does_not_converge_certifies_nothing_and_exits_1() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(1));
+    let error: serde_json::Value = serde_json::from_slice(&out.stderr).unwrap();
+    assert_eq!(error["error"]["kind"], "not_converged", "{error}");
+    assert_eq!(error["error"]["exit_code"], 1, "{error}");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["converged"], false);
     assert!(v["not_certified_because"]

@@ -217,7 +217,7 @@ pub fn run(args: &CertifyArgs) -> CliResult<()> {
     }
     let e = &run.estimator;
     if !e.converged() {
-        return Err(CliError::Runtime(format!(
+        return Err(CliError::NotConverged(format!(
             "{}: Algorithm 1 did not converge in {} iterations ([certify] max_iterations), so no certificate is given: lower noise_std (now {}), raise amplitude or max_iterations",
             file.path,
             e.iterations(),

@@ -7,12 +7,12 @@
 use shareguard::certify::run_design;
 use shareguard::estimator::{Design, Estimator, EstimatorConfig, InputTransform};
 use shareguard::experiment::DurationPolicy;
-use shareguard::robot::{LtiRobot, Robot};
+use shareguard::robot::Robot;
 use shareguard_lti::ErrorSystem;
 
 #[path = "../tests/common/fleets.rs"]
 mod fleets;
-use fleets::fleets;
+use fleets::{fleets, robots};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -88,21 +88,7 @@ fn main() {
                                 {
                                     config.flight.max_frequencies = v;
                                 }
-                                let mut t =
-                                    LtiRobot::new("t", target.clone(), 0.01, seed * 100).unwrap();
-                                let mut robots: Vec<LtiRobot> = sources
-                                    .iter()
-                                    .enumerate()
-                                    .map(|(i, s)| {
-                                        LtiRobot::new(
-                                            "s",
-                                            s.clone(),
-                                            0.01,
-                                            seed * 100 + 1 + i as u64,
-                                        )
-                                        .unwrap()
-                                    })
-                                    .collect();
+                                let (mut t, mut robots) = robots(target, sources, seed);
                                 let mut refs: Vec<&mut dyn Robot> =
                                     robots.iter_mut().map(|r| r as &mut dyn Robot).collect();
                                 let mut estimator = Estimator::new(config, sources.len()).unwrap();

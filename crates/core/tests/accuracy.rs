@@ -6,11 +6,11 @@
 
 mod common;
 
-use common::fleets::fleets;
+use common::fleets::{fleets, robots};
 use shareguard::certify::run_design;
 use shareguard::estimator::{Design, Estimator, EstimatorConfig};
 use shareguard::experiment::DurationPolicy;
-use shareguard::robot::{LtiRobot, Robot};
+use shareguard::robot::Robot;
 use shareguard_lti::{ErrorSystem, TransferFunction};
 
 /// One run of `design` on a fleet (noise 0.01, robot seeds from `seed`): every source's Ê*/truth
@@ -31,12 +31,7 @@ fn run(
         ..EstimatorConfig::default()
     };
     let (low, high) = config.band;
-    let mut t = LtiRobot::new("t", target.clone(), 0.01, seed * 100).unwrap();
-    let mut robots: Vec<LtiRobot> = sources
-        .iter()
-        .enumerate()
-        .map(|(i, s)| LtiRobot::new("s", s.clone(), 0.01, seed * 100 + 1 + i as u64).unwrap())
-        .collect();
+    let (mut t, mut robots) = robots(target, sources, seed);
     let mut refs: Vec<&mut dyn Robot> = robots.iter_mut().map(|r| r as &mut dyn Robot).collect();
     let mut estimator = Estimator::new(config, sources.len()).unwrap();
     run_design(&mut estimator, &mut t, &mut refs, &mut |_| {}).unwrap();

@@ -1,7 +1,28 @@
 //! The three synthetic fleets of the accuracy checks (N = 5 sources each), shared by
 //! `tests/accuracy.rs` and `examples/accuracy.rs`.
 
+use shareguard::robot::LtiRobot;
 use shareguard_lti::TransferFunction;
+
+/// The measurement noise of every fleet robot's output (std, at excitation amplitude 1).
+pub const NOISE_STD: f64 = 0.01;
+
+/// A fleet's robots for one run: the target seeded 100·`seed`, source i 100·`seed` + 1 + i.
+pub fn robots(
+    target: &TransferFunction,
+    sources: &[TransferFunction],
+    seed: u64,
+) -> (LtiRobot, Vec<LtiRobot>) {
+    let robot = |name: &str, system: &TransferFunction, offset: u64| {
+        LtiRobot::new(name, system.clone(), NOISE_STD, seed * 100 + offset).unwrap()
+    };
+    let sources = sources
+        .iter()
+        .zip(1..)
+        .map(|(s, offset)| robot("s", s, offset))
+        .collect();
+    (robot("t", target, 0), sources)
+}
 
 fn first_order(tau: f64) -> TransferFunction {
     TransferFunction::new(&[1.0], &[tau, 1.0], 0.0).unwrap()

@@ -23,11 +23,11 @@
 //! from the nearest measured sample), so the mean stays and σ falls where it flies. On each
 //! window two pick lists are weighed, EI's greedy picks (α(ω) = maxₙ EIₙ(ω), each pick believed
 //! so that EI falls around it) and the lines nearest the maximisers followed by EI's, with every
-//! prefix of each, and each prefix with every power split of [`power_splits`] (equal shares, or
+//! prefix of each, and each prefix with every power split of `power_splits` (equal shares, or
 //! one line given [`FAVOURED_SHARES`] of the power: a line the robots answer weakly, where the
 //! noise is large against E, gets the exposure it needs without a flight of its own, since a
-//! fitted response's variance scales as 1/(a_i²T)): the cheapest candidate after which the stopping rule is believed to hold is
-//! flown (on its window the one with the most lines); failing one, the candidate that closes most
+//! fitted response's variance scales as 1/(a_i²T)): the cheapest candidate after which the
+//! stopping rule is believed to hold is flown (on its window the one with the most lines); failing one, the candidate that closes most
 //! of the rule's gap per target second (settle + T), the gap being each source's relative
 //! excesses over the rule's bounds plus [`MISSING_GAP`] per distinct frequency it still lacks.
 //! Against the first version's Σα-per-second choice with refinement flights on doubling windows
@@ -168,8 +168,8 @@ pub struct FlightPlan {
     pub settle_s: f64,
     pub window_s: f64,
     pub sample_period_s: f64,
-    /// Planned while only σ(ω*) kept the estimate from stopping (its lines start at the
-    /// maximisers, see the module's doc).
+    /// Planned while only σ(ω*) or an unresolved maximum kept the estimate from stopping (its
+    /// lines start at the maximisers, see the module's doc).
     #[serde(default)]
     pub refinement: bool,
 }
@@ -473,8 +473,10 @@ impl Estimator {
     }
 
     /// The candidate flights of one window, judged by their believed outcomes: two pick lists,
-    /// EI's greedy picks and the lines nearest the maximisers ω* (those still too wide in
-    /// `Refine`, else every source's) followed by EI's, and each prefix of each. Returns the one
+    /// EI's greedy picks and the lines nearest the maximisers ω* (in `Refine` those still too wide
+    /// or unresolved, with the frequencies midway to their unresolved neighbours; else every
+    /// source's) followed by EI's, and each prefix of each with every split of [`power_splits`].
+    /// Returns the one
     /// predicted to meet the stopping rule with the most lines (the same seconds, more of W
     /// seen), and the one closing most of the stopping rule's gap ([`Estimator::stop_gap`]) from
     /// `gap_now`, the current posteriors' on `grid`.

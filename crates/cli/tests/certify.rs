@@ -91,6 +91,44 @@ fn example_estimates_cover_the_truth_and_are_deterministic() {
 /// The multi-frequency design is the default; `design = "paper"` is Algorithm 1 as published:
 /// the same verdicts on the example's robots, Ê* still covering the truth, fewer target seconds
 /// than the paper's design.
+/// The text report names, with the value, every source whose certificates take a higher Ê* than
+/// its estimate (a sample read low by the settle's transient), and no other.
+#[test]
+fn the_text_report_names_every_raised_certified_e_hat() {
+    let (_, v) = json_of(&example());
+    let output = shareguard().arg("certify").arg(example()).output().unwrap();
+    assert!(output.status.success());
+    let text = String::from_utf8(output.stdout).unwrap();
+    let note = text
+        .lines()
+        .find(|l| l.starts_with("note: the certificates take Ê* = "))
+        .unwrap_or("");
+    let mut raised = 0;
+    for source in v["sources"].as_array().unwrap() {
+        let name = format!("`{}`", source["name"].as_str().unwrap());
+        let (estimate, certified) = (
+            source["e_hat"].as_f64().unwrap(),
+            source["certified_e_hat"].as_f64().unwrap(),
+        );
+        assert!(certified >= estimate, "{source}");
+        assert_eq!(note.contains(&name), certified > estimate, "{name}: {note}");
+        if certified > estimate {
+            raised += 1;
+            let printed: f64 = note
+                .split(&format!("{name} "))
+                .nth(1)
+                .and_then(|rest| rest.split([',', ':']).next())
+                .and_then(|value| value.parse().ok())
+                .unwrap_or(f64::NAN);
+            assert!(
+                (printed / certified - 1.0).abs() < 1e-4,
+                "{name}: {printed} against {certified}"
+            );
+        }
+    }
+    assert!(raised > 0, "the example raises none: {text}");
+}
+
 #[test]
 fn the_multi_frequency_design_is_the_default_and_agrees_with_the_paper() {
     let dir = temp_dir("multisine");

@@ -539,6 +539,23 @@ fn text_report(spec: &CertifySpec, path: &str, run: &SimulatedCertification) -> 
                 .unwrap_or_else(|| "—".into()),
         );
     }
+    let raised: Vec<String> = spec
+        .sources
+        .iter()
+        .zip(e.estimates())
+        .enumerate()
+        .filter_map(|(n, (name, estimate))| {
+            let (estimate, certified) = (estimate?.e_hat, e.certified_e_hat(n)?);
+            (certified > estimate).then(|| format!("`{name}` {}", significant(certified, 5)))
+        })
+        .collect();
+    if !raised.is_empty() {
+        let _ = writeln!(
+            out,
+            "note: the certificates take Ê* = {}: a sample the settle's transient read low counts at its corrected value (`certified_e_hat` in --json)",
+            raised.join(", ")
+        );
+    }
     // One certificate per source with an estimate, trajectory after trajectory.
     let per_trajectory = run.certificates.len() / run.baselines.len().max(1);
     for (i, b) in run.baselines.iter().enumerate() {

@@ -1057,8 +1057,6 @@ impl Estimator {
     }
 }
 
-/// `gp` conditioned on one more point at u with the posterior mean as its value (a "believed"
-/// observation with noise weight `weight`), with the same hyperparameters; `None` if that fails.
 /// The power splits the planner weighs for a flight of k lines (each summing to 1): equal shares,
 /// then for k ≥ 2 each line in turn given each share p of [`FAVOURED_SHARES`] and the others
 /// (1 − p)/(k − 1).
@@ -1077,6 +1075,8 @@ fn power_splits(k: usize) -> Vec<Vec<f64>> {
     splits
 }
 
+/// `gp` conditioned on one more point at u with the posterior mean as its value (a "believed"
+/// observation with noise weight `weight`), with the same hyperparameters; `None` if that fails.
 fn believe(gp: &GaussianProcess, u: f64, weight: f64) -> Option<GaussianProcess> {
     let (mean, _) = gp.predict(u);
     let mut inputs = gp.inputs().to_vec();
@@ -1227,8 +1227,8 @@ mod tests {
         }
     }
 
-    /// A band of 1–10⁴ rad/s on a 32 s window has about 50 000 lines; the acquisition weighs at
-    /// most `grid_points` of them, all harmonics of the window.
+    /// Every split shares one sinusoid's power among its k lines; at ¾ : ¼ the favoured line's
+    /// amplitude is √3 times the other's, whatever the order the lines are given in.
     #[test]
     fn power_splits_share_one_sinusoids_power() {
         for k in 1..=6 {
@@ -1307,6 +1307,8 @@ mod tests {
         assert!(margin <= 0.0 && toward.is_empty(), "{margin} {toward:?}");
     }
 
+    /// A band of 1–10⁴ rad/s on a 32 s window has about 50 000 lines; the acquisition weighs at
+    /// most `grid_points` of them, all harmonics of the window.
     #[test]
     fn a_wide_band_plans_on_at_most_the_grid_points() {
         let mut config = config((1.0, 1e4));

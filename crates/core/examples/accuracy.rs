@@ -6,13 +6,12 @@
 
 use shareguard::certify::run_design;
 use shareguard::estimator::{Design, Estimator, EstimatorConfig, InputTransform};
-use shareguard::experiment::DurationPolicy;
 use shareguard::robot::Robot;
 use shareguard_lti::ErrorSystem;
 
 #[path = "../tests/common/fleets.rs"]
 mod fleets;
-use fleets::{fleets, robots};
+use fleets::{config, fleets, robots};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -64,19 +63,12 @@ fn main() {
                                 {
                                     convergence.consecutive = v;
                                 }
-                                let config = EstimatorConfig {
+                                let mut config = EstimatorConfig {
                                     band,
                                     transform,
                                     convergence,
-                                    duration: DurationPolicy {
-                                        sample_period_s: 0.005,
-                                        ..DurationPolicy::default()
-                                    },
-                                    seed,
-                                    design,
-                                    ..EstimatorConfig::default()
+                                    ..config(design, seed)
                                 };
-                                let mut config = config;
                                 if let Some(v) =
                                     std::env::var("SETTLE").ok().and_then(|v| v.parse().ok())
                                 {

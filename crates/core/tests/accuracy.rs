@@ -6,10 +6,9 @@
 
 mod common;
 
-use common::fleets::{fleets, robots};
+use common::fleets::{config, fleets, robots};
 use shareguard::certify::run_design;
-use shareguard::estimator::{Design, Estimator, EstimatorConfig};
-use shareguard::experiment::DurationPolicy;
+use shareguard::estimator::{Design, Estimator};
 use shareguard::robot::Robot;
 use shareguard_lti::{ErrorSystem, TransferFunction};
 
@@ -21,15 +20,7 @@ fn run(
     sources: &[TransferFunction],
     seed: u64,
 ) -> (Vec<f64>, f64) {
-    let config = EstimatorConfig {
-        duration: DurationPolicy {
-            sample_period_s: 0.005,
-            ..DurationPolicy::default()
-        },
-        seed,
-        design,
-        ..EstimatorConfig::default()
-    };
+    let config = config(design, seed);
     let (low, high) = config.band;
     let (mut t, mut robots) = robots(target, sources, seed);
     let mut refs: Vec<&mut dyn Robot> = robots.iter_mut().map(|r| r as &mut dyn Robot).collect();

@@ -1,11 +1,27 @@
 //! The three synthetic fleets of the accuracy checks (N = 5 sources each), shared by
 //! `tests/accuracy.rs` and `examples/accuracy.rs`.
 
+use shareguard::estimator::{Design, EstimatorConfig};
+use shareguard::experiment::DurationPolicy;
 use shareguard::robot::LtiRobot;
 use shareguard_lti::TransferFunction;
 
 /// The measurement noise of every fleet robot's output (std, at excitation amplitude 1).
 pub const NOISE_STD: f64 = 0.01;
+
+/// The estimator of one run: `design`, `seed`, references and logs sampled at 5 ms, every other
+/// setting the default (W = [0.1, 20] rad/s).
+pub fn config(design: Design, seed: u64) -> EstimatorConfig {
+    EstimatorConfig {
+        duration: DurationPolicy {
+            sample_period_s: 0.005,
+            ..DurationPolicy::default()
+        },
+        seed,
+        design,
+        ..EstimatorConfig::default()
+    }
+}
 
 /// A fleet's robots for one run: the target seeded 100·`seed`, source i 100·`seed` + 1 + i.
 pub fn robots(
